@@ -1,0 +1,103 @@
+#pragma once
+
+// Voxel cache of the point cloud (paper III-A.1): per voxel a running count,
+// mean and covariance of the points that fell into it, updated recursively
+// point by point, plus the ray (point minus sensor origin) of the latest point,
+// which fixes the sign of the surface normal.
+//
+// Points arrive scan after scan from a moving, rotating LiDAR, each with the
+// sensor origin at the time it was measured. The cache grows with the area
+// observed; call evict_outside() to bound it to the neighbourhood of the agent.
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "sightline/core/geometry.h"
+#include "sightline/core/result.h"
+
+namespace sightline::core {
+
+/// Parameters of the voxel cache.
+struct VoxelCacheOptions {
+  /// Voxel edge length, metres (paper d_vox). Range (0.01, 10].
+  double voxel_size_m = 0.3;
+  /// Hard limit on the number of voxels held; points that would create a voxel
+  /// beyond it are dropped and counted. Range [1, 1e8].
+  std::size_t max_voxels = 4'000'000;
+};
+
+Status validate(const VoxelCacheOptions& options);
+
+/// Key of a voxel: its integer grid coordinates packed into 64 bits.
+using VoxelKey = std::uint64_t;
+
+/// Statistics of one voxel, as returned by queries.
+struct VoxelStats {
+  VoxelKey key = 0;
+  std::uint32_t count = 0;
+  Vec3 mean = Vec3::Zero();
+  /// Population covariance (sum of squared deviations over count), m^2.
+  Mat3 covariance = Mat3::Zero();
+  /// Latest point minus the sensor origin it was measured from, metres.
+  Vec3 last_ray = Vec3::Zero();
+};
+
+/// What an insertion did with its points.
+struct InsertCounts {
+  std::size_t inserted = 0;
+  std::size_t rejected_non_finite = 0;   ///< NaN or infinite point or origin.
+  std::size_t rejected_at_origin = 0;    ///< Point coincides with its sensor origin.
+  std::size_t rejected_out_of_grid = 0;  ///< Beyond the representable grid (~300 km).
+  std::size_t rejected_voxel_limit = 0;  ///< Would exceed VoxelCacheOptions::max_voxels.
+  InsertCounts& operator+=(const InsertCounts& other);
+};
+
+class VoxelCache {
+ public:
+  /// Throws std::invalid_argument if `options` fail validate(); callers that
+  /// take options from outside validate them first.
+  explicit VoxelCache(const VoxelCacheOptions& options = {});
+  ~VoxelCache();
+  VoxelCache(VoxelCache&&) noexcept;
+  VoxelCache& operator=(VoxelCache&&) noexcept;
+  VoxelCache(const VoxelCache&) = delete;
+  VoxelCache& operator=(const VoxelCache&) = delete;
+
+  const VoxelCacheOptions& options() const;
+
+  /// Inserts one scan whose points all share the sensor origin `origin`.
+  InsertCounts insert(std::span<const Vec3f> points, const Vec3f& origin);
+  /// Inserts points each with its own sensor origin (a moving LiDAR);
+  /// `origins.size()` must equal `points.size()` (else std::invalid_argument).
+  InsertCounts insert(std::span<const Vec3f> points, std::span<const Vec3f> origins);
+  /// Inserts a single point measured from `origin`.
+  InsertCounts insert(const Vec3& point, const Vec3& origin);
+
+  /// Appends to `out` every voxel whose mean lies within `radius_m` of `center`.
+  /// Order is deterministic for a given insertion history.
+  void collect_in_range(const Vec3& center, double radius_m, std::vector<VoxelStats>& out) const;
+
+  /// Key of the voxel containing `point`, or nullopt-like kNoVoxel when the
+  /// point is not finite or outside the grid.
+  VoxelKey key_of(const Vec3& point) const;
+  static constexpr VoxelKey kNoVoxel = ~VoxelKey{0};
+
+  /// Statistics of the voxel with `key`, or count == 0 when absent.
+  VoxelStats find(VoxelKey key) const;
+
+  /// Drops every storage block lying entirely farther than `radius_m` from
+  /// `center`; returns the number of voxels removed.
+  std::size_t evict_outside(const Vec3& center, double radius_m);
+
+  std::size_t voxel_count() const;
+  void clear();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace sightline::core

@@ -1,0 +1,356 @@
+#include "sightline/core/voxel_cache.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <unordered_map>
+
+namespace sightline::core {
+
+Status validate(const VoxelCacheOptions& o) {
+  if (!(o.voxel_size_m > 0.01 && o.voxel_size_m <= 10.0)) {
+    return make_error(ErrorCode::kInvalidArgument,
+                      "voxel_size_m must be in (0.01, 10], got " + std::to_string(o.voxel_size_m));
+  }
+  if (o.max_voxels < 1 || o.max_voxels > 100'000'000) {
+    return make_error(ErrorCode::kInvalidArgument,
+                      "max_voxels must be in [1, 1e8], got " + std::to_string(o.max_voxels));
+  }
+  return Ok{};
+}
+
+InsertCounts& InsertCounts::operator+=(const InsertCounts& o) {
+  inserted += o.inserted;
+  rejected_non_finite += o.rejected_non_finite;
+  rejected_at_origin += o.rejected_at_origin;
+  rejected_out_of_grid += o.rejected_out_of_grid;
+  rejected_voxel_limit += o.rejected_voxel_limit;
+  return *this;
+}
+
+namespace {
+
+constexpr int kBlockBits = 3;  // 8 x 8 x 8 voxels per storage block
+constexpr int kBlockSide = 1 << kBlockBits;
+constexpr int kBlockVolume = kBlockSide * kBlockSide * kBlockSide;
+constexpr std::int64_t kGridHalf = std::int64_t{1} << 20;  // 21 bits per axis
+
+struct Voxel {
+  double mean[3];
+  double m2[6];  // xx xy xz yy yz zz: sum of squared deviations
+  float ray[3];
+  std::uint32_t count;
+  std::uint16_t local;
+};
+
+struct Block {
+  std::array<std::int32_t, 3> coord{};
+  std::array<std::uint16_t, kBlockVolume> slot{};  // 0 = empty, else index + 1
+  std::vector<Voxel> voxels;
+};
+
+VoxelKey pack(std::int64_t x, std::int64_t y, std::int64_t z) {
+  return (static_cast<VoxelKey>(x + kGridHalf) << 42) |
+         (static_cast<VoxelKey>(y + kGridHalf) << 21) | static_cast<VoxelKey>(z + kGridHalf);
+}
+
+std::array<std::int64_t, 3> unpack(VoxelKey k) {
+  constexpr VoxelKey mask = (VoxelKey{1} << 21) - 1;
+  return {static_cast<std::int64_t>((k >> 42) & mask) - kGridHalf,
+          static_cast<std::int64_t>((k >> 21) & mask) - kGridHalf,
+          static_cast<std::int64_t>(k & mask) - kGridHalf};
+}
+
+VoxelStats to_stats(const Block& b, const Voxel& v) {
+  VoxelStats s;
+  const std::int64_t lx = v.local & (kBlockSide - 1);
+  const std::int64_t ly = (v.local >> kBlockBits) & (kBlockSide - 1);
+  const std::int64_t lz = v.local >> (2 * kBlockBits);
+  s.key =
+      pack(std::int64_t{b.coord[0]} * kBlockSide + lx, std::int64_t{b.coord[1]} * kBlockSide + ly,
+           std::int64_t{b.coord[2]} * kBlockSide + lz);
+  s.count = v.count;
+  s.mean = Vec3(v.mean[0], v.mean[1], v.mean[2]);
+  const double inv = 1.0 / static_cast<double>(v.count);
+  s.covariance << v.m2[0], v.m2[1], v.m2[2], v.m2[1], v.m2[3], v.m2[4], v.m2[2], v.m2[4], v.m2[5];
+  s.covariance *= inv;
+  s.last_ray = Vec3(v.ray[0], v.ray[1], v.ray[2]);
+  return s;
+}
+
+}  // namespace
+
+struct VoxelCache::Impl {
+  VoxelCacheOptions options;
+  double inv_size = 0.0;
+  std::vector<std::unique_ptr<Block>> blocks;
+  std::unordered_map<VoxelKey, std::uint32_t> block_index;
+  std::size_t voxel_count = 0;
+  // One-entry lookup cache: consecutive scan points usually share a block.
+  VoxelKey last_block_key = kNoVoxel;
+  Block* last_block = nullptr;
+
+  double block_size() const { return options.voxel_size_m * kBlockSide; }
+
+  Block* find_block(VoxelKey bkey) const {
+    auto it = block_index.find(bkey);
+    return it == block_index.end() ? nullptr : blocks[it->second].get();
+  }
+
+  // Squared distance from `c` to the axis-aligned box of block `b`.
+  double block_distance_sq(const Block& b, const Vec3& c) const {
+    const double s = block_size();
+    double d2 = 0.0;
+    for (int i = 0; i < 3; ++i) {
+      const double lo = b.coord[i] * s;
+      const double hi = lo + s;
+      const double d = c[i] < lo ? lo - c[i] : (c[i] > hi ? c[i] - hi : 0.0);
+      d2 += d * d;
+    }
+    return d2;
+  }
+
+  double block_far_distance_sq(const Block& b, const Vec3& c) const {
+    const double s = block_size();
+    double d2 = 0.0;
+    for (int i = 0; i < 3; ++i) {
+      const double lo = b.coord[i] * s;
+      const double d = std::max(std::abs(c[i] - lo), std::abs(c[i] - lo - s));
+      d2 += d * d;
+    }
+    return d2;
+  }
+
+  void insert_one(const Vec3& p, const Vec3& a, InsertCounts& counts) {
+    if (!p.allFinite() || !a.allFinite()) {
+      ++counts.rejected_non_finite;
+      return;
+    }
+    const Vec3 ray = p - a;
+    if (ray.squaredNorm() <= 1e-18) {
+      ++counts.rejected_at_origin;
+      return;
+    }
+    const double fx = std::floor(p.x() * inv_size);
+    const double fy = std::floor(p.y() * inv_size);
+    const double fz = std::floor(p.z() * inv_size);
+    const double lim = static_cast<double>(kGridHalf - kBlockSide);
+    if (std::abs(fx) >= lim || std::abs(fy) >= lim || std::abs(fz) >= lim) {
+      ++counts.rejected_out_of_grid;
+      return;
+    }
+    const auto ix = static_cast<std::int64_t>(fx);
+    const auto iy = static_cast<std::int64_t>(fy);
+    const auto iz = static_cast<std::int64_t>(fz);
+    const std::int64_t bx = ix >> kBlockBits;  // arithmetic shift: floor division
+    const std::int64_t by = iy >> kBlockBits;
+    const std::int64_t bz = iz >> kBlockBits;
+    const VoxelKey bkey = pack(bx, by, bz);
+    Block* block = last_block;
+    if (bkey != last_block_key) {
+      block = find_block(bkey);
+      if (block == nullptr) {
+        if (voxel_count >= options.max_voxels) {
+          ++counts.rejected_voxel_limit;
+          return;
+        }
+        auto fresh = std::make_unique<Block>();
+        fresh->coord = {static_cast<std::int32_t>(bx), static_cast<std::int32_t>(by),
+                        static_cast<std::int32_t>(bz)};
+        block = fresh.get();
+        block_index.emplace(bkey, static_cast<std::uint32_t>(blocks.size()));
+        blocks.push_back(std::move(fresh));
+      }
+      last_block_key = bkey;
+      last_block = block;
+    }
+    const auto local = static_cast<std::uint16_t>((ix & (kBlockSide - 1)) |
+                                                  ((iy & (kBlockSide - 1)) << kBlockBits) |
+                                                  ((iz & (kBlockSide - 1)) << (2 * kBlockBits)));
+    std::uint16_t& slot = block->slot[local];
+    if (slot == 0) {
+      if (voxel_count >= options.max_voxels) {
+        ++counts.rejected_voxel_limit;
+        return;
+      }
+      Voxel v{};
+      v.mean[0] = p.x();
+      v.mean[1] = p.y();
+      v.mean[2] = p.z();
+      v.ray[0] = static_cast<float>(ray.x());
+      v.ray[1] = static_cast<float>(ray.y());
+      v.ray[2] = static_cast<float>(ray.z());
+      v.count = 1;
+      v.local = local;
+      block->voxels.push_back(v);
+      slot = static_cast<std::uint16_t>(block->voxels.size());
+      ++voxel_count;
+      ++counts.inserted;
+      return;
+    }
+    Voxel& v = block->voxels[slot - 1];
+    // Welford's recursive update of mean and scatter (paper III-A.1).
+    const double n = static_cast<double>(v.count);
+    const double dx = p.x() - v.mean[0];
+    const double dy = p.y() - v.mean[1];
+    const double dz = p.z() - v.mean[2];
+    const double inv_n1 = 1.0 / (n + 1.0);
+    v.mean[0] += dx * inv_n1;
+    v.mean[1] += dy * inv_n1;
+    v.mean[2] += dz * inv_n1;
+    const double w = n * inv_n1;
+    v.m2[0] += w * dx * dx;
+    v.m2[1] += w * dx * dy;
+    v.m2[2] += w * dx * dz;
+    v.m2[3] += w * dy * dy;
+    v.m2[4] += w * dy * dz;
+    v.m2[5] += w * dz * dz;
+    v.ray[0] = static_cast<float>(ray.x());
+    v.ray[1] = static_cast<float>(ray.y());
+    v.ray[2] = static_cast<float>(ray.z());
+    if (v.count < UINT32_MAX) ++v.count;
+    ++counts.inserted;
+  }
+};
+
+VoxelCache::VoxelCache(const VoxelCacheOptions& options) : impl_(std::make_unique<Impl>()) {
+  if (auto st = validate(options); !st) throw std::invalid_argument(st.error().message);
+  impl_->options = options;
+  impl_->inv_size = 1.0 / options.voxel_size_m;
+}
+
+VoxelCache::~VoxelCache() = default;
+VoxelCache::VoxelCache(VoxelCache&&) noexcept = default;
+VoxelCache& VoxelCache::operator=(VoxelCache&&) noexcept = default;
+
+const VoxelCacheOptions& VoxelCache::options() const { return impl_->options; }
+
+InsertCounts VoxelCache::insert(std::span<const Vec3f> points, const Vec3f& origin) {
+  InsertCounts counts;
+  const Vec3 a = origin.cast<double>();
+  for (const Vec3f& p : points) impl_->insert_one(p.cast<double>(), a, counts);
+  return counts;
+}
+
+InsertCounts VoxelCache::insert(std::span<const Vec3f> points, std::span<const Vec3f> origins) {
+  if (points.size() != origins.size()) {
+    throw std::invalid_argument("VoxelCache::insert: points and origins differ in size");
+  }
+  InsertCounts counts;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    impl_->insert_one(points[i].cast<double>(), origins[i].cast<double>(), counts);
+  }
+  return counts;
+}
+
+InsertCounts VoxelCache::insert(const Vec3& point, const Vec3& origin) {
+  InsertCounts counts;
+  impl_->insert_one(point, origin, counts);
+  return counts;
+}
+
+void VoxelCache::collect_in_range(const Vec3& center, double radius_m,
+                                  std::vector<VoxelStats>& out) const {
+  if (!center.allFinite() || !(radius_m >= 0.0)) return;
+  const double r2 = radius_m * radius_m;
+  const double bs = impl_->block_size();
+  auto visit = [&](const Block& b) {
+    if (impl_->block_distance_sq(b, center) > r2) return;
+    const bool all_inside = impl_->block_far_distance_sq(b, center) <= r2;
+    for (const Voxel& v : b.voxels) {
+      if (!all_inside) {
+        const double dx = v.mean[0] - center.x();
+        const double dy = v.mean[1] - center.y();
+        const double dz = v.mean[2] - center.z();
+        if (dx * dx + dy * dy + dz * dz > r2) continue;
+      }
+      out.push_back(to_stats(b, v));
+    }
+  };
+  // Either scan every block or probe the blocks of the query's bounding box,
+  // whichever touches fewer.
+  const auto lo = [&](int i) {
+    return static_cast<std::int64_t>(std::floor((center[i] - radius_m) / bs));
+  };
+  const auto hi = [&](int i) {
+    return static_cast<std::int64_t>(std::floor((center[i] + radius_m) / bs));
+  };
+  const double span_blocks = static_cast<double>(hi(0) - lo(0) + 1) *
+                             static_cast<double>(hi(1) - lo(1) + 1) *
+                             static_cast<double>(hi(2) - lo(2) + 1);
+  if (span_blocks >= static_cast<double>(impl_->blocks.size())) {
+    for (const auto& b : impl_->blocks) visit(*b);
+    return;
+  }
+  for (std::int64_t x = lo(0); x <= hi(0); ++x) {
+    for (std::int64_t y = lo(1); y <= hi(1); ++y) {
+      for (std::int64_t z = lo(2); z <= hi(2); ++z) {
+        if (const Block* b = impl_->find_block(pack(x, y, z))) visit(*b);
+      }
+    }
+  }
+}
+
+VoxelKey VoxelCache::key_of(const Vec3& point) const {
+  if (!point.allFinite()) return kNoVoxel;
+  const Vec3 f = (point * impl_->inv_size).array().floor();
+  const double lim = static_cast<double>(kGridHalf - kBlockSide);
+  if (f.cwiseAbs().maxCoeff() >= lim) return kNoVoxel;
+  return pack(static_cast<std::int64_t>(f.x()), static_cast<std::int64_t>(f.y()),
+              static_cast<std::int64_t>(f.z()));
+}
+
+VoxelStats VoxelCache::find(VoxelKey key) const {
+  if (key == kNoVoxel) return {};
+  const auto c = unpack(key);
+  const Block* b =
+      impl_->find_block(pack(c[0] >> kBlockBits, c[1] >> kBlockBits, c[2] >> kBlockBits));
+  if (b == nullptr) return {};
+  const auto local = static_cast<std::uint16_t>((c[0] & (kBlockSide - 1)) |
+                                                ((c[1] & (kBlockSide - 1)) << kBlockBits) |
+                                                ((c[2] & (kBlockSide - 1)) << (2 * kBlockBits)));
+  const std::uint16_t slot = b->slot[local];
+  if (slot == 0) return {};
+  return to_stats(*b, b->voxels[slot - 1]);
+}
+
+std::size_t VoxelCache::evict_outside(const Vec3& center, double radius_m) {
+  if (!center.allFinite() || !(radius_m >= 0.0)) return 0;
+  const double r2 = radius_m * radius_m;
+  std::size_t removed = 0;
+  auto& blocks = impl_->blocks;
+  std::size_t i = 0;
+  while (i < blocks.size()) {
+    if (impl_->block_distance_sq(*blocks[i], center) <= r2) {
+      ++i;
+      continue;
+    }
+    const auto& c = blocks[i]->coord;
+    removed += blocks[i]->voxels.size();
+    impl_->block_index.erase(pack(c[0], c[1], c[2]));
+    if (i + 1 != blocks.size()) {
+      blocks[i] = std::move(blocks.back());
+      const auto& m = blocks[i]->coord;
+      impl_->block_index[pack(m[0], m[1], m[2])] = static_cast<std::uint32_t>(i);
+    }
+    blocks.pop_back();
+  }
+  impl_->voxel_count -= removed;
+  impl_->last_block_key = kNoVoxel;
+  impl_->last_block = nullptr;
+  return removed;
+}
+
+std::size_t VoxelCache::voxel_count() const { return impl_->voxel_count; }
+
+void VoxelCache::clear() {
+  impl_->blocks.clear();
+  impl_->block_index.clear();
+  impl_->voxel_count = 0;
+  impl_->last_block_key = kNoVoxel;
+  impl_->last_block = nullptr;
+}
+
+}  // namespace sightline::core

@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Idempotent install of every system package Sightline needs (Debian 12).
+# Safe to run repeatedly: packages already present are skipped by apt.
+set -euo pipefail
+
+packages=(
+  build-essential cmake ninja-build ccache pkg-config git bzip2
+  clang-format
+  libeigen3-dev libqhull-dev libpcl-dev
+  libboost-dev nlohmann-json3-dev libsqlite3-dev sqlite3
+  cyclonedds-dev cyclonedds-tools
+  liboctomap-dev libembree-dev libassimp-dev
+  libcli11-dev libspdlog-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ "${#missing[@]}" -eq 0 ]; then
+  echo "install-deps: all ${#packages[@]} packages present"
+  exit 0
+fi
+
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+echo "install-deps: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -q
+$SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"

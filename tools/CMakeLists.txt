@@ -1,0 +1,9 @@
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+
+add_executable(sightline-frontiers
+  sightline_frontiers/main.cpp
+  sightline_frontiers/frontiers_tool.cpp
+)
+target_link_libraries(sightline-frontiers PRIVATE
+  sightline::core sightline::io CLI11::CLI11 nlohmann_json::nlohmann_json sightline_warnings)
