@@ -19,6 +19,7 @@ set(SIGHTLINE_SANITIZE "" CACHE STRING
     "Comma-separated sanitizers for every target, e.g. address,undefined")
 option(SIGHTLINE_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(SIGHTLINE_BUILD_BENCH "Build the benchmarks" ON)
+option(SIGHTLINE_WITH_SIM "Build the simulator module" ON)
 
 find_program(SIGHTLINE_CCACHE ccache)
 if(SIGHTLINE_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
@@ -58,7 +59,9 @@ list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 # ---------------------------------------------------------------------------
 add_subdirectory(core)
 add_subdirectory(io)
-#add_subdirectory(sim)
+if(SIGHTLINE_WITH_SIM)
+  add_subdirectory(sim)
+endif()
 add_subdirectory(tools)
 
 if(SIGHTLINE_BUILD_TESTS)

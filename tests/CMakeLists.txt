@@ -3,7 +3,35 @@ include(GoogleTest)
 
 # One binary per module keeps link time low on two cores.
 add_executable(sightline_core_tests
+  core/frontier_mesh_test.cpp
   core/frontier_scenes_test.cpp
+  core/options_json_test.cpp
+  core/point_set_test.cpp
+  core/range_sphere_test.cpp
+  core/visibility_test.cpp
+  core/voxel_cache_test.cpp
 )
 target_link_libraries(sightline_core_tests PRIVATE sightline::core GTest::gtest_main sightline_warnings)
+target_compile_definitions(sightline_core_tests PRIVATE
+  SIGHTLINE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/deploy/config")
 gtest_discover_tests(sightline_core_tests DISCOVERY_TIMEOUT 60)
+
+if(SIGHTLINE_WITH_SIM)
+  add_subdirectory(sim)
+endif()
+
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(BZip2 REQUIRED)
+# io and the command-line tools (the tools are run as a user runs them).
+add_executable(sightline_tool_tests
+  io/point_cloud_io_test.cpp
+  tools/frontiers_tool_test.cpp
+)
+target_link_libraries(sightline_tool_tests PRIVATE
+  sightline::io nlohmann_json::nlohmann_json BZip2::BZip2 GTest::gtest_main sightline_warnings)
+add_dependencies(sightline_tool_tests sightline-frontiers)
+target_compile_definitions(sightline_tool_tests PRIVATE
+  SIGHTLINE_FRONTIERS_BIN="$<TARGET_FILE:sightline-frontiers>"
+  SIGHTLINE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  SIGHTLINE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/deploy/config")
+gtest_discover_tests(sightline_tool_tests DISCOVERY_TIMEOUT 60)

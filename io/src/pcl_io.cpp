@@ -7,8 +7,12 @@
 #include <pcl/io/ply_io.h>
 #include <pcl/point_types.h>
 
+#include <algorithm>
+#include <cstring>
 #include <exception>
+#include <fstream>
 #include <mutex>
+#include <sstream>
 #include <string>
 
 #include "sightline/io/point_cloud_io.h"
@@ -46,11 +50,114 @@ core::Result<std::vector<core::Vec3f>> xyz_from_blob(const pcl::PCLPointCloud2& 
   return points;
 }
 
+// PCL's reader trusts the header (it crashes on some malformed files), so
+// the header is checked here first: every required line, sizes that agree
+// with each other, and a body that fits in the file.
+core::Status check_pcd_header(const std::string& bytes, std::uintmax_t file_size,
+                              const std::string& name) {
+  auto bad = [&](const std::string& what) {
+    return make_error(ErrorCode::kParse, name + ": not a valid PCD file: " + what);
+  };
+  std::istringstream in(bytes);
+  std::string line;
+  std::vector<std::string> fields;
+  std::vector<long long> sizes, counts;
+  std::vector<char> types;
+  long long width = -1, height = -1, points = -1;
+  std::string data;
+  std::size_t header_end = 0;
+  int lines = 0;
+  while (std::getline(in, line)) {
+    header_end += line.size() + 1;
+    if (++lines > 64) return bad("header too long or no DATA line");
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream ls(line);
+    std::string key;
+    ls >> key;
+    auto read_ints = [&](std::vector<long long>& out) {
+      long long v;
+      while (ls >> v) out.push_back(v);
+      return !ls.bad() && (ls.eof() || ls.fail());
+    };
+    if (key == "VERSION" || key == "VIEWPOINT") continue;
+    if (key == "FIELDS") {
+      std::string f;
+      while (ls >> f) fields.push_back(f);
+    } else if (key == "SIZE") {
+      read_ints(sizes);
+    } else if (key == "COUNT") {
+      read_ints(counts);
+    } else if (key == "TYPE") {
+      std::string t;
+      while (ls >> t) types.push_back(t.size() == 1 ? t[0] : '?');
+    } else if (key == "WIDTH") {
+      ls >> width;
+    } else if (key == "HEIGHT") {
+      ls >> height;
+    } else if (key == "POINTS") {
+      ls >> points;
+    } else if (key == "DATA") {
+      ls >> data;
+      break;
+    } else {
+      return bad("unknown header line '" + line.substr(0, 40) + "'");
+    }
+  }
+  if (data.empty()) return bad("no DATA line");
+  if (data != "ascii" && data != "binary" && data != "binary_compressed") {
+    return bad("unknown DATA type '" + data + "'");
+  }
+  if (fields.empty()) return bad("no FIELDS");
+  if (sizes.size() != fields.size() || types.size() != fields.size()) {
+    return bad("FIELDS, SIZE and TYPE disagree in length");
+  }
+  if (counts.empty()) counts.assign(fields.size(), 1);
+  if (counts.size() != fields.size()) return bad("COUNT disagrees with FIELDS");
+  long long point_step = 0;
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    if (sizes[i] != 1 && sizes[i] != 2 && sizes[i] != 4 && sizes[i] != 8) return bad("bad SIZE");
+    if (types[i] != 'F' && types[i] != 'I' && types[i] != 'U') return bad("bad TYPE");
+    if (counts[i] < 1 || counts[i] > 1024) return bad("bad COUNT");
+    point_step += sizes[i] * counts[i];
+  }
+  if (width < 0 || height < 1 || width > (1LL << 32) || height > (1LL << 32)) {
+    return bad("bad WIDTH or HEIGHT");
+  }
+  if (points >= 0 && points != width * height) return bad("POINTS is not WIDTH x HEIGHT");
+  const long long n = width * height;
+  if (header_end > bytes.size()) return bad("header not terminated");
+  const long long body = static_cast<long long>(file_size) - static_cast<long long>(header_end);
+  if (data == "binary" && n * point_step > body) {
+    return bad("header declares " + std::to_string(n) + " points but the file is too short");
+  }
+  if (data == "binary_compressed") {
+    if (body < 8 || header_end + 8 > bytes.size()) return bad("compressed body too short");
+    std::uint32_t compressed = 0, uncompressed = 0;
+    std::memcpy(&compressed, bytes.data() + header_end, 4);
+    std::memcpy(&uncompressed, bytes.data() + header_end + 4, 4);
+    if (compressed > static_cast<unsigned long long>(body - 8)) {
+      return bad("compressed size exceeds the file");
+    }
+    if (static_cast<long long>(uncompressed) != n * point_step) {
+      return bad("uncompressed size does not match the declared points");
+    }
+  }
+  return core::Ok{};
+}
+
 core::Result<LoadedCloud> load_pcd(const std::filesystem::path& path, const LoadLimits& limits) {
   const std::string name = path.string();
   std::error_code ec;
   const std::uintmax_t file_bytes = std::filesystem::file_size(path, ec);
   if (ec) return make_error(ErrorCode::kIo, name + ": " + ec.message());
+  {
+    std::ifstream in(path, std::ios::binary);
+    std::string head(static_cast<std::size_t>(std::min<std::uintmax_t>(file_bytes, 1 << 16)), '\0');
+    in.read(head.data(), static_cast<std::streamsize>(head.size()));
+    if (!in) return make_error(ErrorCode::kIo, name + ": cannot read");
+    if (auto st = check_pcd_header(head, file_bytes, name); !st) return st.error();
+  }
   pcl::PCDReader reader;
   pcl::PCLPointCloud2 header;
   Eigen::Vector4f origin;

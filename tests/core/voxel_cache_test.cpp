@@ -1,0 +1,131 @@
+// Voxel cache (paper III-A.1): recursive statistics, range queries, limits.
+#include "sightline/core/voxel_cache.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+#include <set>
+
+namespace sightline::core {
+namespace {
+
+TEST(VoxelCache, RecursiveStatisticsEqualBatchMeanAndCovariance) {
+  VoxelCache cache;  // 0.3 m voxels
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(0.01, 0.29);
+  std::vector<Vec3> pts;
+  for (int i = 0; i < 500; ++i) pts.emplace_back(3.0 + u(rng), -6.0 + u(rng), 0.6 + u(rng));
+  // Points arrive one by one, each from its own sensor origin.
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const InsertCounts c = cache.insert(pts[i], Vec3(0.1 * static_cast<double>(i), 0, 1));
+    ASSERT_EQ(c.inserted, 1u);
+  }
+  ASSERT_EQ(cache.voxel_count(), 1u);
+  const VoxelStats v = cache.find(cache.key_of(pts[0]));
+  ASSERT_EQ(v.count, 500u);
+  const Gaussian3 batch = fit_gaussian(pts);
+  EXPECT_LT((v.mean - batch.mean).norm(), 1e-12);
+  EXPECT_LT((v.covariance - batch.covariance).norm(), 1e-12);
+  // The latest ray is the last point minus its own origin.
+  EXPECT_LT((v.last_ray - (pts.back() - Vec3(49.9, 0, 1))).norm(), 1e-5);
+}
+
+TEST(VoxelCache, PointsGoToTheVoxelThatContainsThem) {
+  VoxelCache cache;
+  const std::vector<Vec3f> pts = {
+      {0.05f, 0.05f, 0.05f}, {0.25f, 0.1f, 0.2f}, {-0.05f, 0.05f, 0.05f}, {0.35f, 0.05f, 0.05f}};
+  const InsertCounts c = cache.insert(pts, Vec3f(5, 5, 5));
+  EXPECT_EQ(c.inserted, 4u);
+  EXPECT_EQ(cache.voxel_count(), 3u);  // first two share voxel (0,0,0)
+  EXPECT_EQ(cache.find(cache.key_of(Vec3(0.1, 0.1, 0.1))).count, 2u);
+  EXPECT_EQ(cache.find(cache.key_of(Vec3(-0.1, 0.1, 0.1))).count, 1u);
+  EXPECT_EQ(cache.find(cache.key_of(Vec3(0.4, 0.1, 0.1))).count, 1u);
+  EXPECT_EQ(cache.find(cache.key_of(Vec3(0.7, 0.1, 0.1))).count, 0u);
+}
+
+TEST(VoxelCache, RejectsNonFiniteAndDegeneratePointsAndCountsThem) {
+  VoxelCache cache;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  const std::vector<Vec3f> pts = {{nan, 0, 0}, {0, inf, 0}, {1, 2, 3}, {1e9f, 0, 0}};
+  const std::vector<Vec3f> origins = {{0, 0, 0}, {0, 0, 0}, {1, 2, 3}, {0, 0, 0}};
+  const InsertCounts c = cache.insert(pts, origins);
+  EXPECT_EQ(c.rejected_non_finite, 2u);
+  EXPECT_EQ(c.rejected_at_origin, 1u);
+  EXPECT_EQ(c.rejected_out_of_grid, 1u);
+  EXPECT_EQ(c.inserted, 0u);
+  EXPECT_EQ(cache.voxel_count(), 0u);
+  EXPECT_THROW((void)cache.insert(pts, std::span<const Vec3f>(origins).first(2)),
+               std::invalid_argument);
+}
+
+TEST(VoxelCache, VoxelLimitIsEnforced) {
+  VoxelCacheOptions o;
+  o.max_voxels = 10;
+  VoxelCache cache(o);
+  InsertCounts total;
+  for (int i = 0; i < 30; ++i) total += cache.insert(Vec3(0.3 * i + 0.1, 0.1, 0.1), Vec3(0, 0, 5));
+  EXPECT_EQ(cache.voxel_count(), 10u);
+  EXPECT_EQ(total.inserted, 10u);
+  EXPECT_EQ(total.rejected_voxel_limit, 20u);
+  // Existing voxels still accept points.
+  EXPECT_EQ(cache.insert(Vec3(0.11, 0.1, 0.1), Vec3(0, 0, 5)).inserted, 1u);
+}
+
+TEST(VoxelCache, InvalidOptionsThrowAndValidateNamesTheField) {
+  VoxelCacheOptions o;
+  o.voxel_size_m = -1;
+  EXPECT_THROW(VoxelCache{o}, std::invalid_argument);
+  const Status st = validate(o);
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.error().message.find("voxel_size_m"), std::string::npos);
+}
+
+TEST(VoxelCache, RangeQueryMatchesBruteForce) {
+  VoxelCache cache;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(-30, 30);
+  std::vector<Vec3f> pts(20000);
+  for (auto& p : pts) p = Vec3f(u(rng), u(rng), 0.2f * u(rng));
+  (void)cache.insert(pts, Vec3f(0, 0, 50));
+  for (const Vec3& centre : {Vec3(0, 0, 0), Vec3(12.3, -7.1, 2.0), Vec3(29, 29, 0)}) {
+    for (const double radius : {0.5, 9.0, 25.0}) {
+      std::vector<VoxelStats> got;
+      cache.collect_in_range(centre, radius, got);
+      // Every voxel mean within the radius, exactly once.
+      std::vector<VoxelStats> all;
+      cache.collect_in_range(Vec3::Zero(), 1e6, all);
+      std::size_t expected = 0;
+      for (const auto& v : all) expected += (v.mean - centre).norm() <= radius ? 1 : 0;
+      EXPECT_EQ(got.size(), expected) << "radius " << radius;
+      std::set<VoxelKey> keys;
+      for (const auto& v : got) {
+        EXPECT_LE((v.mean - centre).norm(), radius + 1e-9);
+        keys.insert(v.key);
+      }
+      EXPECT_EQ(keys.size(), got.size());
+    }
+  }
+}
+
+TEST(VoxelCache, EvictionDropsOnlyFarBlocks) {
+  VoxelCache cache;
+  for (int i = 0; i < 100; ++i) (void)cache.insert(Vec3(0.3 * i + 0.05, 0.05, 0.05), Vec3(0, 5, 0));
+  const std::size_t before = cache.voxel_count();
+  const std::size_t removed = cache.evict_outside(Vec3::Zero(), 10.0);
+  EXPECT_GT(removed, 0u);
+  EXPECT_EQ(cache.voxel_count(), before - removed);
+  std::vector<VoxelStats> near;
+  cache.collect_in_range(Vec3::Zero(), 10.0, near);
+  EXPECT_EQ(near.size(), 34u);  // x in [0.05, 9.95]: 34 voxels, none lost
+  std::vector<VoxelStats> all;
+  cache.collect_in_range(Vec3::Zero(), 1e6, all);
+  for (const auto& v : all) EXPECT_LT(v.mean.x(), 10.0 + 2.5);  // within a block of the radius
+  // Reinsertion after eviction works.
+  EXPECT_EQ(cache.insert(Vec3(25.05, 0.05, 0.05), Vec3(0, 5, 0)).inserted, 1u);
+}
+
+}  // namespace
+}  // namespace sightline::core
