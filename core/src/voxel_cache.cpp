@@ -133,17 +133,22 @@ struct VoxelCache::Impl {
       ++counts.rejected_at_origin;
       return;
     }
-    const double fx = std::floor(p.x() * inv_size);
-    const double fy = std::floor(p.y() * inv_size);
-    const double fz = std::floor(p.z() * inv_size);
+    const double sx = p.x() * inv_size;
+    const double sy = p.y() * inv_size;
+    const double sz = p.z() * inv_size;
     const double lim = static_cast<double>(kGridHalf - kBlockSide);
-    if (std::abs(fx) >= lim || std::abs(fy) >= lim || std::abs(fz) >= lim) {
+    if (std::abs(sx) >= lim || std::abs(sy) >= lim || std::abs(sz) >= lim) {
       ++counts.rejected_out_of_grid;
       return;
     }
-    const auto ix = static_cast<std::int64_t>(fx);
-    const auto iy = static_cast<std::int64_t>(fy);
-    const auto iz = static_cast<std::int64_t>(fz);
+    // floor() without a libm call (the baseline x86-64 has no roundsd).
+    const auto floor_int = [](double v) {
+      const auto t = static_cast<std::int64_t>(v);
+      return static_cast<double>(t) > v ? t - 1 : t;
+    };
+    const std::int64_t ix = floor_int(sx);
+    const std::int64_t iy = floor_int(sy);
+    const std::int64_t iz = floor_int(sz);
     const std::int64_t bx = ix >> kBlockBits;  // arithmetic shift: floor division
     const std::int64_t by = iy >> kBlockBits;
     const std::int64_t bz = iz >> kBlockBits;

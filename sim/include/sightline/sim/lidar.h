@@ -1,0 +1,90 @@
+#pragma once
+
+// A spinning multi-beam LiDAR (Velodyne VLP-16 by default, the sensor of the
+// paper's UGVs, section V), simulated by ray casting against a world mesh.
+//
+// Sensor frame: x forward, y left, z up, at Pose::position with heading
+// Pose::yaw_rad. The beams form a fan of fixed elevations in the sensor's x-z
+// plane; the head turns the fan once per scan counter-clockwise about the
+// sensor's z axis, firing azimuth_steps columns. A mount tilt rotates the whole
+// head (spin axis included) about the sensor x axis.
+
+#include <cstdint>
+#include <vector>
+
+#include "sightline/core/geometry.h"
+#include "sightline/core/result.h"
+#include "sightline/sim/pose.h"
+#include "sightline/sim/ray_caster.h"
+
+namespace sightline::sim {
+
+/// Parameters of the simulated LiDAR. Defaults: Velodyne VLP-16.
+struct LidarOptions {
+  /// Number of beams (rows of the fan), evenly spaced in elevation. Range [1, 1024].
+  int beams = 16;
+  /// Elevation of the lowest beam, degrees above the sensor's x-y plane. Range [-90, 90].
+  double min_elevation_deg = -15.0;
+  /// Elevation of the highest beam, degrees. Range [min_elevation_deg, 90];
+  /// must exceed min_elevation_deg when beams > 1.
+  double max_elevation_deg = 15.0;
+  /// Columns fired per 360-degree turn (0.2 degree resolution). Range [1, 1e6].
+  int azimuth_steps = 1800;
+  /// Turns per second, Hz; one scan is one turn, lasting 1 / rate_hz seconds.
+  /// Range (0, 1000].
+  double rate_hz = 10.0;
+  /// Longest range reported, metres. Range (min_range_m, 1e4].
+  double max_range_m = 100.0;
+  /// Shortest range reported, metres; a surface nearer than this blocks the beam
+  /// and gives no return. Range [0, max_range_m).
+  double min_range_m = 0.3;
+  /// Standard deviation of the Gaussian noise added to each range, metres.
+  /// Range [0, 10].
+  double range_noise_sigma_m = 0.01;
+  /// Tilt of the head about the sensor x axis, degrees; positive turns the
+  /// head's top towards -y (right hand about +x). Range [-90, 90].
+  double mount_tilt_deg = 0.0;
+  /// Azimuth of the first column, degrees counter-clockwise from the sensor's
+  /// x axis. A caller can advance it scan by scan to model a mount that spins
+  /// about the vertical (as on the paper's UAV). Finite.
+  double start_azimuth_deg = 0.0;
+};
+
+/// Checks every field against its documented range; the message names the field.
+core::Status validate(const LidarOptions& options);
+
+/// Duration of one scan (one turn), seconds.
+inline double scan_period_s(const LidarOptions& options) { return 1.0 / options.rate_hz; }
+
+/// One scan: world-frame points, each with the world-frame sensor position at
+/// the time its beam fired (points.size() == origins.size()). Points come in
+/// firing order: column by column, lowest beam first within a column.
+struct Scan {
+  std::vector<core::Vec3f> points;
+  std::vector<core::Vec3f> origins;
+};
+
+/// Simulates one full turn of the head while the sensor moves from `start` to
+/// `end` (a moving platform: column k of N fires at interpolate(start, end,
+/// k / N)). Each beam returns the first surface of `world` along it, moved
+/// along the beam by Gaussian noise of range_noise_sigma_m; beams with no
+/// surface within max_range_m, or whose noisy range falls outside
+/// [min_range_m, max_range_m], give no point. The noise comes from a
+/// std::mt19937_64 seeded with `seed`: the same inputs give the same scan, bit
+/// for bit. Single-threaded.
+/// Throws std::invalid_argument if `options` fail validate() or a pose is not
+/// finite (callers that take options from outside validate them first).
+Scan simulate_scan(const RayCaster& world, const LidarOptions& options, const Pose& start,
+                   const Pose& end, std::uint64_t seed);
+
+/// The same, writing into `out` (cleared first) so that a loop over scans
+/// reuses its memory (much faster than faulting in a fresh Scan every turn).
+void simulate_scan(const RayCaster& world, const LidarOptions& options, const Pose& start,
+                   const Pose& end, std::uint64_t seed, Scan& out);
+
+/// Unit direction in the sensor frame of beam `beam` (0 = lowest) in the column
+/// fired at azimuth `azimuth_rad` (measured like start_azimuth_deg), mount
+/// tilt included. Throws std::out_of_range for a beam outside [0, beams).
+core::Vec3 beam_direction(const LidarOptions& options, int beam, double azimuth_rad);
+
+}  // namespace sightline::sim
