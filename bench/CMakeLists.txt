@@ -8,3 +8,8 @@ if(SIGHTLINE_WITH_SIM)
   target_link_libraries(sightline-bench-frontiers PRIVATE
     sightline::core sightline::sim ${OCTOMAP_LIBRARIES} CLI11::CLI11 sightline_warnings)
 endif()
+
+# Keep the harness from rotting: a short run as a test (no timing is asserted).
+if(SIGHTLINE_WITH_SIM AND SIGHTLINE_BUILD_TESTS)
+  add_test(NAME bench_frontiers_smoke COMMAND sightline-bench-frontiers --scans 40)
+endif()
