@@ -2,11 +2,9 @@
 # Embree stays inside src/ray_caster.cpp: no Embree type appears in a public header.
 find_package(embree 3 REQUIRED)
 
-add_library(sightline_sim
-  src/lidar.cpp
-  src/ray_caster.cpp
-  src/worlds.cpp
-)
+# Sources are listed in sources.cmake, one line per file.
+include(${CMAKE_CURRENT_SOURCE_DIR}/sources.cmake)
+add_library(sightline_sim ${SIGHTLINE_SIM_SOURCES})
 add_library(sightline::sim ALIAS sightline_sim)
 target_include_directories(sightline_sim PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

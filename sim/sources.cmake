@@ -1,0 +1,5 @@
+set(SIGHTLINE_SIM_SOURCES
+  src/lidar.cpp
+  src/ray_caster.cpp
+  src/worlds.cpp
+)
