@@ -8,6 +8,7 @@
 #include <pcl/point_types.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <exception>
 #include <fstream>
@@ -146,6 +147,33 @@ core::Status check_pcd_header(const std::string& bytes, std::uintmax_t file_size
   return core::Ok{};
 }
 
+// The origin_x/y/z float fields of a scan written by save_scan_pcd().
+core::Result<std::vector<core::Vec3f>> origins_from_blob(const pcl::PCLPointCloud2& blob,
+                                                         const std::string& name) {
+  std::uint32_t offset[3] = {0, 0, 0};
+  const char* names[3] = {"origin_x", "origin_y", "origin_z"};
+  for (int k = 0; k < 3; ++k) {
+    for (const auto& f : blob.fields) {
+      if (f.name != names[k]) continue;
+      if (f.datatype != pcl::PCLPointField::FLOAT32 || f.count != 1 ||
+          f.offset + 4 > blob.point_step) {
+        return make_error(ErrorCode::kParse, name + ": field " + names[k] + " is not one float");
+      }
+      offset[k] = f.offset;
+    }
+  }
+  const std::size_t n = std::size_t{blob.width} * blob.height;
+  if (blob.data.size() < n * blob.point_step) {
+    return make_error(ErrorCode::kParse, name + ": point data shorter than declared");
+  }
+  std::vector<core::Vec3f> out(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint8_t* p = blob.data.data() + i * blob.point_step;
+    for (int k = 0; k < 3; ++k) std::memcpy(&out[i][k], p + offset[k], 4);
+  }
+  return out;
+}
+
 core::Result<LoadedCloud> load_pcd(const std::filesystem::path& path, const LoadLimits& limits) {
   const std::string name = path.string();
   std::error_code ec;
@@ -188,8 +216,16 @@ core::Result<LoadedCloud> load_pcd(const std::filesystem::path& path, const Load
   if (!points) return points.error();
   LoadedCloud out;
   out.points = std::move(*points);
-  if (origin.head<3>().allFinite() && origin.head<3>().squaredNorm() > 0.0f) {
+  const bool identity = orientation.isApprox(Eigen::Quaternionf::Identity());
+  if (origin.head<3>().allFinite() && (origin.head<3>().squaredNorm() > 0.0f || !identity)) {
     out.sensor_origin = origin.head<3>().cast<double>();
+    const Eigen::Vector3f fwd = orientation.normalized() * Eigen::Vector3f::UnitX();
+    out.sensor_yaw_rad = std::atan2(static_cast<double>(fwd.y()), static_cast<double>(fwd.x()));
+  }
+  if (has_field(blob, "origin_x") && has_field(blob, "origin_y") && has_field(blob, "origin_z")) {
+    auto origins = origins_from_blob(blob, name);
+    if (!origins) return origins.error();
+    out.origins = std::move(*origins);
   }
   return out;
 }
@@ -238,14 +274,18 @@ core::Result<LoadedCloud> load_point_cloud(const std::filesystem::path& path,
         if (!text) return text.error();
         auto points = parse_xyz_text(*text, name, limits.max_points);
         if (!points) return points.error();
-        return LoadedCloud{std::move(*points), std::nullopt};
+        LoadedCloud out;
+        out.points = std::move(*points);
+        return out;
       }
       case CloudFormat::kTextBz2: {
         auto text = read_bz2_file(path, limits.max_text_bytes);
         if (!text) return text.error();
         auto points = parse_xyz_text(*text, name, limits.max_points);
         if (!points) return points.error();
-        return LoadedCloud{std::move(*points), std::nullopt};
+        LoadedCloud out;
+        out.points = std::move(*points);
+        return out;
       }
     }
   } catch (const std::bad_alloc&) {
@@ -274,6 +314,63 @@ core::Status save_pcd(const std::filesystem::path& path, const std::vector<core:
   try {
     pcl::PCDWriter writer;
     if (writer.writeBinary(tmp.string(), cloud) < 0) {
+      return make_error(ErrorCode::kIo, path.string() + ": cannot write PCD");
+    }
+  } catch (const std::exception& e) {
+    std::error_code ignored;
+    std::filesystem::remove(tmp, ignored);
+    return make_error(ErrorCode::kIo, path.string() + ": " + e.what());
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) return make_error(ErrorCode::kIo, path.string() + ": " + ec.message());
+  return core::Ok{};
+}
+
+core::Status save_scan_pcd(const std::filesystem::path& path,
+                           const std::vector<core::Vec3f>& points,
+                           const std::vector<core::Vec3f>& origins,
+                           const core::Vec3& sensor_position, double sensor_yaw_rad) {
+  quiet_pcl();
+  if (points.size() != origins.size()) {
+    return make_error(ErrorCode::kInvalidArgument, "save_scan_pcd: one origin per point needed");
+  }
+  if (!sensor_position.allFinite() || !std::isfinite(sensor_yaw_rad)) {
+    return make_error(ErrorCode::kNonFinite, "save_scan_pcd: sensor pose is not finite");
+  }
+  pcl::PCLPointCloud2 blob;
+  blob.width = static_cast<std::uint32_t>(points.size());
+  blob.height = 1;
+  blob.is_dense = false;
+  const char* names[6] = {"x", "y", "z", "origin_x", "origin_y", "origin_z"};
+  for (std::uint32_t k = 0; k < 6; ++k) {
+    pcl::PCLPointField f;
+    f.name = names[k];
+    f.offset = 4 * k;
+    f.datatype = pcl::PCLPointField::FLOAT32;
+    f.count = 1;
+    blob.fields.push_back(f);
+  }
+  blob.point_step = 24;
+  blob.row_step = blob.point_step * blob.width;
+  blob.data.resize(std::size_t{blob.row_step});
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    float v[6] = {points[i].x(),  points[i].y(),  points[i].z(),
+                  origins[i].x(), origins[i].y(), origins[i].z()};
+    std::memcpy(blob.data.data() + i * 24, v, sizeof(v));
+  }
+  const Eigen::Vector4f origin(static_cast<float>(sensor_position.x()),
+                               static_cast<float>(sensor_position.y()),
+                               static_cast<float>(sensor_position.z()), 0.0f);
+  const Eigen::Quaternionf orientation(
+      Eigen::AngleAxisf(static_cast<float>(sensor_yaw_rad), Eigen::Vector3f::UnitZ()));
+  const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : ".";
+  const std::filesystem::path tmp = dir / ("." + path.filename().string() + ".tmp");
+  try {
+    pcl::PCDWriter writer;
+    if (writer.writeBinary(tmp.string(), blob, origin, orientation) < 0) {
+      std::error_code ignored;
+      std::filesystem::remove(tmp, ignored);
       return make_error(ErrorCode::kIo, path.string() + ": cannot write PCD");
     }
   } catch (const std::exception& e) {

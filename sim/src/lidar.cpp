@@ -63,6 +63,9 @@ core::Status validate(const LidarOptions& o) {
   if (!in_closed(o.mount_tilt_deg, -90.0, 90.0)) {
     return out_of_range("mount_tilt_deg", "[-90, 90]", o.mount_tilt_deg);
   }
+  if (!in_closed(o.mount_spin_rate_hz, -100.0, 100.0)) {
+    return out_of_range("mount_spin_rate_hz", "[-100, 100]", o.mount_spin_rate_hz);
+  }
   if (!std::isfinite(o.start_azimuth_deg)) {
     return out_of_range("start_azimuth_deg", "the finite numbers", o.start_azimuth_deg);
   }
@@ -81,20 +84,23 @@ core::Vec3 beam_direction(const LidarOptions& o, int beam, double azimuth_rad) {
 }
 
 Scan simulate_scan(const RayCaster& world, const LidarOptions& options, const Pose& start,
-                   const Pose& end, std::uint64_t seed) {
+                   const Pose& end, std::uint64_t seed, double start_time_s) {
   Scan scan;
-  simulate_scan(world, options, start, end, seed, scan);
+  simulate_scan(world, options, start, end, seed, scan, start_time_s);
   return scan;
 }
 
 void simulate_scan(const RayCaster& world, const LidarOptions& o, const Pose& start,
-                   const Pose& end, std::uint64_t seed, Scan& scan) {
+                   const Pose& end, std::uint64_t seed, Scan& scan, double start_time_s) {
   if (const core::Status s = validate(o); !s.ok()) {
     throw std::invalid_argument("simulate_scan: " + s.error().message);
   }
   if (!start.position.allFinite() || !end.position.allFinite() || !std::isfinite(start.yaw_rad) ||
       !std::isfinite(end.yaw_rad)) {
     throw std::invalid_argument("simulate_scan: poses must be finite");
+  }
+  if (!std::isfinite(start_time_s)) {
+    throw std::invalid_argument("simulate_scan: start time must be finite");
   }
 
   const auto beams = static_cast<std::size_t>(o.beams);
@@ -135,7 +141,9 @@ void simulate_scan(const RayCaster& world, const LidarOptions& o, const Pose& st
       const double fraction = static_cast<double>(first + c) / static_cast<double>(columns);
       const Pose pose = interpolate(start, end, fraction);
       const double azimuth = start_az + 2.0 * std::numbers::pi * fraction;
-      const core::Mat3 to_world = rot_z(pose.yaw_rad) * tilt * rot_z(azimuth);
+      const double mount = 2.0 * std::numbers::pi * o.mount_spin_rate_hz *
+                           (start_time_s + fraction * scan_period_s(o));
+      const core::Mat3 to_world = rot_z(pose.yaw_rad + mount) * tilt * rot_z(azimuth);
       column_origin[c] = pose.position;
       const core::Vec3f origin = pose.position.cast<float>();
       for (std::size_t b = 0; b < beams; ++b) {

@@ -105,6 +105,27 @@ TEST_F(PointCloudIo, PcdRoundTripKeepsPointsAndSensorOrigin) {
   EXPECT_EQ(files, 1);
 }
 
+TEST_F(PointCloudIo, ScanPcdKeepsPerPointOriginsAndThePose) {
+  std::vector<core::Vec3f> pts, origins;
+  for (int i = 0; i < 500; ++i) {
+    pts.emplace_back(0.1f * i, 2.0f, 1.0f);
+    origins.emplace_back(0.001f * i, 0.0f, 0.7f);  // the sensor moved during the turn
+  }
+  const fs::path p = dir_ / "scan_000001.pcd";
+  ASSERT_TRUE(save_scan_pcd(p, pts, origins, core::Vec3(0, 0, 0.7), 0.5).ok());
+  auto r = load_point_cloud(p);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(r->points, pts);
+  EXPECT_EQ(r->origins, origins);
+  ASSERT_TRUE(r->sensor_origin.has_value());
+  EXPECT_LT((*r->sensor_origin - core::Vec3(0, 0, 0.7)).norm(), 1e-6);
+  EXPECT_NEAR(r->sensor_yaw_rad, 0.5, 1e-6);
+  EXPECT_FALSE(save_scan_pcd(p, pts, {}, core::Vec3::Zero(), 0).ok());
+  // An ordinary PCD has no origins.
+  ASSERT_TRUE(save_pcd(dir_ / "plain.pcd", pts, core::Vec3(1, 2, 3)).ok());
+  EXPECT_TRUE(load_point_cloud(dir_ / "plain.pcd")->origins.empty());
+}
+
 TEST_F(PointCloudIo, AsciiPcdWithExtraFieldsLoads) {
   const fs::path p = write("a.pcd",
                            "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z intensity\nSIZE 4 4 4 4\n"
@@ -140,8 +161,10 @@ TEST_F(PointCloudIo, DamagedFilesGiveErrorsNotCrashes) {
   ASSERT_TRUE(save_ply_mesh(mesh, {core::Vec3(0, 0, 0), core::Vec3(1, 0, 0), core::Vec3(0, 1, 0)},
                             {{0, 1, 2}})
                   .ok());
+  const fs::path scan = dir_ / "valid_scan.pcd";
+  ASSERT_TRUE(save_scan_pcd(scan, pts, pts, core::Vec3(0, 0, 1), 0.3).ok());
   const std::vector<std::pair<std::string, std::string>> originals = {
-      {"pcd", read(pcd)}, {"ply", ply_text}, {"ply", read(mesh)}};
+      {"pcd", read(pcd)}, {"pcd", read(scan)}, {"ply", ply_text}, {"ply", read(mesh)}};
   std::mt19937 rng(99);
   int loaded = 0, rejected = 0;
   for (const auto& [ext, bytes] : originals) {

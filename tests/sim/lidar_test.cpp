@@ -4,6 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <numbers>
+#include <set>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -189,6 +192,41 @@ TEST(SimulateScan, MountTiltRotatesTheFan) {
   const Vec3 d0 = beam_direction(o, 0, 0.0);
   EXPECT_NEAR(d0.norm(), 1.0, 1e-12);
   EXPECT_THROW((void)beam_direction(o, o.beams, 0.0), std::out_of_range);
+}
+
+// Fraction of 10 x 10 degree direction bins with elevation in [20, 50) that
+// two seconds of scans (20 turns) hit.
+double upper_band_coverage(const LidarOptions& o) {
+  const RayCaster world = closed_room();
+  std::set<std::pair<int, int>> hit;
+  const Pose p{Vec3(0, 0, 1), 0.0};
+  for (int k = 0; k < 20; ++k) {
+    const Scan s = simulate_scan(world, o, p, p, 5, 0.1 * k);
+    for (std::size_t i = 0; i < s.points.size(); ++i) {
+      const Vec3 d = (s.points[i] - s.origins[i]).cast<double>().normalized();
+      const double el = std::asin(d.z()) * 180.0 / std::numbers::pi;
+      const double az = std::atan2(d.y(), d.x()) * 180.0 / std::numbers::pi + 180.0;
+      if (el >= 20.0 && el < 50.0)
+        hit.insert({static_cast<int>(el) / 10, static_cast<int>(az) / 10});
+    }
+  }
+  return static_cast<double>(hit.size()) / (3.0 * 36.0);
+}
+
+TEST(SimulateScan, SpinningTiltedMountSweepsTheSphere) {
+  LidarOptions o;
+  o.range_noise_sigma_m = 0.0;
+  o.azimuth_steps = 360;
+  o.mount_tilt_deg = 45.0;
+  const double fixed = upper_band_coverage(o);
+  o.mount_spin_rate_hz = 0.5;
+  const double spinning = upper_band_coverage(o);
+  EXPECT_LT(fixed, 0.6);      // a fixed tilted head sees a slanted band only
+  EXPECT_GT(spinning, 0.95);  // the spinning mount fills in every azimuth
+  // A level fixed VLP-16 never looks 20 degrees up.
+  EXPECT_EQ(upper_band_coverage(LidarOptions{}), 0.0);
+  o.mount_spin_rate_hz = 1000.0;
+  EXPECT_FALSE(validate(o).ok());
 }
 
 TEST(SimulateScan, MovingSensorOriginsInterpolate) {

@@ -39,6 +39,12 @@ struct LoadedCloud {
   /// Sensor origin from a PCD VIEWPOINT header, when the file has one that is
   /// not the identity default.
   std::optional<core::Vec3> sensor_origin;
+  /// Sensor heading (yaw about +z, radians) from the VIEWPOINT orientation,
+  /// when a sensor origin is present.
+  double sensor_yaw_rad = 0.0;
+  /// Per-point sensor origins, from the PCD fields origin_x, origin_y,
+  /// origin_z that save_scan_pcd() writes (a moving LiDAR); empty otherwise.
+  std::vector<core::Vec3f> origins;
 };
 
 /// Loads a point cloud; the format comes from the file name.
@@ -59,6 +65,15 @@ core::Result<std::string> read_bz2_file(const std::filesystem::path& path,
 /// Writes a binary PCD file with the sensor origin in its VIEWPOINT header.
 core::Status save_pcd(const std::filesystem::path& path, const std::vector<core::Vec3f>& points,
                       const core::Vec3& sensor_origin);
+
+/// Writes one LiDAR scan as a binary PCD file with fields x y z origin_x
+/// origin_y origin_z (each point's sensor position when it was measured) and
+/// the scan's start pose (position, yaw) in the VIEWPOINT header. Other PCD
+/// tools read it as an ordinary cloud; load_point_cloud() returns the origins.
+core::Status save_scan_pcd(const std::filesystem::path& path,
+                           const std::vector<core::Vec3f>& points,
+                           const std::vector<core::Vec3f>& origins,
+                           const core::Vec3& sensor_position, double sensor_yaw_rad);
 
 /// An RGB colour per vertex for mesh export.
 struct Rgb {

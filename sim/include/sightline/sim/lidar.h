@@ -48,6 +48,12 @@ struct LidarOptions {
   /// x axis. A caller can advance it scan by scan to model a mount that spins
   /// about the vertical (as on the paper's UAV). Finite.
   double start_azimuth_deg = 0.0;
+  /// Rotation rate of the whole mount about the platform's vertical axis, Hz
+  /// (turns per second; positive counter-clockwise). With a tilted head this
+  /// sweeps the beam fan over nearly the whole sphere, like the rotating
+  /// Velodyne mounts of the paper's platforms: e.g. mount_tilt_deg 45 and
+  /// 0.5 Hz cover it in one mount turn (2 s). 0 = a fixed mount. Range [-100, 100].
+  double mount_spin_rate_hz = 0.0;
 };
 
 /// Checks every field against its documented range; the message names the field.
@@ -74,13 +80,14 @@ struct Scan {
 /// for bit. Single-threaded.
 /// Throws std::invalid_argument if `options` fail validate() or a pose is not
 /// finite (callers that take options from outside validate them first).
+/// `start_time_s` is the time the turn starts, for the mount spin angle.
 Scan simulate_scan(const RayCaster& world, const LidarOptions& options, const Pose& start,
-                   const Pose& end, std::uint64_t seed);
+                   const Pose& end, std::uint64_t seed, double start_time_s = 0.0);
 
 /// The same, writing into `out` (cleared first) so that a loop over scans
 /// reuses its memory (much faster than faulting in a fresh Scan every turn).
 void simulate_scan(const RayCaster& world, const LidarOptions& options, const Pose& start,
-                   const Pose& end, std::uint64_t seed, Scan& out);
+                   const Pose& end, std::uint64_t seed, Scan& out, double start_time_s = 0.0);
 
 /// Unit direction in the sensor frame of beam `beam` (0 = lowest) in the column
 /// fired at azimuth `azimuth_rad` (measured like start_azimuth_deg), mount
