@@ -4,6 +4,7 @@ find_package(Qhull REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 
 add_library(sightline_core
+  src/assignment.cpp
   src/frontier_mesh.cpp
   src/frontier_pipeline.cpp
   src/geometry.cpp

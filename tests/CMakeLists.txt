@@ -3,6 +3,7 @@ include(GoogleTest)
 
 # One binary per module keeps link time low on two cores.
 add_executable(sightline_core_tests
+  core/assignment_test.cpp
   core/frontier_mesh_test.cpp
   core/frontier_scenes_test.cpp
   core/options_json_test.cpp
