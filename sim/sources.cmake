@@ -1,5 +1,9 @@
 set(SIGHTLINE_SIM_SOURCES
   src/lidar.cpp
+  src/odometry.cpp
   src/ray_caster.cpp
+  src/reachability.cpp
+  src/terrain.cpp
+  src/vehicle.cpp
   src/worlds.cpp
 )

@@ -58,6 +58,19 @@ class MeshBuilder {
     }
   }
 
+  // Triangle a-b-c wound so that its normal points to the side of `facing`.
+  void triangle(const core::Vec3& a, const core::Vec3& b, const core::Vec3& c,
+                const core::Vec3& facing) {
+    const std::int32_t ia = vertex(a);
+    const std::int32_t ib = vertex(b);
+    const std::int32_t ic = vertex(c);
+    if ((b - a).cross(c - a).dot(facing) >= 0.0) {
+      mesh_.triangles.push_back({ia, ib, ic});
+    } else {
+      mesh_.triangles.push_back({ia, ic, ib});
+    }
+  }
+
  private:
   core::TriangleMesh& mesh_;
   std::map<std::array<double, 3>, std::int32_t> index_;
@@ -256,6 +269,84 @@ void append_thick_wall(core::TriangleMesh& mesh, const WallSpec& wall, double th
       if (below == g.at(i, j)) continue;
       b.quad(pt(i, p0, j), pt(i + 1, p0, j), pt(i + 1, p1, j), pt(i, p1, j), below ? ez : -ez);
     }
+  }
+}
+
+namespace {
+
+// A box seen in the frame of an uphill direction: u runs uphill over [0, run],
+// v across it over [0, span]; world() maps (u, v, z) back.
+struct UphillFrame {
+  core::Vec3 lo;
+  core::Vec3 hi;
+  Uphill uphill;
+
+  bool along_x() const { return uphill == Uphill::kPlusX || uphill == Uphill::kMinusX; }
+  double run() const { return along_x() ? hi.x() - lo.x() : hi.y() - lo.y(); }
+  double span() const { return along_x() ? hi.y() - lo.y() : hi.x() - lo.x(); }
+  core::Vec3 world(double u, double v, double z) const {
+    switch (uphill) {
+      case Uphill::kPlusX:
+        return {lo.x() + u, lo.y() + v, z};
+      case Uphill::kMinusX:
+        return {hi.x() - u, lo.y() + v, z};
+      case Uphill::kPlusY:
+        return {lo.x() + v, lo.y() + u, z};
+      case Uphill::kMinusY:
+        return {lo.x() + v, hi.y() - u, z};
+    }
+    return {u, v, z};
+  }
+};
+
+}  // namespace
+
+void append_ramp(core::TriangleMesh& mesh, const core::Vec3& min_corner,
+                 const core::Vec3& max_corner, Uphill uphill) {
+  require(min_corner.allFinite() && max_corner.allFinite() &&
+              (max_corner - min_corner).minCoeff() > 0.0,
+          "append_ramp needs finite corners with min_corner < max_corner on every axis");
+  const UphillFrame f{min_corner, max_corner, uphill};
+  const double run = f.run();
+  const double span = f.span();
+  const double z0 = min_corner.z();
+  const double z1 = max_corner.z();
+  const core::Vec3 centre = f.world(0.5 * run, 0.5 * span, 0.5 * (z0 + z1));
+  MeshBuilder b(mesh);
+  const core::Vec3 a0 = f.world(0.0, 0.0, z0);
+  const core::Vec3 a1 = f.world(0.0, span, z0);
+  const core::Vec3 b0 = f.world(run, 0.0, z0);
+  const core::Vec3 b1 = f.world(run, span, z0);
+  const core::Vec3 c0 = f.world(run, 0.0, z1);
+  const core::Vec3 c1 = f.world(run, span, z1);
+  // Each face is wound to point away from the wedge's centroid side.
+  auto away = [&](const core::Vec3& on_face, const core::Vec3& normal_guess) {
+    return (on_face - centre).dot(normal_guess) >= 0.0 ? normal_guess : -normal_guess;
+  };
+  b.quad(a0, b0, b1, a1, -core::Vec3::UnitZ());                           // bottom
+  b.quad(b0, b1, c1, c0, away(b0, (b0 - a0).normalized()));               // back
+  const core::Vec3 slope_normal = (c0 - a0).cross(a1 - a0).normalized();  // top
+  b.quad(a0, c0, c1, a1, slope_normal.z() > 0.0 ? slope_normal : -slope_normal);
+  b.triangle(a0, b0, c0, away(a0, (a0 - a1).normalized()));  // sides
+  b.triangle(a1, b1, c1, away(a1, (a1 - a0).normalized()));
+}
+
+void append_stairs(core::TriangleMesh& mesh, const core::Vec3& min_corner,
+                   const core::Vec3& max_corner, int steps, Uphill uphill) {
+  require(min_corner.allFinite() && max_corner.allFinite() &&
+              (max_corner - min_corner).minCoeff() > 0.0 && steps >= 1,
+          "append_stairs needs finite corners with min_corner < max_corner on every axis and "
+          "steps >= 1");
+  const UphillFrame f{min_corner, max_corner, uphill};
+  const double tread = f.run() / steps;
+  const double riser = (max_corner.z() - min_corner.z()) / steps;
+  for (int k = 0; k < steps; ++k) {
+    const double u0 = tread * k;
+    const double u1 = k + 1 == steps ? f.run() : tread * (k + 1);
+    const double top = k + 1 == steps ? max_corner.z() : min_corner.z() + riser * (k + 1);
+    const core::Vec3 p = f.world(u0, 0.0, min_corner.z());
+    const core::Vec3 q = f.world(u1, f.span(), top);
+    append_box(mesh, p.cwiseMin(q), p.cwiseMax(q));
   }
 }
 

@@ -80,6 +80,26 @@ void append_wall_rectangle(core::TriangleMesh& mesh, const WallSpec& wall, WallS
 /// top and bottom caps, all facing out of the slab.
 void append_thick_wall(core::TriangleMesh& mesh, const WallSpec& wall, double thickness_m);
 
+/// Horizontal direction in which a ramp or a stair flight rises.
+enum class Uphill { kPlusX, kMinusX, kPlusY, kMinusY };
+
+/// Appends a closed solid wedge filling the box [min_corner, max_corner]: its
+/// top is the plane rising from min_corner.z at the box's low side to
+/// max_corner.z at its high side (the side `uphill` points to), where a
+/// vertical back face closes it. The slope is atan(rise / run) with run the
+/// box's extent along `uphill`.
+void append_ramp(core::TriangleMesh& mesh, const core::Vec3& min_corner,
+                 const core::Vec3& max_corner, Uphill uphill);
+
+/// Appends a straight stair flight filling the box [min_corner, max_corner]:
+/// `steps` solid blocks of equal riser ((max.z - min.z) / steps) and equal
+/// tread (run / steps), each standing on min_corner.z. The first riser is at
+/// the box's low side, and the last tread is flush with max_corner.z at the
+/// high side, so a landing at that height continues it. Throws
+/// std::invalid_argument also for steps < 1.
+void append_stairs(core::TriangleMesh& mesh, const core::Vec3& min_corner,
+                   const core::Vec3& max_corner, int steps, Uphill uphill);
+
 // ---------------------------------------------------------------------------
 // Procedural office floor.
 // ---------------------------------------------------------------------------
