@@ -6,6 +6,7 @@ add_executable(sightline_core_tests
   core/assignment_test.cpp
   core/frontier_mesh_test.cpp
   core/frontier_scenes_test.cpp
+  core/geometry_test.cpp
   core/options_json_test.cpp
   core/point_set_test.cpp
   core/range_sphere_test.cpp

@@ -1,4 +1,8 @@
 #include "sightline/core/geometry.h"
+
+#include <Eigen/Cholesky>
+#include <cmath>
+#include <limits>
 #include "sightline/core/result.h"
 
 namespace sightline::core {
@@ -34,6 +38,27 @@ Gaussian3 fit_gaussian(const std::vector<Vec3>& points) {
   }
   g.covariance /= static_cast<double>(points.size());
   return g;
+}
+
+double kl_divergence(const Gaussian3& p, const Gaussian3& q, double min_sigma_m) {
+  const Mat3 reg = Mat3::Identity() * (min_sigma_m * min_sigma_m);
+  const Mat3 sp = 0.5 * (p.covariance + p.covariance.transpose()) + reg;
+  const Mat3 sq = 0.5 * (q.covariance + q.covariance.transpose()) + reg;
+  const Eigen::LLT<Mat3> lq(sq);
+  const Eigen::LLT<Mat3> lp(sp);
+  if (lq.info() != Eigen::Success || lp.info() != Eigen::Success) {
+    return std::numeric_limits<double>::infinity();
+  }
+  const Vec3 d = q.mean - p.mean;
+  const double trace = lq.solve(sp).trace();
+  const double mahalanobis = d.dot(lq.solve(d));
+  // log det from the Cholesky factors' diagonals.
+  double logdet_q = 0.0, logdet_p = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    logdet_q += 2.0 * std::log(lq.matrixL()(i, i));
+    logdet_p += 2.0 * std::log(lp.matrixL()(i, i));
+  }
+  return 0.5 * (trace + mahalanobis - 3.0 + logdet_q - logdet_p);
 }
 
 }  // namespace sightline::core

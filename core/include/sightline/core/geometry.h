@@ -42,4 +42,9 @@ struct Gaussian3 {
 /// Sample mean and population covariance (divides by n). Empty input gives zeros.
 Gaussian3 fit_gaussian(const std::vector<Vec3>& points);
 
+/// Kullback-Leibler divergence D(p || q) between two 3-D Gaussians, nats.
+/// Frontier covariances are often nearly singular (a flat patch), so both are
+/// regularised by adding min_sigma_m^2 to every variance first (> 0).
+double kl_divergence(const Gaussian3& p, const Gaussian3& q, double min_sigma_m);
+
 }  // namespace sightline::core
