@@ -1,8 +1,14 @@
 # sim tests: one binary for the module.
 add_executable(sightline_sim_tests
+  comms_test.cpp
+  ground_truth_test.cpp
   lidar_test.cpp
+  mesh_io_test.cpp
   ray_caster_test.cpp
   worlds_test.cpp
 )
 target_link_libraries(sightline_sim_tests PRIVATE sightline::sim GTest::gtest_main sightline_warnings)
+# The real worlds of ../shared/data; tests that need them skip when absent.
+target_compile_definitions(sightline_sim_tests PRIVATE
+  SIGHTLINE_WORLDS_DIR="${SIGHTLINE_SHARED_DATA_DIR}/worlds")
 gtest_discover_tests(sightline_sim_tests DISCOVERY_TIMEOUT 60)

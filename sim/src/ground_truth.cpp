@@ -1,0 +1,212 @@
+#include "sightline/sim/ground_truth.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+namespace sightline::sim {
+
+namespace {
+
+constexpr std::uint8_t kReachable = 1;
+constexpr std::uint8_t kObserved = 2;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+}  // namespace
+
+GroundTruth::GroundTruth(VoxelMask reachable, double sensor_range_m)
+    : reachable_(std::move(reachable)), range_m_(sensor_range_m) {
+  if (!std::isfinite(sensor_range_m) || !(sensor_range_m > 0.0) || sensor_range_m > 1e4) {
+    throw std::invalid_argument("GroundTruth: sensor_range_m must be in (0, 1e4]");
+  }
+  if (reachable_.cell_count() == 0) {
+    throw std::invalid_argument("GroundTruth: the reachable mask has no cells");
+  }
+  state_.resize(reachable_.cell_count(), 0);
+  for (std::size_t i = 0; i < state_.size(); ++i) {
+    if (reachable_.get_index(i)) {
+      state_[i] = kReachable;
+      ++reachable_cells_;
+    }
+  }
+  cmu_ = VoxelMask(reachable_.bounds(), kCmuCellM);
+}
+
+void GroundTruth::add_scan(const Scan& scan) {
+  if (scan.points.size() != scan.origins.size()) {
+    throw std::invalid_argument("GroundTruth::add_scan: " + std::to_string(scan.points.size()) +
+                                " points but " + std::to_string(scan.origins.size()) + " origins");
+  }
+  for (std::size_t i = 0; i < scan.points.size(); ++i) {
+    add_ray(scan.origins[i].cast<double>(), scan.points[i].cast<double>());
+  }
+}
+
+void GroundTruth::add_ray(const core::Vec3& origin, const core::Vec3& point) {
+  if (!origin.allFinite() || !point.allFinite()) return;
+  const core::Vec3 d = point - origin;
+  const double length = d.norm();
+  if (!(length > 0.0)) return;
+  if (length > range_m_) {
+    trace(origin, origin + d * (range_m_ / length), false);
+    return;
+  }
+  trace(origin, point, true);
+  const Bounds& b = cmu_.bounds();
+  if (b.contains(point)) {
+    // A return on the bounds' max face belongs to the last cell.
+    const Cell c = cmu_.cell_of(point).cwiseMin(cmu_.dims() - Cell::Ones()).cwiseMax(0);
+    const std::size_t i = cmu_.index(c);
+    if (!cmu_.get_index(i)) {
+      cmu_.set_index(i);
+      ++cmu_cells_;
+    }
+  }
+}
+
+// Amanatides-Woo traversal of the segment origin + t (end - origin), t in
+// [0, 1], clipped to the grid. Each visited cell is marked, except the last one
+// when the segment ends at a surface inside the grid.
+void GroundTruth::trace(const core::Vec3& origin, const core::Vec3& end, bool ends_at_surface) {
+  const core::Vec3 d = end - origin;
+  const double cell = reachable_.cell_size();
+  const Cell& dims = reachable_.dims();
+  const core::Vec3 grid_min = reachable_.bounds().min;
+  const core::Vec3 grid_max = grid_min + dims.cast<double>() * cell;
+
+  double t0 = 0.0;
+  double t1 = 1.0;
+  for (int a = 0; a < 3; ++a) {
+    if (d[a] == 0.0) {
+      if (origin[a] < grid_min[a] || origin[a] >= grid_max[a]) return;
+      continue;
+    }
+    double ta = (grid_min[a] - origin[a]) / d[a];
+    double tb = (grid_max[a] - origin[a]) / d[a];
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+  }
+  if (!(t0 < t1)) return;
+  // The surface cell is only excluded when the surface lies inside the grid.
+  const bool skip_last = ends_at_surface && t1 == 1.0;
+
+  const core::Vec3 start = origin + t0 * d;
+  Cell c;
+  int step[3];
+  double t_max[3];
+  double t_delta[3];
+  std::ptrdiff_t stride[3];
+  const std::ptrdiff_t strides[3] = {1, dims.x(), static_cast<std::ptrdiff_t>(dims.x()) * dims.y()};
+  for (int a = 0; a < 3; ++a) {
+    c[a] =
+        std::clamp(static_cast<int>(std::floor((start[a] - grid_min[a]) / cell)), 0, dims[a] - 1);
+    if (d[a] > 0.0) {
+      step[a] = 1;
+      t_max[a] = (grid_min[a] + (c[a] + 1) * cell - origin[a]) / d[a];
+      t_delta[a] = cell / d[a];
+    } else if (d[a] < 0.0) {
+      step[a] = -1;
+      t_max[a] = (grid_min[a] + c[a] * cell - origin[a]) / d[a];
+      t_delta[a] = -cell / d[a];
+    } else {
+      step[a] = 0;
+      t_max[a] = kInf;
+      t_delta[a] = kInf;
+    }
+    stride[a] = step[a] * strides[a];
+  }
+
+  auto index = static_cast<std::ptrdiff_t>(reachable_.index(c));
+  for (;;) {
+    const int axis =
+        t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
+    const bool last = t_max[axis] >= t1;
+    if (!(last && skip_last)) {
+      std::uint8_t& s = state_[static_cast<std::size_t>(index)];
+      if (s == kReachable) {
+        s = kReachable | kObserved;
+        ++observed_cells_;
+      }
+    }
+    if (last) return;
+    c[axis] += step[axis];
+    if (c[axis] < 0 || c[axis] >= dims[axis]) return;  // rounding at the grid's face
+    index += stride[axis];
+    t_max[axis] += t_delta[axis];
+  }
+}
+
+double GroundTruth::observed_free_m3() const {
+  return static_cast<double>(observed_cells_) * reachable_.cell_volume_m3();
+}
+
+double GroundTruth::observed_fraction() const {
+  return reachable_cells_ == 0
+             ? 0.0
+             : static_cast<double>(observed_cells_) / static_cast<double>(reachable_cells_);
+}
+
+double GroundTruth::cmu_volume_m3() const {
+  return static_cast<double>(cmu_cells_) * kCmuCellM * kCmuCellM * kCmuCellM;
+}
+
+double GroundTruth::reachable_m3() const {
+  return static_cast<double>(reachable_cells_) * reachable_.cell_volume_m3();
+}
+
+bool GroundTruth::observed(const Cell& c) const {
+  return reachable_.in_bounds(c) && (state_[reachable_.index(c)] & kObserved) != 0;
+}
+
+VoxelMask GroundTruth::observed_mask() const {
+  VoxelMask out(reachable_.bounds(), reachable_.cell_size());
+  for (std::size_t i = 0; i < state_.size(); ++i) {
+    if ((state_[i] & kObserved) != 0) out.set_index(i);
+  }
+  return out;
+}
+
+bool GroundTruth::has_return_near(const core::Vec3& p) const {
+  if (!p.allFinite() || !cmu_.bounds().contains(p)) return false;
+  return cmu_.get(cmu_.cell_of(p).cwiseMin(cmu_.dims() - Cell::Ones()).cwiseMax(0));
+}
+
+void GroundTruth::add_distance(std::size_t agent, double metres) {
+  if (!std::isfinite(metres) || metres < 0.0) {
+    throw std::invalid_argument("GroundTruth::add_distance: distance must be finite and >= 0");
+  }
+  if (agent >= kMaxAgents) {
+    throw std::invalid_argument("GroundTruth::add_distance: agent index " + std::to_string(agent) +
+                                " out of range");
+  }
+  if (agent >= distance_m_.size()) distance_m_.resize(agent + 1, 0.0);
+  distance_m_[agent] += metres;
+}
+
+double GroundTruth::distance_m(std::size_t agent) const {
+  return agent < distance_m_.size() ? distance_m_[agent] : 0.0;
+}
+
+double GroundTruth::total_distance_m() const {
+  double total = 0.0;
+  for (const double d : distance_m_) total += d;
+  return total;
+}
+
+GroundTruthSample GroundTruth::sample(double time_s) {
+  if (!std::isfinite(time_s)) throw std::invalid_argument("GroundTruth::sample: time not finite");
+  if (!timeline_.empty() && time_s < timeline_.back().time_s) {
+    throw std::invalid_argument("GroundTruth::sample: time " + std::to_string(time_s) +
+                                " s is earlier than the previous sample's");
+  }
+  const GroundTruthSample s{time_s, observed_free_m3(), observed_fraction(), cmu_volume_m3(),
+                            total_distance_m()};
+  timeline_.push_back(s);
+  return s;
+}
+
+}  // namespace sightline::sim
