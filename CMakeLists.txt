@@ -48,9 +48,8 @@ if(SIGHTLINE_SANITIZE)
   message(STATUS "sightline: sanitizers ${SIGHTLINE_SANITIZE}")
 endif()
 
-# Where the shared data (real worlds and scans made by others) lives.
-set(SIGHTLINE_SHARED_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH
-    "Directory holding the shared real data (scans/, worlds/)")
+# Real data made by others (scans, worlds) is copied into tests/data with its
+# attribution, so that a clean clone tests against it.
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 

@@ -12,6 +12,7 @@ add_library(sightline_core
   src/point_set.cpp
   src/range_sphere.cpp
   src/segmentation.cpp
+  src/star_mesh_index.cpp
   src/surface_index.cpp
   src/visibility.cpp
   src/voxel_cache.cpp

@@ -10,6 +10,7 @@ add_executable(sightline_core_tests
   core/options_json_test.cpp
   core/point_set_test.cpp
   core/range_sphere_test.cpp
+  core/star_mesh_index_test.cpp
   core/visibility_test.cpp
   core/voxel_cache_test.cpp
 )

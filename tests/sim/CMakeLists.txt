@@ -12,7 +12,7 @@ add_executable(sightline_sim_tests
   worlds_test.cpp
 )
 target_link_libraries(sightline_sim_tests PRIVATE sightline::sim GTest::gtest_main sightline_warnings)
-# The real worlds of ../shared/data; tests that need them skip when absent.
+# The real worlds, copied from ../shared/data into tests/data/worlds.
 target_compile_definitions(sightline_sim_tests PRIVATE
-  SIGHTLINE_WORLDS_DIR="${SIGHTLINE_SHARED_DATA_DIR}/worlds")
+  SIGHTLINE_WORLDS_DIR="${PROJECT_SOURCE_DIR}/tests/data/worlds")
 gtest_discover_tests(sightline_sim_tests DISCOVERY_TIMEOUT 60)
