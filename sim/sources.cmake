@@ -1,4 +1,5 @@
 set(SIGHTLINE_SIM_SOURCES
+  src/building.cpp
   src/lidar.cpp
   src/ray_caster.cpp
   src/worlds.cpp

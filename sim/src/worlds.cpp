@@ -259,6 +259,102 @@ void append_thick_wall(core::TriangleMesh& mesh, const WallSpec& wall, double th
   }
 }
 
+void append_slab(core::TriangleMesh& mesh, const SlabSpec& slab) {
+  require(std::isfinite(slab.x_min_m) && std::isfinite(slab.x_max_m) &&
+              slab.x_min_m < slab.x_max_m && std::isfinite(slab.y_min_m) &&
+              std::isfinite(slab.y_max_m) && slab.y_min_m < slab.y_max_m &&
+              std::isfinite(slab.z_min_m) && std::isfinite(slab.z_max_m) &&
+              slab.z_min_m < slab.z_max_m,
+          "slab needs finite x, y and z ranges with min < max");
+  // The slab's x-y rectangle is cut like a wall's u-z rectangle.
+  WallSpec plan{WallAxis::kX, 0.0, slab.x_min_m, slab.x_max_m, slab.y_min_m, slab.y_max_m, {}};
+  for (std::size_t k = 0; k < slab.openings.size(); ++k) {
+    const SlabOpening& o = slab.openings[k];
+    require(o.x_min_m < o.x_max_m && o.y_min_m < o.y_max_m && o.x_min_m >= slab.x_min_m &&
+                o.x_max_m <= slab.x_max_m && o.y_min_m >= slab.y_min_m && o.y_max_m <= slab.y_max_m,
+            "slab opening " + std::to_string(k) +
+                " must be a non-empty rectangle inside the slab");  // NaN fails too
+    plan.openings.push_back(WallOpening{o.x_min_m, o.x_max_m, o.y_min_m, o.y_max_m});
+  }
+  const WallGrid g = make_grid(plan);
+  const auto nx = static_cast<std::ptrdiff_t>(g.cells_u());
+  const auto ny = static_cast<std::ptrdiff_t>(g.cells_z());
+  const double z0 = slab.z_min_m;
+  const double z1 = slab.z_max_m;
+  const core::Vec3 ex = core::Vec3::UnitX();
+  const core::Vec3 ey = core::Vec3::UnitY();
+  const core::Vec3 ez = core::Vec3::UnitZ();
+  MeshBuilder b(mesh);
+  auto pt = [&](std::ptrdiff_t i, std::ptrdiff_t j, double z) {
+    return core::Vec3(g.u[static_cast<std::size_t>(i)], g.z[static_cast<std::size_t>(j)], z);
+  };
+  for (std::ptrdiff_t j = 0; j < ny; ++j) {
+    for (std::ptrdiff_t i = 0; i < nx; ++i) {
+      if (!g.at(i, j)) continue;
+      b.quad(pt(i, j, z1), pt(i + 1, j, z1), pt(i + 1, j + 1, z1), pt(i, j + 1, z1), ez);
+      b.quad(pt(i, j, z0), pt(i + 1, j, z0), pt(i + 1, j + 1, z0), pt(i, j + 1, z0), -ez);
+    }
+  }
+  // Sides wherever solid meets empty: across x...
+  for (std::ptrdiff_t j = 0; j < ny; ++j) {
+    for (std::ptrdiff_t i = 0; i <= nx; ++i) {
+      const bool before = g.at(i - 1, j);
+      if (before == g.at(i, j)) continue;
+      b.quad(pt(i, j, z0), pt(i, j + 1, z0), pt(i, j + 1, z1), pt(i, j, z1), before ? ex : -ex);
+    }
+  }
+  // ...and across y.
+  for (std::ptrdiff_t j = 0; j <= ny; ++j) {
+    for (std::ptrdiff_t i = 0; i < nx; ++i) {
+      const bool before = g.at(i, j - 1);
+      if (before == g.at(i, j)) continue;
+      b.quad(pt(i, j, z0), pt(i + 1, j, z0), pt(i + 1, j, z1), pt(i, j, z1), before ? ey : -ey);
+    }
+  }
+}
+
+void append_stair_flight(core::TriangleMesh& mesh, const StairFlightSpec& f) {
+  require(f.foot_m.allFinite(), "stair flight foot_m must be finite");
+  require(f.direction.allFinite() && f.direction.z() == 0.0 && f.direction.norm() > 0.0,
+          "stair flight direction must be horizontal and non-zero");
+  require(f.width_m > 0.0 && f.width_m <= 100.0, "stair flight width_m must be in (0, 100]");
+  require(f.riser_count >= 2 && f.riser_count <= 1000,
+          "stair flight riser_count must be in [2, 1000]");
+  require(f.riser_m > 0.0 && f.riser_m <= 2.0, "stair flight riser_m must be in (0, 2]");
+  require(f.tread_m > 0.0 && f.tread_m <= 5.0, "stair flight tread_m must be in (0, 5]");
+  require(f.soffit_thickness_m > 0.0 && f.soffit_thickness_m <= 10.0,
+          "stair flight soffit_thickness_m must be in (0, 10]");
+  const core::Vec3 along = f.direction.normalized();
+  const core::Vec3 across = core::Vec3::UnitZ().cross(along);
+  const core::Vec3 up = core::Vec3::UnitZ();
+  const core::Vec3 half_width = 0.5 * f.width_m * across;
+  for (int i = 1; i < f.riser_count; ++i) {
+    const double u0 = (i - 1) * f.tread_m;
+    const double u1 = i * f.tread_m;
+    const double top = i * f.riser_m;
+    // Soffit plane: the pitch line through the nosings, lowered by riser + thickness.
+    const double bottom0 = (i - 1) * f.riser_m - f.soffit_thickness_m;
+    const double bottom1 = i * f.riser_m - f.soffit_thickness_m;
+    auto p = [&](double u, double z, double side) {
+      return core::Vec3(f.foot_m + u * along + z * up + side * half_width);
+    };
+    // Its own builder per step: neighbouring steps touch but share no vertices,
+    // so each step is a closed solid on its own.
+    MeshBuilder b(mesh);
+    const core::Vec3 a0 = p(u0, bottom0, -1.0), a1 = p(u0, bottom0, 1.0);  // front, low
+    const core::Vec3 b0 = p(u0, top, -1.0), b1 = p(u0, top, 1.0);          // front, high
+    const core::Vec3 c0 = p(u1, top, -1.0), c1 = p(u1, top, 1.0);          // back, high
+    const core::Vec3 d0 = p(u1, bottom1, -1.0), d1 = p(u1, bottom1, 1.0);  // back, low
+    const core::Vec3 soffit_normal = (along * f.riser_m - up * f.tread_m).normalized();
+    b.quad(b0, c0, c1, b1, up);             // tread
+    b.quad(a0, a1, b1, b0, -along);         // riser
+    b.quad(d0, c0, c1, d1, along);          // back
+    b.quad(a0, d0, d1, a1, soffit_normal);  // soffit
+    b.quad(a0, b0, c0, d0, -across);        // sides
+    b.quad(a1, b1, c1, d1, across);
+  }
+}
+
 core::Status validate(const OfficeFloorOptions& o) {
   struct Range {
     const char* name;

@@ -1,5 +1,6 @@
 # sim tests: one binary for the module.
 add_executable(sightline_sim_tests
+  building_test.cpp
   lidar_test.cpp
   ray_caster_test.cpp
   worlds_test.cpp

@@ -1,8 +1,9 @@
 #pragma once
 
-// Simulated worlds as triangle meshes: axis-aligned building blocks (boxes,
-// walls with door openings) and a seeded procedural office floor like the
-// corridors-and-rooms levels of the paper's Urban Circuit (section V).
+// Simulated worlds as triangle meshes: building blocks (axis-aligned boxes,
+// walls with door openings, slabs with holes; stair flights) and a seeded
+// procedural office floor like the corridors-and-rooms levels of the paper's
+// Urban Circuit (section V). building.h and mine.h build on them.
 //
 // World frame: metres, z up, floor surface at z = 0. Every solid is closed and
 // its faces point into free space, so a ray cast from free space always meets
@@ -79,6 +80,64 @@ void append_wall_rectangle(core::TriangleMesh& mesh, const WallSpec& wall, WallS
 /// the reveals of every opening (jambs, lintel underside, sill top) and the end,
 /// top and bottom caps, all facing out of the slab.
 void append_thick_wall(core::TriangleMesh& mesh, const WallSpec& wall, double thickness_m);
+
+/// A rectangular hole through a horizontal slab (a stairwell or shaft opening),
+/// in world x-y. It may touch the slab's border and may overlap other holes.
+struct SlabOpening {
+  double x_min_m = 0.0;
+  double x_max_m = 0.0;
+  double y_min_m = 0.0;
+  double y_max_m = 0.0;
+};
+
+/// A horizontal slab (a floor, a ceiling, a roof): the box [x_min_m, x_max_m] x
+/// [y_min_m, y_max_m] x [z_min_m, z_max_m] with rectangular holes through its
+/// full thickness. Openings must lie inside the slab's x-y rectangle.
+struct SlabSpec {
+  double x_min_m = 0.0;
+  double x_max_m = 1.0;
+  double y_min_m = 0.0;
+  double y_max_m = 1.0;
+  double z_min_m = 0.0;
+  double z_max_m = 0.3;
+  std::vector<SlabOpening> openings;
+};
+
+/// Appends the slab as a closed solid facing outward: top and bottom faces, the
+/// four edges and the sides of every hole, on the grid of the opening edges (no
+/// T-junctions). Throws std::invalid_argument for an empty or non-finite slab or
+/// an opening outside it.
+void append_slab(core::TriangleMesh& mesh, const SlabSpec& slab);
+
+/// A straight flight of steps between two walking surfaces riser_count * riser_m
+/// apart: riser_count risers and riser_count - 1 treads. The last riser leads
+/// onto the upper landing, which is not part of the flight. Slope of the pitch
+/// line: atan(riser_m / tread_m).
+struct StairFlightSpec {
+  /// Foot of the flight: the midpoint of the first riser's bottom edge, on the
+  /// lower walking surface, metres.
+  core::Vec3 foot_m = core::Vec3::Zero();
+  /// Horizontal direction of ascent; normalised here. Its z must be 0.
+  core::Vec3 direction = core::Vec3::UnitX();
+  /// Width across the direction of ascent, metres. Range (0, 100].
+  double width_m = 1.0;
+  /// Risers from the lower surface to the upper one. Range [2, 1000].
+  int riser_count = 10;
+  /// Height of each riser, metres. Range (0, 2].
+  double riser_m = 0.175;
+  /// Depth of each tread along the direction of ascent, metres. Range (0, 5].
+  double tread_m = 0.28;
+  /// Vertical thickness of each step under the back of its tread, metres; the
+  /// underside (soffit) is one plane parallel to the pitch line, so each step
+  /// is riser_m thicker under its front edge. Range (0, 10].
+  double soffit_thickness_m = 0.15;
+};
+
+/// Appends the flight: one closed convex solid per step (riser_count - 1 of
+/// them, 8 vertices and 12 triangles each), faces outward. Step i (1-based) has
+/// its tread at foot.z + i * riser_m over [(i - 1), i] * tread_m along the
+/// direction. Throws std::invalid_argument for fields outside their ranges.
+void append_stair_flight(core::TriangleMesh& mesh, const StairFlightSpec& flight);
 
 // ---------------------------------------------------------------------------
 // Procedural office floor.
