@@ -1,6 +1,7 @@
 set(SIGHTLINE_SIM_SOURCES
   src/building.cpp
   src/lidar.cpp
+  src/mine.cpp
   src/ray_caster.cpp
   src/worlds.cpp
 )

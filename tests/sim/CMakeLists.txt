@@ -2,6 +2,7 @@
 add_executable(sightline_sim_tests
   building_test.cpp
   lidar_test.cpp
+  mine_test.cpp
   ray_caster_test.cpp
   worlds_test.cpp
 )
