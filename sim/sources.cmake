@@ -3,5 +3,6 @@ set(SIGHTLINE_SIM_SOURCES
   src/lidar.cpp
   src/mine.cpp
   src/ray_caster.cpp
+  src/world_registry.cpp
   src/worlds.cpp
 )

@@ -4,6 +4,7 @@ add_executable(sightline_sim_tests
   lidar_test.cpp
   mine_test.cpp
   ray_caster_test.cpp
+  world_registry_test.cpp
   worlds_test.cpp
 )
 target_link_libraries(sightline_sim_tests PRIVATE sightline::sim GTest::gtest_main sightline_warnings)
