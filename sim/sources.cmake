@@ -1,12 +1,15 @@
 set(SIGHTLINE_SIM_SOURCES
+  src/building.cpp
   src/comms.cpp
   src/ground_truth.cpp
   src/lidar.cpp
   src/mesh_io.cpp
+  src/mine.cpp
   src/odometry.cpp
   src/ray_caster.cpp
   src/reachability.cpp
   src/terrain.cpp
   src/vehicle.cpp
+  src/world_registry.cpp
   src/worlds.cpp
 )
