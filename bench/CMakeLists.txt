@@ -7,9 +7,15 @@ if(SIGHTLINE_WITH_SIM)
   target_include_directories(sightline-bench-frontiers SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
   target_link_libraries(sightline-bench-frontiers PRIVATE
     sightline::core sightline::sim ${OCTOMAP_LIBRARIES} CLI11::CLI11 sightline_warnings)
+
+  add_executable(sightline-bench-raycast raycast_bench.cpp)
+  target_link_libraries(sightline-bench-raycast PRIVATE sightline::sim CLI11::CLI11 sightline_warnings)
+  target_compile_definitions(sightline-bench-raycast PRIVATE
+    SIGHTLINE_GARAGE_DAE="${PROJECT_SOURCE_DIR}/tests/data/worlds/parking_garage.dae")
 endif()
 
 # Keep the harness from rotting: a short run as a test (no timing is asserted).
 if(SIGHTLINE_WITH_SIM AND SIGHTLINE_BUILD_TESTS)
   add_test(NAME bench_frontiers_smoke COMMAND sightline-bench-frontiers --scans 40)
+  add_test(NAME bench_raycast_smoke COMMAND sightline-bench-raycast --scans 2)
 endif()

@@ -29,10 +29,16 @@ find_package(BZip2 REQUIRED)
 add_executable(sightline_tool_tests
   io/point_cloud_io_test.cpp
   tools/frontiers_tool_test.cpp
+  $<$<BOOL:${SIGHTLINE_WITH_SIM}>:tools/sim_tool_test.cpp>
 )
 target_link_libraries(sightline_tool_tests PRIVATE
   sightline::io nlohmann_json::nlohmann_json BZip2::BZip2 GTest::gtest_main sightline_warnings)
 add_dependencies(sightline_tool_tests sightline-frontiers)
+if(SIGHTLINE_WITH_SIM)
+  add_dependencies(sightline_tool_tests sightline-sim)
+  target_compile_definitions(sightline_tool_tests PRIVATE
+    SIGHTLINE_SIM_BIN="$<TARGET_FILE:sightline-sim>")
+endif()
 target_compile_definitions(sightline_tool_tests PRIVATE
   SIGHTLINE_FRONTIERS_BIN="$<TARGET_FILE:sightline-frontiers>"
   SIGHTLINE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"

@@ -7,3 +7,12 @@ add_executable(sightline-frontiers
 )
 target_link_libraries(sightline-frontiers PRIVATE
   sightline::core sightline::io CLI11::CLI11 nlohmann_json::nlohmann_json sightline_warnings)
+
+if(SIGHTLINE_WITH_SIM)
+  add_executable(sightline-sim
+    sightline_sim/main.cpp
+    sightline_sim/sim_tool.cpp
+  )
+  target_link_libraries(sightline-sim PRIVATE
+    sightline::sim sightline::io CLI11::CLI11 sightline_warnings)
+endif()

@@ -12,6 +12,7 @@ add_executable(sightline_sim_tests
   terrain_test.cpp
   vehicle_test.cpp
   world_registry_test.cpp
+  world_connectivity_test.cpp
   worlds_test.cpp
 )
 target_link_libraries(sightline_sim_tests PRIVATE sightline::sim GTest::gtest_main sightline_warnings)

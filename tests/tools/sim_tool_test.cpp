@@ -1,0 +1,168 @@
+// sightline-sim as a user runs it: worlds, scans, trajectories, bad input.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "sightline/io/point_cloud_io.h"
+
+namespace sightline::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct SimRun {
+  int code = -1;
+  std::string out;
+  std::string err;
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+class SimTool : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::temp_directory_path() /
+           ("sightline_simtool_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  SimRun run(const std::string& args) const {
+    const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
+    const std::string cmd =
+        std::string(SIGHTLINE_SIM_BIN) + " " + args + " >" + out.string() + " 2>" + err.string();
+    const int status = std::system(cmd.c_str());
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
+  }
+  fs::path dir_;
+};
+
+const std::string kWorlds = SIGHTLINE_TEST_DATA_DIR "/worlds";
+
+TEST_F(SimTool, GeneratedWorldsExportToObjAndPly) {
+  for (const char* name : {"building", "mine", "office"}) {
+    for (const char* ext : {".obj", ".ply"}) {
+      const fs::path out = dir_ / (std::string(name) + ext);
+      const SimRun r = run(std::string("world --name ") + name + " --seed 3 --out " + out.string());
+      ASSERT_EQ(r.code, 0) << name << ": " << r.err;
+      EXPECT_NE(r.out.find(name), std::string::npos) << r.out;
+      EXPECT_NE(r.out.find("UGV starts"), std::string::npos);
+      ASSERT_TRUE(fs::exists(out));
+      EXPECT_GT(fs::file_size(out), 1000u);
+    }
+  }
+  // Same seed, same file; another seed, another building.
+  ASSERT_EQ(run("world --name building --seed 3 --out " + (dir_ / "b3.obj").string()).code, 0);
+  ASSERT_EQ(run("world --name building --seed 4 --out " + (dir_ / "b4.obj").string()).code, 0);
+  EXPECT_EQ(slurp(dir_ / "b3.obj"), slurp(dir_ / "building.obj"));
+  EXPECT_NE(slurp(dir_ / "b3.obj"), slurp(dir_ / "b4.obj"));
+}
+
+TEST_F(SimTool, RealMeshesLoadWithUnitsAndUpAxis) {
+  SimRun r = run("world --world " + kWorlds + "/parking_garage.dae --out " +
+                 (dir_ / "garage.ply").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("6413 triangles"), std::string::npos) << r.out;
+  r = run("world --world " + kWorlds + "/pittsburgh_mine.dae --up z");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("13834 triangles"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("x 2.75"), std::string::npos) << r.out;  // 2.75 m tall with z up
+  // Bounds override.
+  r = run("world --world " + kWorlds + "/parking_garage.dae --bounds -30,-21,-1,30,20,12 --out " +
+          (dir_ / "g.obj").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("(60 x 41 x 13 m)"), std::string::npos) << r.out;
+}
+
+TEST_F(SimTool, ScanWritesAPcdWithOriginsAndPose) {
+  const fs::path pcd = dir_ / "scan.pcd";
+  const SimRun r = run("scan --world office --seed 2 --pose 20,7,1.2,30 --out " + pcd.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto cloud = io::load_point_cloud(pcd);
+  ASSERT_TRUE(cloud.ok()) << cloud.error().message;
+  EXPECT_GT(cloud->points.size(), 20000u);  // a closed floor: nearly every beam returns
+  ASSERT_EQ(cloud->origins.size(), cloud->points.size());
+  ASSERT_TRUE(cloud->sensor_origin.has_value());
+  EXPECT_LT((*cloud->sensor_origin - core::Vec3(20, 7, 1.2)).norm(), 1e-5);
+  EXPECT_NEAR(cloud->sensor_yaw_rad, 30.0 * 3.14159265358979 / 180.0, 1e-5);
+  // The rotating mount looks up and down too.
+  const fs::path rot = dir_ / "rot.pcd";
+  ASSERT_EQ(
+      run("scan --world office --pose 20,7,1.2 --lidar vlp16-rotating --out " + rot.string()).code,
+      0);
+  double max_up = 0;
+  auto rc = io::load_point_cloud(rot);
+  ASSERT_TRUE(rc.ok());
+  for (std::size_t i = 0; i < rc->points.size(); ++i) {
+    const core::Vec3f d = (rc->points[i] - rc->origins[i]).normalized();
+    max_up = std::max(max_up, static_cast<double>(d.z()));
+  }
+  EXPECT_GT(max_up, 0.5);  // beyond a level VLP-16's sin(15 deg) = 0.26
+}
+
+TEST_F(SimTool, TrajectoryWritesScansAndAPoseTable) {
+  const fs::path out = dir_ / "run";
+  const SimRun r =
+      run("trajectory --world office --waypoints '5,7,1.2;9,7,1.2;9,8,1.2' "
+          "--speed 1 --max-scans 12 --out " +
+          out.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string csv = slurp(out / "trajectory.csv");
+  int rows = 0;
+  for (const char c : csv) rows += c == '\n' ? 1 : 0;
+  EXPECT_EQ(rows, 13);  // header + 12 scans
+  EXPECT_TRUE(fs::exists(out / "scan_000000.pcd"));
+  EXPECT_TRUE(fs::exists(out / "scan_000011.pcd"));
+  EXPECT_FALSE(fs::exists(out / "scan_000012.pcd"));
+  // 1 m/s at 10 Hz: the sensor moved 0.1 m during scan 3.
+  auto s3 = io::load_point_cloud(out / "scan_000003.pcd");
+  ASSERT_TRUE(s3.ok());
+  float min_x = 1e9f, max_x = -1e9f;
+  for (const auto& o : s3->origins) min_x = std::min(min_x, o.x()), max_x = std::max(max_x, o.x());
+  EXPECT_NEAR(min_x, 5.3f, 1e-3f);
+  EXPECT_NEAR(max_x, 5.4f, 2e-3f);
+}
+
+TEST_F(SimTool, BadInputIsAClearError) {
+  struct Case {
+    std::string args, expect;
+  };
+  const std::vector<Case> cases = {
+      {"world --name castle", "castle"},
+      {"world --world " + (dir_ / "missing.dae").string(), "missing.dae"},
+      {"world --name building --out " + (dir_ / "x.stl").string(), "stl"},
+      {"world --name building --bounds 1,2,3", "XMIN"},
+      {"world --name building --bounds 0,0,0,1,1,abc", "malformed number 'abc'"},
+      {"world --world " + kWorlds + "/parking_garage.dae --up w", "up"},
+      {"world --world " + kWorlds + "/parking_garage.dae --scale -2", "scale"},
+      {"scan --world office --pose 1,2 --out " + (dir_ / "s.pcd").string(), "X,Y,Z"},
+      {"scan --world office --pose 1,2,3 --lidar hdl64 --out " + (dir_ / "s.pcd").string(),
+       "hdl64"},
+      {"scan --world office --pose 1,2,3 --out " + (dir_ / "nodir" / "s.pcd").string(), "nodir"},
+      {"trajectory --world office --waypoints '1,2,3' --out " + (dir_ / "t").string(),
+       "two waypoints"},
+      {"trajectory --world office --waypoints '1,2,3;4,5,6' --speed 0 --out " +
+           (dir_ / "t").string(),
+       "speed"},
+      {"frobnicate", "subcommand"},
+  };
+  for (const Case& c : cases) {
+    const SimRun r = run(c.args);
+    EXPECT_NE(r.code, 0) << c.args;
+    EXPECT_NE(r.err.find(c.expect), std::string::npos) << c.args << "\nstderr: " << r.err;
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "s.pcd"));
+}
+
+}  // namespace
+}  // namespace sightline::test
