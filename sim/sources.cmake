@@ -8,6 +8,7 @@ set(SIGHTLINE_SIM_SOURCES
   src/odometry.cpp
   src/ray_caster.cpp
   src/reachability.cpp
+  src/starts.cpp
   src/terrain.cpp
   src/vehicle.cpp
   src/world_registry.cpp

@@ -212,8 +212,15 @@ core::Result<Reachability> analyse_reachability(const World& world, const RayCas
 
   // UAV: where its centre can go, on a finer grid, then the free voxels its
   // sphere touches from there.
+  // cell_m / 5 where it fits in 2^26 cells, else cell_m / 4 ... / 1 (large
+  // worlds: the clearance is then resolved more coarsely, more conservatively
+  // at narrow doors); always under 2 radius_m, so no wall can be jumped.
   const double radius = uav.radius_m;
-  const double fine_cell = std::min(cell_m / 5.0, 1.9 * radius);
+  double fine_cell = 0.0;
+  for (int k = 5; k >= 1; --k) {
+    fine_cell = std::min(cell_m / k, 1.9 * radius);
+    if ((bounds.size() / fine_cell).array().ceil().prod() <= kMaxFineCells) break;
+  }
   if ((bounds.size() / fine_cell).array().ceil().prod() > kMaxFineCells) {
     return core::make_error(core::ErrorCode::kLimitExceeded,
                             "reachability: the UAV clearance grid would exceed 2^26 cells; use a "

@@ -12,6 +12,7 @@
 #include "sightline/sim/mesh_io.h"
 #include "sightline/sim/mine.h"
 #include "sightline/sim/reachability.h"
+#include "sightline/sim/starts.h"
 #include "sightline/sim/terrain.h"
 
 namespace sightline::sim {
@@ -104,8 +105,13 @@ TEST(WorldConnectivity, GarageDecksAreJoinedByTheRampAndTheRoofByAir) {
   auto w = load_world_mesh(SIGHTLINE_WORLDS_DIR "/parking_garage.dae", MeshLoadOptions{});
   ASSERT_TRUE(w.ok()) << w.error().message;
   Analysed a = analyse(std::move(*w), 0.2);  // 0.2 m columns: 60 x 41 m, 8 decks
-  const core::Vec3 start = lowest_cell_of_largest_component(a.surface);
+  ASSERT_TRUE(a.world.ugv_starts.empty());   // a loaded mesh has none
+  ASSERT_TRUE(place_default_starts(a.world, a.surface, a.caster, 5, 2).ok());
+  ASSERT_EQ(a.world.ugv_starts.size(), 5u);
+  ASSERT_EQ(a.world.uav_starts.size(), 2u);
+  const core::Vec3 start = a.world.ugv_starts[0].position;
   EXPECT_LT(start.z(), 0.5);  // the ground deck
+  for (const Pose& p : a.world.ugv_starts) EXPECT_TRUE(a.surface.connected(start, p.position));
   const auto heights = reachable_heights(a.surface, start);
   auto reachable_m2 = [&](double deck) {
     std::size_t cells = 0;
@@ -136,8 +142,6 @@ TEST(WorldConnectivity, GarageDecksAreJoinedByTheRampAndTheRoofByAir) {
   const core::Vec3 roof = roof_cells[roof_cells.size() / 2];
   EXPECT_FALSE(a.surface.connected(start, roof));
   const core::Vec3 above_roof = roof + core::Vec3(0, 0, 1.5);
-  a.world.ugv_starts = {Pose{start, 0.0}};
-  a.world.uav_starts = {Pose{start + core::Vec3(0, 0, 1.5), 0.0}};
   // 1 m voxels keep the UAV's fine flood-fill grid (cell / 5) within limits
   // for the garage's 110,000 m^3.
   auto reach = analyse_reachability(a.world, a.caster, a.surface, UavLimits{}, 1.0);

@@ -33,6 +33,9 @@ int main(int argc, char** argv) {
   auto* world = app.add_subcommand("world", "Generate or load a world and export its mesh");
   add_world_options(world, world_args);
   world->add_option("--out", out, "Write the mesh here (.obj or .ply)");
+  bool reachability = false;
+  world->add_flag("--reachability", reachability,
+                  "Also report the free, UGV- and UAV-reachable volumes");
 
   tools::WorldArgs scan_args;
   std::string pose, scan_out, lidar = "vlp16";
@@ -60,7 +63,7 @@ int main(int argc, char** argv) {
       ->required();
 
   CLI11_PARSE(app, argc, argv);
-  if (*world) return tools::run_world(world_args, out);
+  if (*world) return tools::run_world(world_args, out, reachability);
   if (*scan) return tools::run_scan(scan_args, pose, lidar, noise_seed, scan_out);
   return tools::run_trajectory(traj_args, waypoints, speed, traj_lidar, traj_seed, max_scans,
                                out_dir);

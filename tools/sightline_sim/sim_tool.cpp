@@ -11,6 +11,9 @@
 #include "sightline/io/point_cloud_io.h"
 #include "sightline/sim/mesh_io.h"
 #include "sightline/sim/ray_caster.h"
+#include "sightline/sim/reachability.h"
+#include "sightline/sim/starts.h"
+#include "sightline/sim/terrain.h"
 #include "sightline/sim/world_registry.h"
 
 namespace sightline::tools {
@@ -151,11 +154,28 @@ core::Result<sim::LidarOptions> lidar_preset(const std::string& name) {
                           "unknown LiDAR '" + name + "' (expected vlp16 or vlp16-rotating)");
 }
 
-int run_world(const WorldArgs& args, const std::string& out) {
+int run_world(const WorldArgs& args, const std::string& out, bool reachability) {
   auto w = resolve_world(args);
   if (!w) return fail(w.error().message);
   if (!out.empty()) {
     if (auto st = sim::save_mesh(w->mesh, out); !st) return fail(st.error().message);
+  }
+  if (reachability) {
+    auto caster = sim::RayCaster::create(w->mesh);
+    if (!caster) return fail(caster.error().message);
+    auto surface = sim::WalkableSurface::build(*caster, w->bounds, sim::UgvLimits{});
+    if (!surface) return fail(surface.error().message);
+    if (auto st = sim::place_default_starts(*w, *surface, *caster, 1, 1); !st) {
+      return fail(st.error().message);
+    }
+    // 0.5 m voxels (the ground truth's), coarser only for very large worlds.
+    double cell = 0.5;
+    while (w->bounds.size().prod() / std::pow(cell, 3) > 6.0e7) cell *= 1.5;
+    auto r = sim::analyse_reachability(*w, *caster, *surface, sim::UavLimits{}, cell);
+    if (!r) return fail(r.error().message);
+    std::printf(
+        "reachable (%.2f m voxels): free %.0f m^3, UGV %.0f m^3, UAV %.0f m^3, team %.0f m^3\n",
+        cell, r->free_m3, r->ugv_m3, r->uav_m3, r->team_m3);
   }
   std::printf("%s\n", describe(*w).c_str());
   if (!out.empty()) std::printf("wrote %s\n", out.c_str());

@@ -38,8 +38,10 @@ core::Result<std::vector<core::Vec3>> parse_waypoints(const std::string& text);
 core::Result<sim::Bounds> parse_bounds(const std::string& text);
 
 /// `sightline-sim world`: writes the world's mesh (.obj or .ply) and prints a
-/// summary (triangles, bounds, starts, landmarks).
-int run_world(const WorldArgs& world, const std::string& out);
+/// summary (triangles, bounds, starts, landmarks); with `reachability`, also
+/// the free, UGV- and UAV-reachable volumes (placing default starts on worlds
+/// that have none).
+int run_world(const WorldArgs& world, const std::string& out, bool reachability = false);
 
 /// `sightline-sim scan`: one scan at a pose, written as PCD with per-point
 /// origins and the pose in its header.

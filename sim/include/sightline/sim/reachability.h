@@ -12,7 +12,8 @@
 //    voxel. The hollow inside a solid thicker than a voxel is "free" too; no
 //    vehicle reaches it.
 //  - uav: where the UAV's centre can go: a flood fill (6-connected) from
-//    World::uav_starts over the centres of a finer grid (cell_m / 5, and
+//    World::uav_starts over the centres of a finer grid (cell_m / 5, or
+//    cell_m / 4 ... / 1 for worlds too large for 2^26 fine cells, and always
 //    below 1.9 * radius_m) that lie at least UavLimits::radius_m from every
 //    triangle (exact point/triangle distance). Two neighbouring such centres
 //    see each other (a surface between them would lie nearer than radius_m
