@@ -1,0 +1,39 @@
+#pragma once
+
+// What agents share about a frontier (paper III-D) and what the base station
+// stores: its Gaussian summary, reward and best observer, not its mesh.
+
+#include <cstdint>
+#include <optional>
+
+#include "sightline/core/geometry.h"
+
+namespace sightline::core {
+
+/// Identifies an agent of the team.
+using AgentId = std::uint32_t;
+
+/// Identifies a pose of an agent's trajectory (frontiers and viewpoints are
+/// anchored to one, paper III-B).
+using PoseId = std::uint64_t;
+
+struct FrontierSummary {
+  AgentId owner = 0;
+  /// Unique within the owner; stable across updates while the frontier lives.
+  std::uint64_t uid = 0;
+  /// Increases each time the owner changes the frontier.
+  std::uint32_t version = 0;
+  /// World frame, metres, as of the owner's latest pose estimates.
+  Gaussian3 gaussian;
+  double area_m2 = 0.0;
+  /// Best observer position o_f and its reward r_f (eq. 13); no observer when
+  /// none was found (e.g. not reachable).
+  std::optional<Vec3> observer;
+  double reward = 0.0;
+  /// The trajectory pose the frontier's geometry is stored relative to.
+  PoseId anchor = 0;
+  /// Time of the last update that changed it, seconds (mission clock).
+  double updated_s = 0.0;
+};
+
+}  // namespace sightline::core
