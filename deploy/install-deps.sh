@@ -6,7 +6,7 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build ccache pkg-config git bzip2
   clang-format
-  libeigen3-dev libqhull-dev libpcl-dev
+  libeigen3-dev libqhull-dev libpcl-dev libnanoflann-dev
   libboost-dev nlohmann-json3-dev libsqlite3-dev sqlite3
   cyclonedds-dev cyclonedds-tools
   liboctomap-dev libembree-dev libassimp-dev
