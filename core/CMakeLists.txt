@@ -13,6 +13,7 @@ add_library(sightline_core
   src/range_sphere.cpp
   src/segmentation.cpp
   src/star_mesh_index.cpp
+  src/traversability_map.cpp
   src/surface_index.cpp
   src/visibility.cpp
   src/voxel_cache.cpp

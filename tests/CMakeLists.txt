@@ -12,6 +12,7 @@ add_executable(sightline_core_tests
   core/range_sphere_test.cpp
   core/star_mesh_index_test.cpp
   core/visibility_test.cpp
+  core/traversability_map_test.cpp
   core/voxel_cache_test.cpp
 )
 target_link_libraries(sightline_core_tests PRIVATE sightline::core GTest::gtest_main sightline_warnings)

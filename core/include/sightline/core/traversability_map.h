@@ -1,0 +1,113 @@
+#pragma once
+
+// Where a ground robot can drive, from what it has sensed (the voxel cache),
+// never from the world: the onboard local navigation the paper's UGVs relied
+// on (III-C assumes "local navigation methods" find a feasible path).
+//
+// A multi-level 2.5-D elevation grid on the voxel grid's columns (the usual
+// height-map approach, not surface normals: a 0.3 m voxel straddling a stair
+// riser and its tread has a diagonal normal): the voxel means of a column are
+// split into levels wherever the vertical gap between them exceeds the body's
+// height; the top of each level is a ground cell (a floor, a tread, a ramp, a
+// table top); the other voxels of the level are obstacles, except those within
+// a step below its top (a riser, a curb). A ground cell is traversable when, at one of 3 x 3
+// positions inside it, no obstacle lies within the footprint radius between a step above the cell
+// and the body's height above it (so a 0.8 m door passes for a 0.6 m robot whatever the grid's
+// phase); that position is the path's waypoint. Neighbouring cells connect when their heights
+// differ by at most a step and the slope between them is drivable. Places the robot has itself
+// stood on are ground too (the LiDAR does not see the floor right under a robot). A* finds paths.
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <unordered_map>
+#include <vector>
+
+#include "sightline/core/geometry.h"
+#include "sightline/core/result.h"
+#include "sightline/core/voxel_cache.h"
+
+namespace sightline::core {
+
+struct TraversabilityOptions {
+  /// Cell size, metres, and the voxel size of the cache the map is built from
+  /// (its own, finer than the frontier pipeline's d_vox = 0.3 m: a 0.3 m
+  /// column can hold two stair risers; a 0.15 m one holds at most one).
+  /// Range [0.05, 2].
+  double cell_m = 0.15;
+  /// Largest height difference between neighbouring cells, metres: the
+  /// vehicle's step (UgvLimits::max_step_m). Range [0, 1].
+  double max_step_m = 0.22;
+  /// Steepest slope between neighbouring cell positions, degrees. Between
+  /// cells on a stair a riser lies over a horizontal distance of about one
+  /// cell, so this is a per-cell tolerance above the vehicle's 38 degrees.
+  /// Range [0, 80].
+  double max_slope_deg = 60.0;
+  /// Free height the body needs above the ground, metres; also the vertical
+  /// gap that separates two levels of a column. Range (0, 5].
+  double body_height_m = 0.7;
+  /// No obstacle within this horizontal distance of the cell centre, metres
+  /// (half the robot's width). Range [0, 3].
+  double footprint_radius_m = 0.3;
+  /// Largest number of cells A* expands per query. Range [1, 1e8].
+  std::size_t max_expansions = 2'000'000;
+};
+
+Status validate(const TraversabilityOptions& options);
+
+class TraversabilityMap {
+ public:
+  /// Throws std::invalid_argument on options that fail validate().
+  explicit TraversabilityMap(const TraversabilityOptions& options = {});
+
+  const TraversabilityOptions& options() const { return options_; }
+
+  /// Rebuilds the cells whose columns lie within `radius_m` of `center` from
+  /// `voxels` (all voxels of the cache there, e.g. collect_in_range(center,
+  /// radius_m + body_height_m)); cells elsewhere are kept.
+  void update(std::span<const VoxelStats> voxels, const Vec3& center, double radius_m);
+
+  /// Marks the place a robot stands on (its base, on the ground) as ground:
+  /// every cell within the footprint radius, at the base's height.
+  void add_footprint(const Vec3& base);
+
+  /// The traversable cell nearest to `p` (within max_distance_m in 3-D),
+  /// as its ground point.
+  std::optional<Vec3> nearest_traversable(const Vec3& p, double max_distance_m) const;
+
+  /// A* from the traversable cell nearest `from` to the one nearest `to`
+  /// (both within `snap_m`); ground points, start first. Nullopt when there is
+  /// no path (or the expansion limit is reached).
+  std::optional<std::vector<Vec3>> path(const Vec3& from, const Vec3& to,
+                                        double snap_m = 1.0) const;
+
+  /// Length of path(from, to), or nullopt.
+  std::optional<double> path_length(const Vec3& from, const Vec3& to, double snap_m = 1.0) const;
+
+  std::size_t cell_count() const;
+  std::size_t traversable_count() const;
+
+ private:
+  struct Level {
+    float z = 0.0f;
+    float x = 0.0f, y = 0.0f;  // the clear position inside the cell (classify())
+    bool footprint = false;    // stood on by the robot
+    bool traversable = false;  // computed by classify()
+  };
+  using ColumnKey = std::uint64_t;
+  ColumnKey key(std::int64_t ix, std::int64_t iy) const;
+  std::int64_t column_index(double v) const;
+  void classify(std::int64_t ix0, std::int64_t iy0, std::int64_t ix1, std::int64_t iy1);
+  struct CellRef {
+    ColumnKey column;
+    std::uint32_t level;
+  };
+  std::optional<CellRef> snap(const Vec3& p, double max_distance_m) const;
+
+  TraversabilityOptions options_;
+  // Ground levels per column and the obstacle heights per column (voxel means).
+  std::unordered_map<ColumnKey, std::vector<Level>> ground_;
+  std::unordered_map<ColumnKey, std::vector<Vec3f>> obstacles_;
+};
+
+}  // namespace sightline::core

@@ -1,0 +1,344 @@
+#include "sightline/core/traversability_map.h"
+
+#include <algorithm>
+#include <cmath>
+#include <queue>
+#include <stdexcept>
+#include <string>
+#include <unordered_set>
+
+namespace sightline::core {
+
+Status validate(const TraversabilityOptions& o) {
+  auto bad = [](const std::string& m) { return make_error(ErrorCode::kInvalidArgument, m); };
+  if (!(o.cell_m >= 0.05 && o.cell_m <= 2.0)) return bad("cell_m must be in [0.05, 2]");
+  if (!(o.max_step_m >= 0.0 && o.max_step_m <= 1.0)) return bad("max_step_m must be in [0, 1]");
+  if (!(o.max_slope_deg >= 0.0 && o.max_slope_deg <= 80.0)) {
+    return bad("max_slope_deg must be in [0, 80]");
+  }
+  if (!(o.body_height_m > 0.0 && o.body_height_m <= 5.0)) {
+    return bad("body_height_m must be in (0, 5]");
+  }
+  if (!(o.footprint_radius_m >= 0.0 && o.footprint_radius_m <= 3.0)) {
+    return bad("footprint_radius_m must be in [0, 3]");
+  }
+  if (o.max_expansions < 1 || o.max_expansions > 100'000'000) {
+    return bad("max_expansions must be in [1, 1e8]");
+  }
+  return Ok{};
+}
+
+namespace {
+constexpr std::int64_t kHalf = std::int64_t{1} << 26;  // columns within +-2^26 cells
+constexpr int kShift = 27;
+constexpr std::uint64_t kLowMask = (std::uint64_t{1} << kShift) - 1;
+constexpr std::size_t kMaxLevels = 64;
+}  // namespace
+
+TraversabilityMap::TraversabilityMap(const TraversabilityOptions& options) : options_(options) {
+  if (auto st = validate(options); !st) throw std::invalid_argument(st.error().message);
+}
+
+TraversabilityMap::ColumnKey TraversabilityMap::key(std::int64_t ix, std::int64_t iy) const {
+  return (static_cast<ColumnKey>(ix + kHalf) << kShift) | static_cast<ColumnKey>(iy + kHalf);
+}
+
+std::int64_t TraversabilityMap::column_index(double v) const {
+  return static_cast<std::int64_t>(std::floor(v / options_.cell_m));
+}
+
+void TraversabilityMap::update(std::span<const VoxelStats> voxels, const Vec3& center,
+                               double radius_m) {
+  if (!center.allFinite() || !(radius_m >= 0.0)) return;
+  const double c = options_.cell_m;
+  const std::int64_t x0 = column_index(center.x() - radius_m);
+  const std::int64_t x1 = column_index(center.x() + radius_m);
+  const std::int64_t y0 = column_index(center.y() - radius_m);
+  const std::int64_t y1 = column_index(center.y() + radius_m);
+  auto in_disc = [&](std::int64_t ix, std::int64_t iy) {
+    const double dx = (static_cast<double>(ix) + 0.5) * c - center.x();
+    const double dy = (static_cast<double>(iy) + 0.5) * c - center.y();
+    return dx * dx + dy * dy <= radius_m * radius_m;
+  };
+  // Forget what was sensed in the disc (footprints stay: they were driven on).
+  for (std::int64_t ix = x0; ix <= x1; ++ix) {
+    for (std::int64_t iy = y0; iy <= y1; ++iy) {
+      if (!in_disc(ix, iy)) continue;
+      const ColumnKey k = key(ix, iy);
+      obstacles_.erase(k);
+      auto it = ground_.find(k);
+      if (it == ground_.end()) continue;
+      auto& levels = it->second;
+      levels.erase(
+          std::remove_if(levels.begin(), levels.end(), [](const Level& l) { return !l.footprint; }),
+          levels.end());
+      if (levels.empty()) ground_.erase(it);
+    }
+  }
+  // Voxel heights per column, then levels split by gaps above the body height.
+  std::unordered_map<ColumnKey, std::vector<Vec3f>> samples;
+  for (const VoxelStats& v : voxels) {
+    const std::int64_t ix = column_index(v.mean.x());
+    const std::int64_t iy = column_index(v.mean.y());
+    if (ix < x0 || ix > x1 || iy < y0 || iy > y1 || !in_disc(ix, iy)) continue;
+    if (!v.mean.allFinite()) continue;
+    samples[key(ix, iy)].push_back(v.mean.cast<float>());
+  }
+  for (auto& [k, pts] : samples) {
+    std::sort(pts.begin(), pts.end(), [](const Vec3f& a, const Vec3f& b) { return a.z() < b.z(); });
+    auto& levels = ground_[k];
+    auto& obstacles = obstacles_[k];
+    std::size_t start = 0;
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      const bool last = i + 1 == pts.size() || pts[i + 1].z() - pts[i].z() > options_.body_height_m;
+      if (!last) continue;
+      const float top = pts[i].z();
+      if (levels.size() < kMaxLevels) {
+        bool merged = false;
+        for (Level& l : levels) {  // a footprint at this height becomes this level
+          if (l.footprint && std::abs(l.z - top) <= options_.max_step_m) {
+            l.z = top;
+            merged = true;
+          }
+        }
+        if (!merged) levels.push_back(Level{top, 0.0f, 0.0f, false, false});
+      }
+      for (std::size_t j = start; j < i; ++j) {
+        if (pts[j].z() < top - options_.max_step_m) obstacles.push_back(pts[j]);
+      }
+      start = i + 1;
+    }
+    std::sort(levels.begin(), levels.end(),
+              [](const Level& a, const Level& b) { return a.z > b.z; });
+    if (obstacles.empty()) obstacles_.erase(k);
+  }
+  const auto margin = static_cast<std::int64_t>(std::ceil(options_.footprint_radius_m / c)) + 1;
+  classify(x0 - margin, y0 - margin, x1 + margin, y1 + margin);
+}
+
+void TraversabilityMap::add_footprint(const Vec3& base) {
+  if (!base.allFinite()) return;
+  const double c = options_.cell_m;
+  const double r = std::max(options_.footprint_radius_m, 0.5 * c);
+  const std::int64_t x0 = column_index(base.x() - r), x1 = column_index(base.x() + r);
+  const std::int64_t y0 = column_index(base.y() - r), y1 = column_index(base.y() + r);
+  for (std::int64_t ix = x0; ix <= x1; ++ix) {
+    for (std::int64_t iy = y0; iy <= y1; ++iy) {
+      const double cx = (static_cast<double>(ix) + 0.5) * c;
+      const double cy = (static_cast<double>(iy) + 0.5) * c;
+      if (std::hypot(cx - base.x(), cy - base.y()) > r + 0.5 * c) continue;
+      auto& levels = ground_[key(ix, iy)];
+      bool found = false;
+      for (Level& l : levels) {
+        if (std::abs(l.z - base.z()) <= options_.max_step_m) {
+          l.footprint = true;
+          l.traversable = true;
+          found = true;
+        }
+      }
+      if (!found && levels.size() < kMaxLevels) {
+        levels.push_back(Level{static_cast<float>(base.z()), static_cast<float>(cx),
+                               static_cast<float>(cy), true, true});
+        std::sort(levels.begin(), levels.end(),
+                  [](const Level& a, const Level& b) { return a.z > b.z; });
+      }
+    }
+  }
+}
+
+void TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std::int64_t ix1,
+                                 std::int64_t iy1) {
+  const double c = options_.cell_m;
+  const double r = options_.footprint_radius_m;
+  const auto reach = static_cast<std::int64_t>(std::ceil(r / c)) + 1;
+  std::vector<Vec3f> near;  // obstacles (and higher ground) around one cell
+  for (std::int64_t ix = ix0; ix <= ix1; ++ix) {
+    for (std::int64_t iy = iy0; iy <= iy1; ++iy) {
+      auto it = ground_.find(key(ix, iy));
+      if (it == ground_.end()) continue;
+      const double cx = (static_cast<double>(ix) + 0.5) * c;
+      const double cy = (static_cast<double>(iy) + 0.5) * c;
+      for (Level& l : it->second) {
+        l.x = static_cast<float>(cx);
+        l.y = static_cast<float>(cy);
+        if (l.footprint) {
+          l.traversable = true;
+          continue;
+        }
+        const double lo = l.z + options_.max_step_m;
+        const double hi = l.z + options_.body_height_m;
+        near.clear();
+        for (std::int64_t dx = -reach; dx <= reach; ++dx) {
+          for (std::int64_t dy = -reach; dy <= reach; ++dy) {
+            const ColumnKey k = key(ix + dx, iy + dy);
+            if (auto o = obstacles_.find(k); o != obstacles_.end()) {
+              for (const Vec3f& q : o->second) {
+                if (q.z() > lo && q.z() <= hi) near.push_back(q);
+              }
+            }
+            if (auto g = ground_.find(k); g != ground_.end()) {
+              const float gx = static_cast<float>((static_cast<double>(ix + dx) + 0.5) * c);
+              const float gy = static_cast<float>((static_cast<double>(iy + dy) + 0.5) * c);
+              for (const Level& other : g->second) {
+                if (other.z > lo && other.z <= hi) near.emplace_back(gx, gy, other.z);
+              }
+            }
+          }
+        }
+        // The clearest of 3 x 3 positions in the cell, centre first.
+        l.traversable = false;
+        double best = -1.0;
+        static constexpr double kOffsets[3] = {0.0, -1.0 / 3.0, 1.0 / 3.0};
+        for (const double ox : kOffsets) {
+          for (const double oy : kOffsets) {
+            const double px = cx + ox * c, py = cy + oy * c;
+            double clearance = 1e9;
+            for (const Vec3f& q : near) {
+              clearance = std::min(clearance, std::hypot(q.x() - px, q.y() - py));
+            }
+            if (clearance > best + 1e-9) {
+              best = clearance;
+              l.x = static_cast<float>(px);
+              l.y = static_cast<float>(py);
+            }
+          }
+        }
+        l.traversable = best >= r;
+      }
+    }
+  }
+}
+
+std::optional<TraversabilityMap::CellRef> TraversabilityMap::snap(const Vec3& p,
+                                                                  double max_distance_m) const {
+  if (!p.allFinite() || !(max_distance_m >= 0.0)) return std::nullopt;
+  const double c = options_.cell_m;
+  const auto reach = static_cast<std::int64_t>(std::ceil(max_distance_m / c));
+  const std::int64_t cx = column_index(p.x());
+  const std::int64_t cy = column_index(p.y());
+  std::optional<CellRef> best;
+  double best_d2 = max_distance_m * max_distance_m;
+  for (std::int64_t dx = -reach; dx <= reach; ++dx) {
+    for (std::int64_t dy = -reach; dy <= reach; ++dy) {
+      const ColumnKey k = key(cx + dx, cy + dy);
+      auto it = ground_.find(k);
+      if (it == ground_.end()) continue;
+      for (std::uint32_t i = 0; i < it->second.size(); ++i) {
+        const Level& l = it->second[i];
+        if (!l.traversable) continue;
+        const Vec3 q(l.x, l.y, l.z);
+        const double d2 = (q - p).squaredNorm();
+        if (d2 <= best_d2) {
+          best_d2 = d2;
+          best = CellRef{k, i};
+        }
+      }
+    }
+  }
+  return best;
+}
+
+std::optional<Vec3> TraversabilityMap::nearest_traversable(const Vec3& p,
+                                                           double max_distance_m) const {
+  const auto s = snap(p, max_distance_m);
+  if (!s) return std::nullopt;
+  const Level& l = ground_.at(s->column)[s->level];
+  return Vec3(l.x, l.y, l.z);
+}
+
+std::optional<std::vector<Vec3>> TraversabilityMap::path(const Vec3& from, const Vec3& to,
+                                                         double snap_m) const {
+  const auto a = snap(from, snap_m);
+  const auto b = snap(to, snap_m);
+  if (!a || !b) return std::nullopt;
+  const double max_rise_per_m = std::tan(options_.max_slope_deg * 3.14159265358979 / 180.0);
+  auto decode = [&](const CellRef& r) {
+    const Level& l = ground_.at(r.column)[r.level];
+    return Vec3(l.x, l.y, l.z);
+  };
+  auto id = [](const CellRef& r) { return (r.column << 6) | r.level; };
+  const Vec3 goal = decode(*b);
+  struct Node {
+    double f;
+    double g;
+    CellRef cell;
+    bool operator>(const Node& o) const { return f > o.f; }
+  };
+  std::priority_queue<Node, std::vector<Node>, std::greater<>> open;
+  std::unordered_map<std::uint64_t, double> best_g;
+  std::unordered_map<std::uint64_t, CellRef> parent;
+  open.push({(decode(*a) - goal).norm(), 0.0, *a});
+  best_g[id(*a)] = 0.0;
+  std::size_t expansions = 0;
+  while (!open.empty()) {
+    const Node n = open.top();
+    open.pop();
+    const std::uint64_t nid = id(n.cell);
+    if (n.g > best_g[nid] + 1e-12) continue;
+    if (n.cell.column == b->column && n.cell.level == b->level) {
+      std::vector<Vec3> out;
+      CellRef cur = n.cell;
+      out.push_back(decode(cur));
+      while (!(cur.column == a->column && cur.level == a->level)) {
+        cur = parent.at(id(cur));
+        out.push_back(decode(cur));
+      }
+      std::reverse(out.begin(), out.end());
+      return out;
+    }
+    if (++expansions > options_.max_expansions) return std::nullopt;
+    const Vec3 p = decode(n.cell);
+    const auto ix = static_cast<std::int64_t>(n.cell.column >> kShift) - kHalf;
+    const auto iy = static_cast<std::int64_t>(n.cell.column & kLowMask) - kHalf;
+    for (std::int64_t dx = -1; dx <= 1; ++dx) {
+      for (std::int64_t dy = -1; dy <= 1; ++dy) {
+        if (dx == 0 && dy == 0) continue;
+        const ColumnKey k = key(ix + dx, iy + dy);
+        auto it = ground_.find(k);
+        if (it == ground_.end()) continue;
+        for (std::uint32_t i = 0; i < it->second.size(); ++i) {
+          const Level& l = it->second[i];
+          if (!l.traversable) continue;
+          const double horizontal = std::max(std::hypot(l.x - p.x(), l.y - p.y()), 1e-6);
+          const double rise = std::abs(l.z - p.z());
+          if (rise > options_.max_step_m || rise > max_rise_per_m * horizontal + 1e-9) continue;
+          const CellRef next{k, i};
+          const std::uint64_t mid = id(next);
+          const double g = n.g + std::sqrt(horizontal * horizontal + rise * rise);
+          auto [bit, fresh] = best_g.try_emplace(mid, g);
+          if (!fresh && g >= bit->second) continue;
+          bit->second = g;
+          parent[mid] = n.cell;
+          const Vec3 q = decode(next);
+          open.push({g + (q - goal).norm(), g, next});
+        }
+      }
+    }
+  }
+  return std::nullopt;
+}
+
+std::optional<double> TraversabilityMap::path_length(const Vec3& from, const Vec3& to,
+                                                     double snap_m) const {
+  const auto p = path(from, to, snap_m);
+  if (!p) return std::nullopt;
+  double len = 0.0;
+  for (std::size_t i = 1; i < p->size(); ++i) len += ((*p)[i] - (*p)[i - 1]).norm();
+  return len;
+}
+
+std::size_t TraversabilityMap::cell_count() const {
+  std::size_t n = 0;
+  for (const auto& [k, levels] : ground_) n += levels.size();
+  return n;
+}
+
+std::size_t TraversabilityMap::traversable_count() const {
+  std::size_t n = 0;
+  for (const auto& [k, levels] : ground_) {
+    for (const Level& l : levels) n += l.traversable ? 1 : 0;
+  }
+  return n;
+}
+
+}  // namespace sightline::core

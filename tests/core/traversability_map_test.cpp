@@ -1,0 +1,154 @@
+// Ground-robot traversability from sensed voxels: rooms, doors, stairs, steps.
+#include "sightline/core/traversability_map.h"
+
+#include <gtest/gtest.h>
+
+#include "scenes.h"
+
+namespace sightline::core {
+namespace {
+
+using test::Box;
+using test::Rect;
+using test::Scene;
+
+// Fills a cache with the points of `scene` a sensor at `eye` sees, and
+// builds the map around `eye`.
+VoxelCache fine_cache() {
+  VoxelCacheOptions o;
+  o.voxel_size_m = TraversabilityOptions{}.cell_m;
+  return VoxelCache(o);
+}
+
+TraversabilityMap map_of(const Scene& scene, const Vec3& eye, double radius = 30.0) {
+  VoxelCache cache = fine_cache();
+  const auto pts = scene.visible_from(scene.sample(0.05), eye);
+  (void)cache.insert(pts, eye.cast<float>());
+  std::vector<VoxelStats> voxels;
+  cache.collect_in_range(eye, radius + 5.0, voxels);
+  TraversabilityMap map;
+  map.update(voxels, eye, radius);
+  return map;
+}
+
+// A 10 x 6 m room, floor at z = 0, walls 2.5 m tall, optionally split at
+// x = 5 by a wall with a door of `door_width` (0 = none).
+Scene room(double door_width, double split = true) {
+  Scene s;
+  s.add(Rect{2, 0.0, Vec3(0, 0, 0), Vec3(10, 6, 0), {}});  // floor
+  s.add(Rect{0, 0.0, Vec3(0, 0, 0), Vec3(0, 6, 2.5), {}});
+  s.add(Rect{0, 10.0, Vec3(0, 0, 0), Vec3(0, 6, 2.5), {}});
+  s.add(Rect{1, 0.0, Vec3(0, 0, 0), Vec3(10, 0, 2.5), {}});
+  s.add(Rect{1, 6.0, Vec3(0, 0, 0), Vec3(10, 0, 2.5), {}});
+  if (split) {
+    std::vector<Box> holes;
+    if (door_width > 0)
+      holes.push_back(
+          Box{Vec3(4.9, 3.0 - door_width / 2, -0.1), Vec3(5.1, 3.0 + door_width / 2, 2.0)});
+    s.add(Rect{0, 5.0, Vec3(0, 0, 0), Vec3(0, 6, 2.5), holes});
+  }
+  return s;
+}
+
+TEST(TraversabilityMap, OpenRoomIsTraversableAwayFromTheWalls) {
+  const TraversabilityMap map = map_of(room(0, false), Vec3(5, 3, 2.0));
+  EXPECT_GT(map.traversable_count(), 400u);
+  const auto p = map.path(Vec3(1, 1, 0), Vec3(9, 5, 0));
+  ASSERT_TRUE(p.has_value());
+  for (const Vec3& q : *p) {
+    EXPECT_NEAR(q.z(), 0.0, 0.05);
+    // Never within the footprint radius of a wall (cell centres, so allow half a cell).
+    EXPECT_GT(std::min({q.x(), 10 - q.x(), q.y(), 6 - q.y()}), 0.3 - 0.15) << q.transpose();
+  }
+  EXPECT_NEAR(*map.path_length(Vec3(1, 3, 0), Vec3(9, 3, 0)), 8.1, 0.5);
+}
+
+TEST(TraversabilityMap, DoorsConnectAndClosedWallsSeparate) {
+  EXPECT_TRUE(map_of(room(1.0), Vec3(5, 3, 2.0)).path(Vec3(2, 1, 0), Vec3(8, 5, 0)).has_value());
+  EXPECT_TRUE(map_of(room(0.8), Vec3(5, 3, 2.0)).path(Vec3(2, 1, 0), Vec3(8, 5, 0)).has_value());
+  EXPECT_FALSE(map_of(room(0.0), Vec3(5, 3, 2.0)).path(Vec3(2, 1, 0), Vec3(8, 5, 0)).has_value());
+  // Too narrow for a 0.6 m robot.
+  EXPECT_FALSE(map_of(room(0.4), Vec3(5, 3, 2.0)).path(Vec3(2, 1, 0), Vec3(8, 5, 0)).has_value());
+}
+
+TEST(TraversabilityMap, ObstacleIsDrivenAround) {
+  Scene s = room(0, false);
+  s.add_box(Box{Vec3(4, 1.5, 0), Vec3(6, 4.5, 1.0)});  // a 1 m tall crate
+  const TraversabilityMap map = map_of(s, Vec3(5, 3, 2.5));
+  const auto p = map.path(Vec3(1, 3, 0), Vec3(9, 3, 0));
+  ASSERT_TRUE(p.has_value());
+  for (const Vec3& q : *p) {
+    const bool inside = q.x() > 3.8 && q.x() < 6.2 && q.y() > 1.3 && q.y() < 4.7;
+    EXPECT_FALSE(inside) << q.transpose();
+  }
+}
+
+// A straight stair of `n` risers of `riser` over treads of `tread`, rising
+// along +x from a floor at z = 0 (x < 0) to a landing (x > n * tread).
+Scene stairs(int n, double riser, double tread) {
+  Scene s;
+  s.add(Rect{2, 0.0, Vec3(-4, 0, 0), Vec3(0, 2, 0), {}});
+  for (int i = 0; i < n; ++i) {
+    s.add(Rect{0, i * tread, Vec3(0, 0, i * riser), Vec3(0, 2, (i + 1) * riser), {}});  // riser
+    s.add(Rect{2, (i + 1) * riser, Vec3(i * tread, 0, 0), Vec3((i + 1) * tread, 2, 0), {}});
+  }
+  s.add(Rect{2, n * riser, Vec3(n * tread, 0, 0), Vec3(n * tread + 4, 2, 0), {}});
+  return s;
+}
+
+TEST(TraversabilityMap, StairsAreClimbedAndHighStepsAreNot) {
+  // Seen from above the middle of the flight, as a rotating LiDAR would.
+  const Scene s = stairs(10, 0.175, 0.28);
+  const TraversabilityMap map = map_of(s, Vec3(1.4, 1.0, 4.0));
+  const auto p = map.path(Vec3(-3, 1, 0), Vec3(5.5, 1, 1.75));
+  ASSERT_TRUE(p.has_value());
+  EXPECT_NEAR(p->back().z(), 1.75, 0.1);
+  for (std::size_t i = 1; i < p->size(); ++i)
+    EXPECT_LE(std::abs((*p)[i].z() - (*p)[i - 1].z()), 0.3);
+
+  const Scene step = stairs(1, 0.45, 0.28);  // a single 0.45 m step
+  const TraversabilityMap blocked = map_of(step, Vec3(0, 1, 3.0));
+  EXPECT_FALSE(blocked.path(Vec3(-3, 1, 0), Vec3(3, 1, 0.45)).has_value());
+}
+
+TEST(TraversabilityMap, FootprintsMakeUnseenGroundTraversable) {
+  TraversabilityMap map;
+  EXPECT_FALSE(map.nearest_traversable(Vec3(0, 0, 0), 1.0).has_value());
+  map.add_footprint(Vec3(0.1, 0.1, 0.0));
+  map.add_footprint(Vec3(0.4, 0.1, 0.0));
+  const auto n = map.nearest_traversable(Vec3(0.1, 0.1, 0.5), 1.0);
+  ASSERT_TRUE(n.has_value());
+  EXPECT_NEAR(n->z(), 0.0, 1e-6);
+  EXPECT_TRUE(map.path(Vec3(0.1, 0.1, 0), Vec3(0.4, 0.1, 0)).has_value());
+}
+
+TEST(TraversabilityMap, UpdateReplacesWhatWasSensedInTheDisc) {
+  VoxelCache with_box = fine_cache();
+  Scene s = room(0, false);
+  Scene crate = s;
+  crate.add_box(Box{Vec3(0.5, 0.5, 0), Vec3(9.5, 5.5, 1.0)});  // covers the floor
+  (void)with_box.insert(crate.visible_from(crate.sample(0.05), Vec3(5, 3, 2.5)), Vec3f(5, 3, 2.5));
+  std::vector<VoxelStats> voxels;
+  with_box.collect_in_range(Vec3(5, 3, 2.5), 40, voxels);
+  TraversabilityMap map;
+  map.update(voxels, Vec3(5, 3, 2.5), 30.0);
+  // The crate's top (z = 1) is ground; the floor around it is boxed in.
+  EXPECT_FALSE(map.path(Vec3(0.2, 0.2, 0), Vec3(9.8, 5.8, 0)).has_value());
+  // Re-sensed without the crate: the floor connects again.
+  VoxelCache without = fine_cache();
+  (void)without.insert(s.visible_from(s.sample(0.05), Vec3(5, 3, 2.5)), Vec3f(5, 3, 2.5));
+  voxels.clear();
+  without.collect_in_range(Vec3(5, 3, 2.5), 40, voxels);
+  map.update(voxels, Vec3(5, 3, 2.5), 30.0);
+  EXPECT_TRUE(map.path(Vec3(1, 1, 0), Vec3(9, 5, 0)).has_value());
+}
+
+TEST(TraversabilityMap, InvalidOptionsThrow) {
+  TraversabilityOptions o;
+  o.cell_m = 0;
+  EXPECT_FALSE(validate(o).ok());
+  EXPECT_THROW(TraversabilityMap{o}, std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace sightline::core
