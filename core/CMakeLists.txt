@@ -6,6 +6,7 @@ find_package(nlohmann_json 3.10 REQUIRED)
 add_library(sightline_core
   src/assignment.cpp
   src/frontier_mesh.cpp
+  src/flight_planner.cpp
   src/frontier_pipeline.cpp
   src/geometry.cpp
   src/options_json.cpp

@@ -4,6 +4,7 @@ include(GoogleTest)
 # One binary per module keeps link time low on two cores.
 add_executable(sightline_core_tests
   core/assignment_test.cpp
+  core/flight_planner_test.cpp
   core/frontier_mesh_test.cpp
   core/frontier_scenes_test.cpp
   core/geometry_test.cpp
