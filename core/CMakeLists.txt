@@ -5,15 +5,19 @@ find_package(nlohmann_json 3.10 REQUIRED)
 
 add_library(sightline_core
   src/assignment.cpp
+  src/frontier_discount.cpp
   src/frontier_mesh.cpp
   src/frontier_pipeline.cpp
+  src/frontier_selection.cpp
   src/geometry.cpp
+  src/observer_planning.cpp
   src/options_json.cpp
   src/point_set.cpp
   src/range_sphere.cpp
   src/segmentation.cpp
   src/star_mesh_index.cpp
   src/surface_index.cpp
+  src/topometric_map.cpp
   src/visibility.cpp
   src/voxel_cache.cpp
 )

@@ -4,13 +4,17 @@ include(GoogleTest)
 # One binary per module keeps link time low on two cores.
 add_executable(sightline_core_tests
   core/assignment_test.cpp
+  core/frontier_discount_test.cpp
   core/frontier_mesh_test.cpp
   core/frontier_scenes_test.cpp
+  core/frontier_selection_test.cpp
   core/geometry_test.cpp
+  core/observer_planning_test.cpp
   core/options_json_test.cpp
   core/point_set_test.cpp
   core/range_sphere_test.cpp
   core/star_mesh_index_test.cpp
+  core/topometric_map_test.cpp
   core/visibility_test.cpp
   core/voxel_cache_test.cpp
 )

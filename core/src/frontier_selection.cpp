@@ -1,0 +1,380 @@
+#include "sightline/core/frontier_selection.h"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace sightline::core {
+namespace {
+
+Error range_error(const char* field, const char* range, double value) {
+  return make_error(ErrorCode::kInvalidArgument,
+                    std::string(field) + " must be in " + range + ", got " + std::to_string(value));
+}
+
+Status prefixed(const Status& s, const char* prefix) {
+  if (s.ok()) return s;
+  return make_error(s.error().code, std::string(prefix) + s.error().message);
+}
+
+template <typename Options>
+void check(const Options& o) {
+  if (Status s = validate(o); !s.ok()) throw std::invalid_argument(s.error().message);
+}
+
+// True when candidate (score, key) beats the best so far: higher score, ties
+// to the lower key, so the choice does not depend on input order.
+bool better(double score, const FrontierKey& key, const Selection& best) {
+  if (!best.frontier) return true;
+  if (score != best.utility) return score > best.utility;
+  return key < *best.frontier;
+}
+
+}  // namespace
+
+Status validate(const ProgressOptions& o) {
+  if (!(o.min_progress_m > 0.0 && o.min_progress_m <= 1000.0)) {
+    return range_error("min_progress_m", "(0, 1000]", o.min_progress_m);
+  }
+  if (!(o.window_s > 0.0 && o.window_s <= 3600.0)) {
+    return range_error("window_s", "(0, 3600]", o.window_s);
+  }
+  return Ok{};
+}
+
+Status validate(const UgvSelectionOptions& o) {
+  if (!(o.failure_penalty >= 0.0 && o.failure_penalty <= 1e9)) {
+    return range_error("failure_penalty", "[0, 1e9]", o.failure_penalty);
+  }
+  if (!(o.min_distance_m > 0.0 && o.min_distance_m <= 100.0)) {
+    return range_error("min_distance_m", "(0, 100]", o.min_distance_m);
+  }
+  return prefixed(validate(o.progress), "progress.");
+}
+
+Status validate(const UavSelectionOptions& o) {
+  if (!(o.max_size_m > 0.0 && o.max_size_m <= 1000.0)) {
+    return range_error("max_size_m", "(0, 1000]", o.max_size_m);
+  }
+  if (!(o.blacklist_radius_m > 0.0 && o.blacklist_radius_m <= 1000.0)) {
+    return range_error("blacklist_radius_m", "(0, 1000]", o.blacklist_radius_m);
+  }
+  if (!(o.min_area_m2 >= 0.0 && o.min_area_m2 <= 1e6)) {
+    return range_error("min_area_m2", "[0, 1e6]", o.min_area_m2);
+  }
+  if (!(o.same_frontier_factor >= 1.0 && o.same_frontier_factor <= 1000.0)) {
+    return range_error("same_frontier_factor", "[1, 1000]", o.same_frontier_factor);
+  }
+  if (!(o.direction_weight >= 1.0 && o.direction_weight <= 1000.0)) {
+    return range_error("direction_weight", "[1, 1000]", o.direction_weight);
+  }
+  if (!(o.z_weight >= 0.0 && o.z_weight <= 100.0)) {
+    return range_error("z_weight", "[0, 100]", o.z_weight);
+  }
+  return prefixed(validate(o.progress), "progress.");
+}
+
+Status validate(const BaselineSelectionOptions& o) {
+  return prefixed(validate(o.progress), "progress.");
+}
+
+const char* to_string(GoalProgress p) {
+  switch (p) {
+    case GoalProgress::kNoGoal:
+      return "no_goal";
+    case GoalProgress::kProgressing:
+      return "progressing";
+    case GoalProgress::kFailed:
+      return "failed";
+    case GoalProgress::kCompleted:
+      return "completed";
+  }
+  return "unknown";
+}
+
+// ---------------------------------------------------------------------------
+
+ProgressMonitor::ProgressMonitor(const ProgressOptions& options) : options_(options) {
+  check(options_);
+}
+
+void ProgressMonitor::start(double time_s, double distance_m) {
+  active_ = true;
+  failed_ = false;
+  last_time_s_ = time_s;
+  reference_time_s_ = time_s;
+  reference_m_ = distance_m;
+  best_m_ = distance_m;
+}
+
+GoalProgress ProgressMonitor::update(double time_s, double distance_m) {
+  if (!active_) return GoalProgress::kNoGoal;
+  if (failed_) return GoalProgress::kFailed;
+  const double t = std::max(time_s, last_time_s_);
+  last_time_s_ = t;
+  if (std::isfinite(distance_m)) best_m_ = std::min(best_m_, distance_m);
+  if (best_m_ <= reference_m_ - options_.min_progress_m) {
+    reference_m_ = best_m_;
+    reference_time_s_ = t;
+  } else if (t - reference_time_s_ >= options_.window_s) {
+    failed_ = true;
+    return GoalProgress::kFailed;
+  }
+  return GoalProgress::kProgressing;
+}
+
+// ---------------------------------------------------------------------------
+
+FrontierSelector::FrontierSelector(const ProgressOptions& progress)
+    : progress_options_(progress), monitor_(progress) {}
+
+bool FrontierSelector::is_taken(const SelectionContext& ctx, const FrontierKey& key) {
+  return std::find(ctx.taken.begin(), ctx.taken.end(), key) != ctx.taken.end();
+}
+
+std::optional<double> FrontierSelector::distance(const SelectionContext& ctx,
+                                                 const FrontierSummary& f, const Vec3& goal) {
+  if (!ctx.path_distance) return (goal - ctx.agent).norm();
+  const std::optional<double> d = ctx.path_distance(f, goal);
+  if (!d || !std::isfinite(*d) || *d < 0.0) return std::nullopt;
+  return d;
+}
+
+bool FrontierSelector::failed_since_update(const FrontierSummary& f) const {
+  const auto it = failed_.find(key_of(f));
+  return it != failed_.end() && it->second == f.version;
+}
+
+Selection FrontierSelector::select(const SelectionContext& ctx) {
+  // Failures clear when the owner updates the frontier.
+  for (const FrontierSummary& f : ctx.frontiers) {
+    const auto it = failed_.find(key_of(f));
+    if (it != failed_.end() && it->second != f.version) failed_.erase(it);
+  }
+  if (current_.frontier) {
+    const bool present =
+        std::any_of(ctx.frontiers.begin(), ctx.frontiers.end(),
+                    [&](const FrontierSummary& f) { return key_of(f) == *current_.frontier; });
+    if (!present) {
+      current_ = Selection{};
+      monitor_.stop();
+    }
+  }
+  Selection next = choose(ctx);
+  if (!next.frontier) {
+    monitor_.stop();
+  } else if (!current_.frontier || *current_.frontier != *next.frontier ||
+             (next.goal - current_.goal).norm() > progress_options_.min_progress_m ||
+             !monitor_.active()) {
+    monitor_.start(ctx.time_s, next.distance_m);
+  }
+  current_ = next;
+  return current_;
+}
+
+GoalUpdate FrontierSelector::track(double time_s, const Vec3& agent,
+                                   std::optional<double> goal_distance_m) {
+  GoalUpdate u;
+  if (!current_.frontier) return u;
+  u.frontier = current_.frontier;
+  u.goal = current_.goal;
+  if (completed(agent)) {
+    on_completed(*current_.frontier);
+    current_ = Selection{};
+    monitor_.stop();
+    u.progress = GoalProgress::kCompleted;
+    return u;
+  }
+  const double d = goal_distance_m.value_or((current_.goal - agent).norm());
+  u.progress = monitor_.update(time_s, d);
+  if (u.progress == GoalProgress::kFailed) return fail_current();
+  return u;
+}
+
+GoalUpdate FrontierSelector::fail_current() {
+  GoalUpdate u;
+  if (!current_.frontier) return u;
+  u.progress = GoalProgress::kFailed;
+  u.frontier = current_.frontier;
+  u.goal = current_.goal;
+  failed_[*current_.frontier] = current_.version;
+  on_failed(*current_.frontier);
+  current_ = Selection{};
+  monitor_.stop();
+  return u;
+}
+
+// ---------------------------------------------------------------------------
+
+UgvSelector::UgvSelector(const UgvSelectionOptions& options)
+    : FrontierSelector(options.progress), options_(options) {
+  check(options_);
+}
+
+double UgvSelector::effective_reward(const SelectionContext& ctx, const FrontierSummary& f) const {
+  if (!f.observer) return 0.0;
+  double r = f.reward;
+  if (ctx.discount) r = ctx.discount->discounted(r, *f.observer, ctx.self);
+  if (failed_since_update(f)) r -= options_.failure_penalty;
+  return r;
+}
+
+Selection UgvSelector::choose(const SelectionContext& ctx) {
+  Selection best;
+  for (const FrontierSummary& f : ctx.frontiers) {
+    const FrontierKey key = key_of(f);
+    if (!f.observer || !is_finite(*f.observer) || is_taken(ctx, key)) continue;
+    const double r = effective_reward(ctx, f);
+    if (!(r > 0.0)) continue;
+    const std::optional<double> d = distance(ctx, f, *f.observer);
+    if (!d) continue;
+    const double u = r / std::max(*d, options_.min_distance_m);
+    if (better(u, key, best)) {
+      best.frontier = key;
+      best.version = f.version;
+      best.goal = *f.observer;
+      best.utility = u;
+      best.distance_m = *d;
+    }
+  }
+  return best;
+}
+
+// ---------------------------------------------------------------------------
+
+UavSelector::UavSelector(const UavSelectionOptions& options)
+    : FrontierSelector(options.progress), options_(options) {
+  check(options_);
+}
+
+double UavSelector::reward(const Vec3& agent, const FrontierSummary& f) const {
+  const Vec3& mean = f.gaussian.mean;
+  Eigen::SelfAdjointEigenSolver<Mat3> eig(f.gaussian.covariance, Eigen::EigenvaluesOnly);
+  const double lambda2 = std::max(0.0, eig.eigenvalues()[1]);  // ascending: the middle one
+  const double size = std::min(
+      {2.0 * std::sqrt(5.0 * lambda2), std::sqrt(std::max(0.0, f.area_m2)), options_.max_size_m});
+  const Vec3 diff = mean - agent;
+  const double dw = std::sqrt(diff.x() * diff.x() + diff.y() * diff.y() +
+                              options_.z_weight * options_.z_weight * diff.z() * diff.z());
+  const double s = (current().frontier && *current().frontier == key_of(f))
+                       ? options_.same_frontier_factor
+                       : 1.0;
+  const double norm = diff.norm();
+  const double alignment = (first_direction_ && norm > 1e-9)
+                               ? std::clamp(diff.dot(*first_direction_) / norm, -1.0, 1.0)
+                               : 0.0;
+  const double p = s * std::pow(options_.direction_weight, alignment);
+  return p * size * size / std::max(options_.blacklist_radius_m, dw);
+}
+
+bool UavSelector::completed(const Vec3& agent) const {
+  return (current().goal - agent).norm() <= options_.blacklist_radius_m;
+}
+
+Selection UavSelector::choose(const SelectionContext& ctx) {
+  // The goal reached before this decision is complete.
+  if (current().frontier && completed(ctx.agent)) blacklist_.insert(*current().frontier);
+  Selection best;
+  for (const FrontierSummary& f : ctx.frontiers) {
+    const FrontierKey key = key_of(f);
+    if (f.area_m2 < options_.min_area_m2 || blacklist_.count(key)) continue;
+    if (!is_finite(f.gaussian.mean)) continue;
+    const double r = reward(ctx.agent, f);
+    if (better(r, key, best)) {
+      best.frontier = key;
+      best.version = f.version;
+      best.goal = f.gaussian.mean;
+      best.utility = r;
+      best.distance_m = (f.gaussian.mean - ctx.agent).norm();
+    }
+  }
+  if (!best.frontier) {
+    first_direction_.reset();
+  } else if (!current().frontier || *current().frontier != *best.frontier) {
+    const Vec3 diff = best.goal - ctx.agent;
+    first_direction_ = diff.norm() > 1e-9 ? std::optional<Vec3>(diff.normalized()) : std::nullopt;
+  }
+  return best;
+}
+
+// ---------------------------------------------------------------------------
+
+NearestSelector::NearestSelector(const BaselineSelectionOptions& options)
+    : FrontierSelector(options.progress), options_(options) {
+  check(options_);
+}
+
+Selection NearestSelector::choose(const SelectionContext& ctx) {
+  Selection best;
+  double best_area = 0.0;
+  for (const FrontierSummary& f : ctx.frontiers) {
+    const FrontierKey key = key_of(f);
+    if (options_.goal_is_observer && !f.observer) continue;
+    if (is_taken(ctx, key) || failed_since_update(f)) continue;
+    const Vec3 goal = options_.goal_is_observer ? *f.observer : f.gaussian.mean;
+    if (!is_finite(goal)) continue;
+    const std::optional<double> d = distance(ctx, f, goal);
+    if (!d) continue;
+    const bool wins = !best.frontier || *d < best.distance_m ||
+                      (*d == best.distance_m &&
+                       (f.area_m2 > best_area || (f.area_m2 == best_area && key < *best.frontier)));
+    if (!wins) continue;
+    best.frontier = key;
+    best.version = f.version;
+    best.goal = goal;
+    best.utility = -*d;
+    best.distance_m = *d;
+    best_area = f.area_m2;
+  }
+  return best;
+}
+
+LargestSelector::LargestSelector(const BaselineSelectionOptions& options)
+    : FrontierSelector(options.progress), options_(options) {
+  check(options_);
+}
+
+Selection LargestSelector::choose(const SelectionContext& ctx) {
+  Selection best;
+  for (const FrontierSummary& f : ctx.frontiers) {
+    const FrontierKey key = key_of(f);
+    if (options_.goal_is_observer && !f.observer) continue;
+    if (is_taken(ctx, key) || failed_since_update(f)) continue;
+    const Vec3 goal = options_.goal_is_observer ? *f.observer : f.gaussian.mean;
+    if (!is_finite(goal)) continue;
+    const std::optional<double> d = distance(ctx, f, goal);
+    if (!d) continue;
+    const bool wins = !best.frontier || f.area_m2 > best.utility ||
+                      (f.area_m2 == best.utility &&
+                       (*d < best.distance_m || (*d == best.distance_m && key < *best.frontier)));
+    if (!wins) continue;
+    best.frontier = key;
+    best.version = f.version;
+    best.goal = goal;
+    best.utility = f.area_m2;
+    best.distance_m = *d;
+  }
+  return best;
+}
+
+Result<std::unique_ptr<FrontierSelector>> make_selector(std::string_view name) {
+  std::unique_ptr<FrontierSelector> s;
+  if (name == "paper-ugv") {
+    s = std::make_unique<UgvSelector>();
+  } else if (name == "paper-uav") {
+    s = std::make_unique<UavSelector>();
+  } else if (name == "nearest") {
+    s = std::make_unique<NearestSelector>();
+  } else if (name == "largest") {
+    s = std::make_unique<LargestSelector>();
+  } else {
+    return make_error(ErrorCode::kInvalidArgument,
+                      "unknown selector '" + std::string(name) +
+                          "' (expected paper-ugv, paper-uav, nearest or largest)");
+  }
+  return s;
+}
+
+}  // namespace sightline::core

@@ -1,0 +1,426 @@
+// Frontier selection (paper IV-A, IV-B) and the nearest / largest baselines.
+#include "sightline/core/frontier_selection.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <map>
+#include <vector>
+
+namespace sightline::core {
+namespace {
+
+FrontierSummary frontier(AgentId owner, std::uint64_t uid, const Vec3& observer, double reward,
+                         double area) {
+  FrontierSummary f;
+  f.owner = owner;
+  f.uid = uid;
+  f.version = 1;
+  f.gaussian.mean = observer + Vec3(0, 0, 1);
+  f.gaussian.covariance = Vec3(0.01, 4.0, 9.0).asDiagonal();
+  f.area_m2 = area;
+  f.observer = observer;
+  f.reward = reward;
+  return f;
+}
+
+// Three frontiers seen from an agent at the origin (distances are straight
+// lines): A near and small, B mid-way with the best reward per metre, C far
+// and largest.
+struct ThreeFrontiers {
+  std::vector<FrontierSummary> f = {
+      frontier(1, 1, Vec3(2, 0, 0), 5.0, 1.0),     // u = 2.5
+      frontier(1, 2, Vec3(0, 6, 0), 60.0, 5.0),    // u = 10
+      frontier(2, 3, Vec3(-30, 0, 0), 100.0, 50),  // u = 3.33
+  };
+  SelectionContext context(double t = 0.0) const {
+    SelectionContext c;
+    c.time_s = t;
+    c.agent = Vec3::Zero();
+    c.self = 1;
+    c.frontiers = f;
+    return c;
+  }
+};
+
+const FrontierKey kA{1, 1};
+const FrontierKey kB{1, 2};
+const FrontierKey kC{2, 3};
+
+TEST(ProgressMonitor, FailsAfterTheWindowWithoutOneMetreOfProgress) {
+  ProgressMonitor m;
+  EXPECT_EQ(m.update(0, 10), GoalProgress::kNoGoal);
+  m.start(0.0, 10.0);
+  // 0.9 m of progress is not enough; failure comes at 15 s, not before.
+  for (double t = 0.5; t < 15.0 - 1e-9; t += 0.5) {
+    EXPECT_EQ(m.update(t, 10.0 - 0.9 * t / 15.0), GoalProgress::kProgressing) << t;
+  }
+  EXPECT_EQ(m.update(15.0, 9.1), GoalProgress::kFailed);
+  EXPECT_EQ(m.update(16.0, 0.0), GoalProgress::kFailed);  // stays failed
+  // A restart clears it.
+  m.start(20.0, 5.0);
+  EXPECT_EQ(m.update(34.9, 5.0), GoalProgress::kProgressing);
+  EXPECT_EQ(m.update(35.0, 5.0), GoalProgress::kFailed);
+}
+
+TEST(ProgressMonitor, ImprovingAMetreRestartsTheWindow) {
+  ProgressMonitor m;
+  m.start(0.0, 10.0);
+  EXPECT_EQ(m.update(10.0, 9.0), GoalProgress::kProgressing);  // 1 m at 10 s
+  EXPECT_EQ(m.update(24.9, 8.5), GoalProgress::kProgressing);
+  EXPECT_EQ(m.update(25.0, 8.5), GoalProgress::kFailed);
+  // Steady progress at 0.1 m/s (1.5 m per 15 s) never fails.
+  ProgressMonitor steady;
+  steady.start(0.0, 50.0);
+  for (double t = 0.1; t < 300.0; t += 0.1) {
+    ASSERT_EQ(steady.update(t, 50.0 - 0.1 * t), GoalProgress::kProgressing) << t;
+  }
+  // The closest distance counts, not the latest: going away and back is no
+  // progress.
+  ProgressMonitor back;
+  back.start(0.0, 10.0);
+  EXPECT_EQ(back.update(5.0, 14.0), GoalProgress::kProgressing);
+  EXPECT_EQ(back.update(14.0, 9.5), GoalProgress::kProgressing);
+  EXPECT_EQ(back.update(15.0, 9.5), GoalProgress::kFailed);
+  EXPECT_DOUBLE_EQ(back.best_distance_m(), 9.5);
+  // Time going backwards does not count as time passing.
+  ProgressMonitor odd;
+  odd.start(10.0, 10.0);
+  EXPECT_EQ(odd.update(5.0, 10.0), GoalProgress::kProgressing);
+  EXPECT_EQ(odd.update(24.9, 10.0), GoalProgress::kProgressing);
+}
+
+TEST(FrontierSelection, OptionsValidate) {
+  EXPECT_TRUE(validate(UgvSelectionOptions{}).ok());
+  EXPECT_TRUE(validate(UavSelectionOptions{}).ok());
+  EXPECT_TRUE(validate(BaselineSelectionOptions{}).ok());
+  UgvSelectionOptions u;
+  u.failure_penalty = -1;
+  EXPECT_NE(validate(u).error().message.find("failure_penalty"), std::string::npos);
+  u = {};
+  u.progress.window_s = 0;
+  EXPECT_NE(validate(u).error().message.find("progress.window_s"), std::string::npos);
+  UavSelectionOptions a;
+  a.direction_weight = 0.5;
+  EXPECT_NE(validate(a).error().message.find("direction_weight"), std::string::npos);
+  EXPECT_THROW(UavSelector{a}, std::invalid_argument);
+  EXPECT_FALSE(make_selector("random").ok());
+  for (const char* name : {"paper-ugv", "paper-uav", "nearest", "largest"}) {
+    auto s = make_selector(name);
+    ASSERT_TRUE(s.ok()) << name;
+    EXPECT_EQ((*s)->name(), name);
+  }
+}
+
+TEST(FrontierSelection, RewardPerDistanceDiffersFromNearestAndLargest) {
+  const ThreeFrontiers s;
+  UgvSelector paper;
+  NearestSelector nearest;
+  LargestSelector largest;
+  const Selection p = paper.select(s.context());
+  ASSERT_TRUE(p.has_goal());
+  EXPECT_EQ(*p.frontier, kB);
+  EXPECT_NEAR(p.utility, 10.0, 1e-12);
+  EXPECT_EQ(p.goal, Vec3(0, 6, 0));
+  EXPECT_EQ(*nearest.select(s.context()).frontier, kA);
+  EXPECT_EQ(*largest.select(s.context()).frontier, kC);
+  // Path distances from the caller (e.g. A* on the topometric map): B lies
+  // behind a long detour, so C wins; an unreachable frontier is skipped.
+  std::map<std::uint64_t, std::optional<double>> path = {{1, 2.0}, {2, 40.0}, {3, 30.0}};
+  SelectionContext c = s.context();
+  c.path_distance = [&](const FrontierSummary& f, const Vec3&) { return path.at(f.uid); };
+  UgvSelector with_paths;
+  EXPECT_EQ(*with_paths.select(c).frontier, kC);
+  path[3] = std::nullopt;
+  EXPECT_EQ(*with_paths.select(c).frontier, kA);
+  path[1] = std::nullopt;
+  EXPECT_EQ(*with_paths.select(c).frontier, kB);
+  path[2] = std::nullopt;
+  EXPECT_FALSE(with_paths.select(c).has_goal());
+  EXPECT_FALSE(with_paths.current().has_goal());
+}
+
+TEST(FrontierSelection, FrontiersWithoutObserverAreNotUgvGoals) {
+  ThreeFrontiers s;
+  s.f[1].observer.reset();
+  UgvSelector paper;
+  EXPECT_EQ(*paper.select(s.context()).frontier, kC);
+  NearestSelector nearest;
+  s.f[0].observer.reset();
+  EXPECT_EQ(*nearest.select(s.context()).frontier, kC);
+  // The baselines can go to the mean instead.
+  BaselineSelectionOptions to_mean;
+  to_mean.goal_is_observer = false;
+  NearestSelector nearest_mean(to_mean);
+  const Selection m = nearest_mean.select(s.context());
+  EXPECT_EQ(*m.frontier, kA);
+  EXPECT_EQ(m.goal, s.f[0].gaussian.mean);
+}
+
+TEST(FrontierSelection, FrontiersHeldByOthersAreExcluded) {
+  const ThreeFrontiers s;
+  const std::vector<FrontierKey> taken = {kB};
+  SelectionContext c = s.context();
+  c.taken = taken;
+  UgvSelector paper;
+  EXPECT_EQ(*paper.select(c).frontier, kC);
+  NearestSelector nearest;
+  const std::vector<FrontierKey> taken_a = {kA};
+  c.taken = taken_a;
+  EXPECT_EQ(*nearest.select(c).frontier, kB);
+  LargestSelector largest;
+  const std::vector<FrontierKey> taken_c = {kC};
+  c.taken = taken_c;
+  EXPECT_EQ(*largest.select(c).frontier, kB);
+}
+
+TEST(FrontierSelection, DiscountSteersAwayFromVisitedPlaces) {
+  const ThreeFrontiers s;
+  DiscountSet L;
+  SelectionContext c = s.context();
+  c.discount = &L;
+  // Another agent's trajectory passed B's observer: 60 * 0.2 / 6 = 2 < 3.33.
+  L.add(DiscountPointKind::kTrajectory, 2, Vec3(0, 6, 0));
+  UgvSelector paper;
+  EXPECT_NEAR(paper.effective_reward(c, s.f[1]), 12.0, 1e-12);
+  EXPECT_EQ(*paper.select(c).frontier, kC);
+  // Our own current goal there does not discount; another agent's does.
+  DiscountSet goals;
+  goals.set_current_goal(1, Vec3(0, 6, 0));
+  c.discount = &goals;
+  UgvSelector own;
+  EXPECT_EQ(*own.select(c).frontier, kB);
+  goals.set_current_goal(1, std::nullopt);
+  goals.set_current_goal(3, Vec3(0, 6, 0));
+  UgvSelector other;
+  EXPECT_EQ(*other.select(c).frontier, kC);
+}
+
+TEST(FrontierSelection, FailurePenaltyAppliesUntilTheFrontierIsUpdated) {
+  ThreeFrontiers s;
+  UgvSelector paper;
+  ASSERT_EQ(*paper.select(s.context(0.0)).frontier, kB);
+  // The agent is stuck 6 m from B: no progress for 15 s.
+  EXPECT_EQ(paper.track(10.0, Vec3::Zero()).progress, GoalProgress::kProgressing);
+  const GoalUpdate u = paper.track(15.0, Vec3::Zero());
+  EXPECT_EQ(u.progress, GoalProgress::kFailed);
+  EXPECT_EQ(*u.frontier, kB);
+  EXPECT_EQ(u.goal, Vec3(0, 6, 0));  // to be added to L as a failed goal
+  EXPECT_FALSE(paper.current().has_goal());
+  EXPECT_TRUE(paper.failed_since_update(s.f[1]));
+  EXPECT_NEAR(paper.effective_reward(s.context(), s.f[1]),
+              60.0 - UgvSelectionOptions{}.failure_penalty, 1e-12);
+  // (60 - 20) / 6 = 6.7 still beats C's 3.3: the penalty is subtracted, so a
+  // valuable frontier can be retried ...
+  EXPECT_EQ(*paper.select(s.context(16.0)).frontier, kB);
+  paper.fail_current();
+  // ... but one with little reward left is not.
+  s.f[1].reward = 25.0;  // (25 - 20) / 6 = 0.8 < 2.5 of A and 3.3 of C
+  EXPECT_EQ(*paper.select(s.context(17.0)).frontier, kC);
+  s.f[1].reward = 15.0;  // below the penalty: not a candidate at all
+  std::vector<FrontierSummary> only_b = {s.f[1]};
+  SelectionContext cb = s.context(18.0);
+  cb.frontiers = only_b;
+  UgvSelector probe;
+  EXPECT_TRUE(probe.select(cb).has_goal());  // no failure recorded in probe
+  EXPECT_FALSE(paper.select(cb).has_goal());
+  // Its owner updates it: the penalty is cleared.
+  s.f[1].reward = 60.0;
+  s.f[1].version = 2;
+  EXPECT_FALSE(paper.failed_since_update(s.f[1]));
+  EXPECT_EQ(*paper.select(s.context(19.0)).frontier, kB);
+  EXPECT_EQ(paper.failure_count(), 0u);
+}
+
+TEST(FrontierSelection, ProgressIsTrackedAcrossReselections) {
+  const ThreeFrontiers s;
+  UgvSelector paper;
+  paper.select(s.context(0.0));
+  // Re-selecting the same goal every second does not restart the window.
+  for (int t = 1; t < 15; ++t) {
+    ASSERT_EQ(*paper.select(s.context(t)).frontier, kB);
+    ASSERT_EQ(paper.track(t, Vec3::Zero()).progress, GoalProgress::kProgressing);
+  }
+  EXPECT_EQ(paper.track(15.0, Vec3::Zero()).progress, GoalProgress::kFailed);
+  // A caller-supplied distance (path length) is what is monitored.
+  UgvSelector paths;
+  paths.select(s.context(0.0));
+  EXPECT_EQ(paths.track(14.0, Vec3::Zero(), 4.9).progress, GoalProgress::kProgressing);
+  EXPECT_EQ(paths.track(28.9, Vec3::Zero(), 4.9).progress, GoalProgress::kProgressing);
+  EXPECT_EQ(paths.track(29.0, Vec3::Zero(), 4.9).progress, GoalProgress::kFailed);
+}
+
+TEST(FrontierSelection, GoalWhoseFrontierVanishedIsDropped) {
+  ThreeFrontiers s;
+  UgvSelector paper;
+  ASSERT_EQ(*paper.select(s.context()).frontier, kB);
+  s.f.erase(s.f.begin() + 1);  // B observed and removed by its owner
+  EXPECT_EQ(*paper.select(s.context(1.0)).frontier, kC);
+  EXPECT_EQ(paper.failure_count(), 0u);
+  EXPECT_EQ(paper.track(2.0, Vec3::Zero()).progress, GoalProgress::kProgressing);
+}
+
+TEST(FrontierSelection, TiesDoNotDependOnInputOrder) {
+  std::vector<FrontierSummary> f = {frontier(3, 1, Vec3(5, 0, 0), 10, 2),
+                                    frontier(1, 9, Vec3(0, 5, 0), 10, 2),
+                                    frontier(2, 4, Vec3(-5, 0, 0), 10, 2)};
+  for (int round = 0; round < 2; ++round) {
+    SelectionContext c;
+    c.frontiers = f;
+    UgvSelector paper;
+    NearestSelector nearest;
+    LargestSelector largest;
+    UavSelector uav;
+    EXPECT_EQ(*paper.select(c).frontier, (FrontierKey{1, 9}));
+    EXPECT_EQ(*nearest.select(c).frontier, (FrontierKey{1, 9}));
+    EXPECT_EQ(*largest.select(c).frontier, (FrontierKey{1, 9}));
+    EXPECT_EQ(*uav.select(c).frontier, (FrontierKey{1, 9}));
+    std::reverse(f.begin(), f.end());
+  }
+}
+
+// UAV: frontiers at their mean; eq. 16.
+FrontierSummary uav_frontier(std::uint64_t uid, const Vec3& mean, double area) {
+  FrontierSummary f;
+  f.owner = 1;
+  f.uid = uid;
+  f.version = 1;
+  f.gaussian.mean = mean;
+  f.gaussian.covariance = Vec3(0.01, 100.0, 100.0).asDiagonal();  // size from the area
+  f.area_m2 = area;
+  return f;
+}
+
+TEST(UavSelection, RewardFollowsEquation16) {
+  UavSelector uav;
+  const Vec3 a = Vec3::Zero();
+  // Size: min{2 sqrt(5 lambda_2), sqrt(A), 5}^2 over max{3, d_w}.
+  EXPECT_NEAR(uav.reward(a, uav_frontier(1, Vec3(8, 0, 0), 4.0)), 4.0 / 8.0, 1e-12);
+  EXPECT_NEAR(uav.reward(a, uav_frontier(1, Vec3(8, 0, 0), 100.0)), 25.0 / 8.0, 1e-12);
+  FrontierSummary thin = uav_frontier(1, Vec3(8, 0, 0), 100.0);
+  thin.gaussian.covariance = Vec3(0.0, 0.05, 30.0).asDiagonal();  // 2 sqrt(0.25) = 1
+  EXPECT_NEAR(uav.reward(a, thin), 1.0 / 8.0, 1e-12);
+  // z counts twice: 4 m up weighs as 8 m across.
+  EXPECT_NEAR(uav.reward(a, uav_frontier(1, Vec3(0, 0, 4), 4.0)), 4.0 / 8.0, 1e-12);
+  EXPECT_NEAR(uav.reward(a, uav_frontier(1, Vec3(0, 3, 4), 4.0)), 4.0 / std::sqrt(73.0), 1e-12);
+  // Closer than chi_blacklist counts as chi_blacklist.
+  EXPECT_NEAR(uav.reward(a, uav_frontier(1, Vec3(1, 0, 0), 4.0)),
+              uav.reward(a, uav_frontier(1, Vec3(2.9, 0, 0), 4.0)), 1e-12);
+  EXPECT_NEAR(uav.reward(a, uav_frontier(1, Vec3(1, 0, 0), 4.0)), 4.0 / 3.0, 1e-12);
+}
+
+TEST(UavSelection, MomentumKeepsTheGoalAgainstASlightlyBetterOne) {
+  UavSelector uav;
+  std::vector<FrontierSummary> f = {uav_frontier(1, Vec3(10, 0, 0), 4.0)};
+  SelectionContext c;
+  c.frontiers = f;
+  ASSERT_EQ(uav.select(c).frontier->uid, 1u);
+  // A slightly better frontier appears to the side (closer, same size): F1
+  // keeps winning, 4 * 2^1 * 0.4 = 3.2 against 2^0 * 4 / 9 = 0.44.
+  f.push_back(uav_frontier(2, Vec3(0, 9, 0), 4.0));
+  c.frontiers = f;
+  c.agent = Vec3(0.5, 0, 0);
+  const Selection kept = uav.select(c);
+  EXPECT_EQ(kept.frontier->uid, 1u);
+  EXPECT_NEAR(kept.utility, 4.0 * 2.0 * 4.0 / 9.5, 1e-9);
+  // Without momentum (a fresh selector) the other one is better.
+  UavSelector fresh;
+  EXPECT_EQ(fresh.select(c).frontier->uid, 2u);
+  // A much better one wins: large and 3 m away, 25 / 3 = 8.3 > 3.4.
+  f.push_back(uav_frontier(3, Vec3(0.5, 3, 0), 30.0));
+  c.frontiers = f;
+  EXPECT_EQ(uav.select(c).frontier->uid, 3u);
+}
+
+TEST(UavSelection, DirectionWeightFavoursContinuingTheSameWay) {
+  UavSelector uav;
+  std::vector<FrontierSummary> f = {uav_frontier(1, Vec3(20, 0, 0), 4.0)};
+  SelectionContext c;
+  c.frontiers = f;
+  uav.select(c);  // v' = +x
+  const FrontierSummary ahead = uav_frontier(5, Vec3(6, 0, 0), 4.0);
+  const FrontierSummary behind = uav_frontier(6, Vec3(-6, 0, 0), 4.0);
+  const FrontierSummary side = uav_frontier(7, Vec3(0, 6, 0), 4.0);
+  EXPECT_NEAR(uav.reward(Vec3::Zero(), ahead) / uav.reward(Vec3::Zero(), behind), 4.0, 1e-9);
+  EXPECT_NEAR(uav.reward(Vec3::Zero(), ahead) / uav.reward(Vec3::Zero(), side), 2.0, 1e-9);
+  // v' stays the direction at first selection while the UAV moves.
+  EXPECT_NEAR(uav.reward(Vec3(10, 5, 0), f[0]),
+              4.0 * std::pow(2.0, Vec3(10, -5, 0).normalized().x()) * 4.0 / Vec3(10, -5, 0).norm(),
+              1e-9);
+}
+
+TEST(UavSelection, SmallFrontiersAreIgnored) {
+  UavSelector uav;
+  std::vector<FrontierSummary> f = {uav_frontier(1, Vec3(4, 0, 0), 1.6),
+                                    uav_frontier(2, Vec3(40, 0, 0), 1.8)};
+  SelectionContext c;
+  c.frontiers = f;
+  EXPECT_EQ(uav.select(c).frontier->uid, 2u);
+}
+
+TEST(UavSelection, NoProgressBlacklistsForGood) {
+  UavSelector uav;
+  std::vector<FrontierSummary> f = {uav_frontier(1, Vec3(10, 0, 0), 4.0),
+                                    uav_frontier(2, Vec3(-30, 0, 0), 4.0)};
+  SelectionContext c;
+  c.frontiers = f;
+  ASSERT_EQ(uav.select(c).frontier->uid, 1u);
+  EXPECT_EQ(uav.track(15.0, Vec3::Zero()).progress, GoalProgress::kFailed);
+  EXPECT_TRUE(uav.blacklisted(FrontierKey{1, 1}));
+  // Even after an update.
+  f[0].version = 5;
+  c.frontiers = f;
+  EXPECT_EQ(uav.select(c).frontier->uid, 2u);
+}
+
+TEST(UavSelection, ReachingChiBlacklistOfTheCentreCompletesTheFrontier) {
+  UavSelector uav;
+  std::vector<FrontierSummary> f = {uav_frontier(1, Vec3(10, 0, 0), 4.0),
+                                    uav_frontier(2, Vec3(-30, 0, 0), 4.0)};
+  SelectionContext c;
+  c.frontiers = f;
+  ASSERT_EQ(uav.select(c).frontier->uid, 1u);
+  EXPECT_EQ(uav.track(1.0, Vec3(6.5, 0, 0)).progress, GoalProgress::kProgressing);
+  const GoalUpdate done = uav.track(2.0, Vec3(7.1, 0, 0));
+  EXPECT_EQ(done.progress, GoalProgress::kCompleted);
+  EXPECT_EQ(done.frontier->uid, 1u);
+  EXPECT_TRUE(uav.blacklisted(FrontierKey{1, 1}));
+  c.agent = Vec3(7.1, 0, 0);
+  EXPECT_EQ(uav.select(c).frontier->uid, 2u);
+  // Also when the UAV got there between selections without track().
+  UavSelector direct;
+  c.agent = Vec3::Zero();
+  ASSERT_EQ(direct.select(c).frontier->uid, 1u);
+  c.agent = Vec3(8, 0, 0);
+  EXPECT_EQ(direct.select(c).frontier->uid, 2u);
+  EXPECT_EQ(direct.blacklist_size(), 1u);
+}
+
+TEST(FrontierSelection, BaselinesSkipFailedFrontiersUntilUpdated) {
+  ThreeFrontiers s;
+  NearestSelector nearest;
+  ASSERT_EQ(*nearest.select(s.context()).frontier, kA);
+  EXPECT_EQ(nearest.fail_current().progress, GoalProgress::kFailed);
+  EXPECT_EQ(*nearest.select(s.context()).frontier, kB);
+  s.f[0].version = 2;
+  EXPECT_EQ(*nearest.select(s.context()).frontier, kA);
+  LargestSelector largest;
+  ASSERT_EQ(*largest.select(s.context()).frontier, kC);
+  EXPECT_EQ(largest.track(15.0, Vec3::Zero()).progress, GoalProgress::kFailed);
+  EXPECT_EQ(*largest.select(s.context()).frontier, kB);
+}
+
+TEST(FrontierSelection, SelectorsSwapBehindTheInterface) {
+  const ThreeFrontiers s;
+  std::map<std::string, FrontierKey> chosen;
+  for (const char* name : {"paper-ugv", "nearest", "largest"}) {
+    std::unique_ptr<FrontierSelector> sel = std::move(make_selector(name).value());
+    chosen[name] = *sel->select(s.context()).frontier;
+  }
+  EXPECT_EQ(chosen["paper-ugv"], kB);
+  EXPECT_EQ(chosen["nearest"], kA);
+  EXPECT_EQ(chosen["largest"], kC);
+}
+
+}  // namespace
+}  // namespace sightline::core
