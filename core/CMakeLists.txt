@@ -5,10 +5,13 @@ find_package(nlohmann_json 3.10 REQUIRED)
 
 add_library(sightline_core
   src/assignment.cpp
+  src/frontier_discount.cpp
   src/frontier_mesh.cpp
   src/flight_planner.cpp
   src/frontier_pipeline.cpp
+  src/frontier_selection.cpp
   src/geometry.cpp
+  src/observer_planning.cpp
   src/options_json.cpp
   src/point_set.cpp
   src/range_sphere.cpp
@@ -16,6 +19,7 @@ add_library(sightline_core
   src/star_mesh_index.cpp
   src/traversability_map.cpp
   src/surface_index.cpp
+  src/topometric_map.cpp
   src/visibility.cpp
   src/voxel_cache.cpp
 )
