@@ -7,6 +7,7 @@ add_library(sightline_core
   src/assignment.cpp
   src/frontier_mesh.cpp
   src/frontier_pipeline.cpp
+  src/frontier_tracker.cpp
   src/geometry.cpp
   src/options_json.cpp
   src/point_set.cpp
@@ -14,6 +15,8 @@ add_library(sightline_core
   src/segmentation.cpp
   src/star_mesh_index.cpp
   src/surface_index.cpp
+  src/trajectory.cpp
+  src/update_scheduler.cpp
   src/visibility.cpp
   src/voxel_cache.cpp
 )

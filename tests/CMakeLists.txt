@@ -6,11 +6,14 @@ add_executable(sightline_core_tests
   core/assignment_test.cpp
   core/frontier_mesh_test.cpp
   core/frontier_scenes_test.cpp
+  core/frontier_tracker_test.cpp
   core/geometry_test.cpp
   core/options_json_test.cpp
   core/point_set_test.cpp
   core/range_sphere_test.cpp
   core/star_mesh_index_test.cpp
+  core/trajectory_test.cpp
+  core/update_scheduler_test.cpp
   core/visibility_test.cpp
   core/voxel_cache_test.cpp
 )
