@@ -10,6 +10,7 @@ add_library(sightline_core
   src/flight_planner.cpp
   src/frontier_pipeline.cpp
   src/frontier_selection.cpp
+  src/frontier_tracker.cpp
   src/geometry.cpp
   src/observer_planning.cpp
   src/options_json.cpp
@@ -20,6 +21,8 @@ add_library(sightline_core
   src/traversability_map.cpp
   src/surface_index.cpp
   src/topometric_map.cpp
+  src/trajectory.cpp
+  src/update_scheduler.cpp
   src/visibility.cpp
   src/voxel_cache.cpp
 )

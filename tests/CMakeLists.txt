@@ -9,6 +9,7 @@ add_executable(sightline_core_tests
   core/frontier_mesh_test.cpp
   core/frontier_scenes_test.cpp
   core/frontier_selection_test.cpp
+  core/frontier_tracker_test.cpp
   core/geometry_test.cpp
   core/observer_planning_test.cpp
   core/options_json_test.cpp
@@ -16,6 +17,8 @@ add_executable(sightline_core_tests
   core/range_sphere_test.cpp
   core/star_mesh_index_test.cpp
   core/topometric_map_test.cpp
+  core/trajectory_test.cpp
+  core/update_scheduler_test.cpp
   core/visibility_test.cpp
   core/traversability_map_test.cpp
   core/voxel_cache_test.cpp
