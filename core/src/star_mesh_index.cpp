@@ -80,22 +80,49 @@ StarMeshIndex::StarMeshIndex(const Vec3& origin, std::vector<Vec3f> vertices,
     tris_.push_back(t);
     for (int face = 0; face < kFaces; ++face) {
       const int axis = face / 2;
+      const int ua = (axis + 1) % 3, va = (axis + 2) % 3;
       const double sign = face % 2 == 0 ? 1.0 : -1.0;
-      int in_front = 0;
+      // Clip the triangle to the face's frustum (|q_u|, |q_v| <= major), then
+      // bound the gnomonic projection of the clipped polygon: exact, where
+      // taking the whole face for a triangle crossing the face plane made
+      // the index hundreds of times larger.
+      Vec3 poly[16];
+      Vec3 next_poly[16];
+      int n = 3;
+      for (int k = 0; k < 3; ++k) poly[k] = p[k];
+      for (int plane = 0; plane < 4 && n > 0; ++plane) {
+        const int c = plane < 2 ? ua : va;
+        const double cs = plane % 2 == 0 ? 1.0 : -1.0;
+        auto f = [&](const Vec3& q) { return sign * q[axis] - cs * q[c]; };
+        int m = 0;
+        for (int k = 0; k < n; ++k) {
+          const Vec3& a = poly[k];
+          const Vec3& b = poly[(k + 1) % n];
+          const double fa = f(a), fb = f(b);
+          if (fa >= 0.0) next_poly[m++] = a;
+          if ((fa >= 0.0) != (fb >= 0.0)) next_poly[m++] = a + (fa / (fa - fb)) * (b - a);
+        }
+        n = m;
+        for (int k = 0; k < n; ++k) poly[k] = next_poly[k];
+      }
+      if (n < 3) continue;
       double umin = 1e300, umax = -1e300, vmin = 1e300, vmax = -1e300;
-      for (const Vec3& q : p) {
-        const double major = sign * q[axis];
-        if (major <= 1e-9 * q.norm()) continue;
-        ++in_front;
-        const double u = q[(axis + 1) % 3] / major, v = q[(axis + 2) % 3] / major;
+      bool degenerate = false;
+      for (int k = 0; k < n; ++k) {
+        const double major = sign * poly[k][axis];
+        if (!(major > 1e-12 * poly[k].norm()) || !(major > 0.0)) {
+          degenerate = true;
+          break;
+        }
+        const double u = poly[k][ua] / major, v = poly[k][va] / major;
         umin = std::min(umin, u), umax = std::max(umax, u);
         vmin = std::min(vmin, v), vmax = std::max(vmax, v);
       }
-      if (in_front == 0) continue;
       int u0 = 0, u1 = kCells - 1, v0 = 0, v1 = kCells - 1;
-      if (in_front == 3) {
-        if (umax < -1.0 || umin > 1.0 || vmax < -1.0 || vmin > 1.0) continue;
-        u0 = to_cell(umin), u1 = to_cell(umax), v0 = to_cell(vmin), v1 = to_cell(vmax);
+      if (!degenerate) {
+        constexpr double pad = 1e-9;
+        u0 = to_cell(umin - pad), u1 = to_cell(umax + pad);
+        v0 = to_cell(vmin - pad), v1 = to_cell(vmax + pad);
       }
       for (int u = u0; u <= u1; ++u) {
         for (int v = v0; v <= v1; ++v) {
