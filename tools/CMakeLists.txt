@@ -10,9 +10,11 @@ target_link_libraries(sightline-frontiers PRIVATE
 
 if(SIGHTLINE_WITH_SIM)
   add_executable(sightline-sim
+    sightline_sim/explore.cpp
     sightline_sim/main.cpp
     sightline_sim/sim_tool.cpp
   )
   target_link_libraries(sightline-sim PRIVATE
-    sightline::sim sightline::io CLI11::CLI11 sightline_warnings)
+    sightline::sim sightline::agent sightline::io CLI11::CLI11 nlohmann_json::nlohmann_json
+    sightline_warnings)
 endif()

@@ -47,7 +47,7 @@ std::int64_t TraversabilityMap::column_index(double v) const {
   return static_cast<std::int64_t>(std::floor(v / options_.cell_m));
 }
 
-void TraversabilityMap::update(std::span<const VoxelStats> voxels, const Vec3& center,
+void TraversabilityMap::update(std::span<const Vec3> voxel_means, const Vec3& center,
                                double radius_m) {
   if (!center.allFinite() || !(radius_m >= 0.0)) return;
   const double c = options_.cell_m;
@@ -77,12 +77,12 @@ void TraversabilityMap::update(std::span<const VoxelStats> voxels, const Vec3& c
   }
   // Voxel heights per column, then levels split by gaps above the body height.
   std::unordered_map<ColumnKey, std::vector<Vec3f>> samples;
-  for (const VoxelStats& v : voxels) {
-    const std::int64_t ix = column_index(v.mean.x());
-    const std::int64_t iy = column_index(v.mean.y());
+  for (const Vec3& mean : voxel_means) {
+    if (!mean.allFinite()) continue;
+    const std::int64_t ix = column_index(mean.x());
+    const std::int64_t iy = column_index(mean.y());
     if (ix < x0 || ix > x1 || iy < y0 || iy > y1 || !in_disc(ix, iy)) continue;
-    if (!v.mean.allFinite()) continue;
-    samples[key(ix, iy)].push_back(v.mean.cast<float>());
+    samples[key(ix, iy)].push_back(mean.cast<float>());
   }
   for (auto& [k, pts] : samples) {
     std::sort(pts.begin(), pts.end(), [](const Vec3f& a, const Vec3f& b) { return a.z() < b.z(); });
@@ -192,9 +192,10 @@ void TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std::int64_
         for (const double ox : kOffsets) {
           for (const double oy : kOffsets) {
             const double px = cx + ox * c, py = cy + oy * c;
-            double clearance = 1e9;
+            double clearance = 1e18;  // squared
             for (const Vec3f& q : near) {
-              clearance = std::min(clearance, std::hypot(q.x() - px, q.y() - py));
+              const double dx = q.x() - px, dy = q.y() - py;
+              clearance = std::min(clearance, dx * dx + dy * dy);
             }
             if (clearance > best + 1e-9) {
               best = clearance;
@@ -203,7 +204,7 @@ void TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std::int64_
             }
           }
         }
-        l.traversable = best >= r;
+        l.traversable = best >= r * r;
       }
     }
   }

@@ -256,14 +256,19 @@ InsertCounts VoxelCache::insert(const Vec3& point, const Vec3& origin) {
   return counts;
 }
 
-void VoxelCache::collect_in_range(const Vec3& center, double radius_m,
-                                  std::vector<VoxelStats>& out) const {
+namespace {
+
+// Calls `emit(block, voxel)` for every voxel whose mean lies within `radius_m`
+// of `center`: scanning every block or probing the blocks of the query's
+// bounding box, whichever touches fewer.
+template <typename Impl, typename Emit>
+void for_each_in_range(const Impl& impl, const Vec3& center, double radius_m, Emit&& emit) {
   if (!center.allFinite() || !(radius_m >= 0.0)) return;
   const double r2 = radius_m * radius_m;
-  const double bs = impl_->block_size();
+  const double bs = impl.block_size();
   auto visit = [&](const Block& b) {
-    if (impl_->block_distance_sq(b, center) > r2) return;
-    const bool all_inside = impl_->block_far_distance_sq(b, center) <= r2;
+    if (impl.block_distance_sq(b, center) > r2) return;
+    const bool all_inside = impl.block_far_distance_sq(b, center) <= r2;
     for (const Voxel& v : b.voxels) {
       if (!all_inside) {
         const double dx = v.mean[0] - center.x();
@@ -271,11 +276,9 @@ void VoxelCache::collect_in_range(const Vec3& center, double radius_m,
         const double dz = v.mean[2] - center.z();
         if (dx * dx + dy * dy + dz * dz > r2) continue;
       }
-      out.push_back(to_stats(b, v));
+      emit(b, v);
     }
   };
-  // Either scan every block or probe the blocks of the query's bounding box,
-  // whichever touches fewer.
   const auto lo = [&](int i) {
     return static_cast<std::int64_t>(std::floor((center[i] - radius_m) / bs));
   };
@@ -285,17 +288,32 @@ void VoxelCache::collect_in_range(const Vec3& center, double radius_m,
   const double span_blocks = static_cast<double>(hi(0) - lo(0) + 1) *
                              static_cast<double>(hi(1) - lo(1) + 1) *
                              static_cast<double>(hi(2) - lo(2) + 1);
-  if (span_blocks >= static_cast<double>(impl_->blocks.size())) {
-    for (const auto& b : impl_->blocks) visit(*b);
+  if (span_blocks >= static_cast<double>(impl.blocks.size())) {
+    for (const auto& b : impl.blocks) visit(*b);
     return;
   }
   for (std::int64_t x = lo(0); x <= hi(0); ++x) {
     for (std::int64_t y = lo(1); y <= hi(1); ++y) {
       for (std::int64_t z = lo(2); z <= hi(2); ++z) {
-        if (const Block* b = impl_->find_block(pack(x, y, z))) visit(*b);
+        if (const Block* b = impl.find_block(pack(x, y, z))) visit(*b);
       }
     }
   }
+}
+
+}  // namespace
+
+void VoxelCache::collect_in_range(const Vec3& center, double radius_m,
+                                  std::vector<VoxelStats>& out) const {
+  for_each_in_range(*impl_, center, radius_m,
+                    [&](const Block& b, const Voxel& v) { out.push_back(to_stats(b, v)); });
+}
+
+void VoxelCache::collect_means_in_range(const Vec3& center, double radius_m,
+                                        std::vector<Vec3>& out) const {
+  for_each_in_range(*impl_, center, radius_m, [&](const Block&, const Voxel& v) {
+    out.emplace_back(v.mean[0], v.mean[1], v.mean[2]);
+  });
 }
 
 VoxelKey VoxelCache::key_of(const Vec3& point) const {

@@ -24,8 +24,8 @@ TraversabilityMap map_of(const Scene& scene, const Vec3& eye, double radius = 30
   VoxelCache cache = fine_cache();
   const auto pts = scene.visible_from(scene.sample(0.05), eye);
   (void)cache.insert(pts, eye.cast<float>());
-  std::vector<VoxelStats> voxels;
-  cache.collect_in_range(eye, radius + 5.0, voxels);
+  std::vector<Vec3> voxels;
+  cache.collect_means_in_range(eye, radius + 5.0, voxels);
   TraversabilityMap map;
   map.update(voxels, eye, radius);
   return map;
@@ -128,8 +128,8 @@ TEST(TraversabilityMap, UpdateReplacesWhatWasSensedInTheDisc) {
   Scene crate = s;
   crate.add_box(Box{Vec3(0.5, 0.5, 0), Vec3(9.5, 5.5, 1.0)});  // covers the floor
   (void)with_box.insert(crate.visible_from(crate.sample(0.05), Vec3(5, 3, 2.5)), Vec3f(5, 3, 2.5));
-  std::vector<VoxelStats> voxels;
-  with_box.collect_in_range(Vec3(5, 3, 2.5), 40, voxels);
+  std::vector<Vec3> voxels;
+  with_box.collect_means_in_range(Vec3(5, 3, 2.5), 40, voxels);
   TraversabilityMap map;
   map.update(voxels, Vec3(5, 3, 2.5), 30.0);
   // The crate's top (z = 1) is ground; the floor around it is boxed in.
@@ -138,7 +138,7 @@ TEST(TraversabilityMap, UpdateReplacesWhatWasSensedInTheDisc) {
   VoxelCache without = fine_cache();
   (void)without.insert(s.visible_from(s.sample(0.05), Vec3(5, 3, 2.5)), Vec3f(5, 3, 2.5));
   voxels.clear();
-  without.collect_in_range(Vec3(5, 3, 2.5), 40, voxels);
+  without.collect_means_in_range(Vec3(5, 3, 2.5), 40, voxels);
   map.update(voxels, Vec3(5, 3, 2.5), 30.0);
   EXPECT_TRUE(map.path(Vec3(1, 1, 0), Vec3(9, 5, 0)).has_value());
 }

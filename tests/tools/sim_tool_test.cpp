@@ -164,5 +164,25 @@ TEST_F(SimTool, BadInputIsAClearError) {
   EXPECT_FALSE(fs::exists(dir_ / "s.pcd"));
 }
 
+// A short closed-loop run (issue 4): one UGV alone in the office floor, which
+// it has never seen, explores most of its reachable volume in four minutes.
+// A generous bound, distinct from the benchmarks' targets.
+TEST_F(SimTool, ClosedLoopUgvExploresMostOfTheOfficeFloor) {
+  const fs::path out = dir_ / "result.json";
+  const SimRun r =
+      run("explore --world office --seed 1 --agents ugv:1 --duration 240 --no-progress --out " +
+          out.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string json = slurp(out);
+  const auto at = json.find("\"final\"");
+  ASSERT_NE(at, std::string::npos);
+  const auto frac = json.find("\"fraction\":", at);
+  ASSERT_NE(frac, std::string::npos);
+  const double fraction = std::stod(json.substr(frac + 11));
+  EXPECT_GT(fraction, 0.7) << r.out;
+  EXPECT_NE(json.find("\"timeline\""), std::string::npos);
+  EXPECT_NE(json.find("\"update_compute_ms\""), std::string::npos);
+}
+
 }  // namespace
 }  // namespace sightline::test

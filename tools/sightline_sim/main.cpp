@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <string>
 
+#include "explore.h"
 #include "sim_tool.h"
 
 namespace {
@@ -62,7 +63,29 @@ int main(int argc, char** argv) {
   traj->add_option("--out", out_dir, "Directory for scan_NNNNNN.pcd and trajectory.csv")
       ->required();
 
+  tools::ExploreArgs ex;
+  bool no_progress = false;
+  auto* explore = app.add_subcommand("explore", "Closed-loop exploration by a simulated team");
+  add_world_options(explore, ex.world);
+  explore->add_option("--agents", ex.agents, "Team, e.g. ugv:1 or ugv:5,uav:2");
+  explore->add_option("--start", ex.start, "Start the team here X,Y,Z[,YAW_DEG] (ground below it)");
+  explore->add_option("--duration", ex.duration_s, "Simulated seconds");
+  explore->add_option("--run-seed", ex.seed, "Seed of the sensor noise");
+  explore->add_option("--selector", ex.selector, "paper, nearest or largest")
+      ->check(CLI::IsMember({"paper", "nearest", "largest"}));
+  explore->add_option("--behaviour", ex.behaviour, "explore or explore-sync")
+      ->check(CLI::IsMember({"explore", "explore-sync"}));
+  explore->add_option("--sync", ex.sync_s, "Explore-sync: seconds of exploring between syncs");
+  explore->add_option("--lidar", ex.lidar, "vlp16 or vlp16-rotating (default)");
+  explore->add_option("--comms-range", ex.comms_range_m, "Link range to the base station, metres");
+  explore->add_option("--out", ex.out, "Write result.json here");
+  explore->add_flag("--no-progress", no_progress, "No progress bar");
+
   CLI11_PARSE(app, argc, argv);
+  if (*explore) {
+    ex.progress = !no_progress;
+    return tools::run_explore(ex);
+  }
   if (*world) return tools::run_world(world_args, out, reachability);
   if (*scan) return tools::run_scan(scan_args, pose, lidar, noise_seed, scan_out);
   return tools::run_trajectory(traj_args, waypoints, speed, traj_lidar, traj_seed, max_scans,

@@ -63,9 +63,10 @@ class TraversabilityMap {
   const TraversabilityOptions& options() const { return options_; }
 
   /// Rebuilds the cells whose columns lie within `radius_m` of `center` from
-  /// `voxels` (all voxels of the cache there, e.g. collect_in_range(center,
-  /// radius_m + body_height_m)); cells elsewhere are kept.
-  void update(std::span<const VoxelStats> voxels, const Vec3& center, double radius_m);
+  /// `voxel_means` (every voxel of the map's cache there, e.g.
+  /// collect_means_in_range(center, radius_m + body_height_m)); cells
+  /// elsewhere are kept.
+  void update(std::span<const Vec3> voxel_means, const Vec3& center, double radius_m);
 
   /// Marks the place a robot stands on (its base, on the ground) as ground:
   /// every cell within the footprint radius, at the base's height.

@@ -80,6 +80,10 @@ class VoxelCache {
   /// Order is deterministic for a given insertion history.
   void collect_in_range(const Vec3& center, double radius_m, std::vector<VoxelStats>& out) const;
 
+  /// Appends the mean of every voxel within `radius_m` of `center` (cheaper
+  /// than collect_in_range when the statistics are not needed).
+  void collect_means_in_range(const Vec3& center, double radius_m, std::vector<Vec3>& out) const;
+
   /// Key of the voxel containing `point`, or nullopt-like kNoVoxel when the
   /// point is not finite or outside the grid.
   VoxelKey key_of(const Vec3& point) const;

@@ -1,0 +1,162 @@
+#pragma once
+
+// One robot's onboard autonomy (paper III and IV): LiDAR scans and pose
+// estimates in; frontier updates, goals and paths for its vehicle out. It
+// plans only from what it has sensed: its voxel caches, its viewpoints, its
+// own and its teammates' trajectories. Hosts: the simulator (in process) and,
+// later, the sightline-agent process.
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "sightline/core/flight_planner.h"
+#include "sightline/core/frontier_discount.h"
+#include "sightline/core/frontier_pipeline.h"
+#include "sightline/core/frontier_summary.h"
+#include "sightline/core/frontier_tracker.h"
+#include "sightline/core/observer_planning.h"
+#include "sightline/core/topometric_map.h"
+#include "sightline/core/traversability_map.h"
+#include "sightline/core/update_scheduler.h"
+
+namespace sightline::agent {
+
+enum class VehicleKind { kUgv, kUav };
+const char* to_string(VehicleKind kind);
+
+/// What the agent is doing (commands set it; explore-sync cycles by itself).
+enum class Mode { kIdle, kExplore, kExploreSync, kGoto, kStop, kReturnHome };
+const char* to_string(Mode mode);
+
+/// Phases of explore-sync: explore for the duration, return to where the
+/// link was last up, upload, go back to where it turned, explore again.
+enum class SyncPhase { kExploring, kReturning, kSyncing, kResuming };
+const char* to_string(SyncPhase phase);
+
+struct AgentOptions {
+  VehicleKind kind = VehicleKind::kUgv;
+  /// Frontier selection: "paper" (eq. 15 for UGVs, eq. 16 for UAVs),
+  /// "nearest" or "largest" (the baselines).
+  std::string selector = "paper";
+  core::FrontierPipelineOptions pipeline;
+  core::TrackerOptions tracker;
+  core::UpdateScheduleOptions schedule;
+  core::ObserverOptions observers;
+  core::TraversabilityOptions terrain;
+  core::FlightPlannerOptions flight;
+  core::DiscountOptions discount;
+  core::TopometricOptions topometric;
+  /// UGV: height of the LiDAR above the vehicle's base, metres.
+  double sensor_height_m = 0.7;
+  /// A goal is reached within this distance, metres.
+  double goal_tolerance_m = 0.8;
+  /// Explore-sync: how long to explore before returning, seconds.
+  double explore_sync_s = 180.0;
+  /// Explore-sync: how long the link must have been up to call the upload
+  /// done, seconds.
+  double sync_dwell_s = 5.0;
+  /// Voxels farther than this from the agent are dropped, metres.
+  double cache_radius_m = 30.0;
+  /// A path is replanned at most this often while the goal stays, seconds.
+  double replan_period_s = 5.0;
+};
+
+/// Validates every component; the message names the field.
+core::Status validate(const AgentOptions& options);
+
+/// What the vehicle reports after moving.
+struct MotionFeedback {
+  bool arrived = false;  ///< the end of the path was reached
+  bool blocked = false;  ///< stopped by geometry it did not know about
+};
+
+/// A trajectory place shared with teammates (a topometric node).
+struct TrajectorySample {
+  core::PoseId pose = 0;
+  double time_s = 0.0;
+  core::Vec3 position = core::Vec3::Zero();
+};
+
+/// What an agent shares while a link is up (paper III-D: frontier summaries,
+/// trajectory points and the current goal; it never sends its point cloud).
+struct AgentSummary {
+  core::AgentId id = 0;
+  VehicleKind kind = VehicleKind::kUgv;
+  double time_s = 0.0;
+  core::Vec3 position = core::Vec3::Zero();
+  Mode mode = Mode::kIdle;
+  std::optional<core::Vec3> goal;
+  std::optional<core::FrontierKey> goal_frontier;
+  std::vector<core::FrontierSummary> frontiers;
+  std::vector<TrajectorySample> trajectory;
+  std::vector<core::Vec3> failed_goals;
+};
+
+/// Counters for the harness and the dashboard.
+struct AgentStats {
+  std::size_t scans = 0;
+  std::size_t updates = 0;
+  std::size_t viewpoints = 0;
+  std::size_t frontiers = 0;         ///< own, live
+  std::size_t remote_frontiers = 0;  ///< teammates', as last received
+  std::size_t goals_selected = 0;
+  std::size_t goals_failed = 0;
+  std::size_t paths_planned = 0;
+  std::size_t paths_not_found = 0;
+};
+
+class Agent {
+ public:
+  /// `home` is the vehicle's base at the start (UGV: on the ground).
+  /// Throws std::invalid_argument on options that fail validate().
+  Agent(core::AgentId id, const AgentOptions& options, const core::Vec3& home);
+  ~Agent();
+  Agent(Agent&&) noexcept;
+  Agent& operator=(Agent&&) noexcept;
+
+  core::AgentId id() const;
+  VehicleKind kind() const;
+
+  /// One LiDAR turn: points with the sensor position each was measured from,
+  /// and the pose estimate (sensor position, heading) at the end of the turn.
+  /// Returns true when it ran a frontier update (hosts time these).
+  bool on_scan(double time_s, const std::vector<core::Vec3f>& points,
+               const std::vector<core::Vec3f>& origins, const core::Vec3& sensor_position,
+               double yaw_rad);
+  /// The vehicle's report after the host moved it.
+  void on_motion(double time_s, const MotionFeedback& feedback);
+  /// Whether the link to the base station is up at `time_s`.
+  void set_link(double time_s, bool up);
+
+  AgentSummary summary(double time_s) const;
+  /// A teammate's summary (only while a link between them is up).
+  void receive(const AgentSummary& other);
+
+  // Commands.
+  void explore();
+  void explore_sync(double duration_s);
+  void go_to(const core::Vec3& target);
+  void stop();
+  void return_home();
+
+  Mode mode() const;
+  SyncPhase sync_phase() const;
+  /// The goal the agent is heading for, if any.
+  std::optional<core::Vec3> goal() const;
+  /// A new path for the vehicle (base positions, start first) when the agent
+  /// changed its plan since the last call; an empty path means stop.
+  std::optional<std::vector<core::Vec3>> take_path();
+
+  AgentStats stats() const;
+  /// Own live frontiers with observers and rewards filled in.
+  std::vector<core::FrontierSummary> frontiers() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace sightline::agent

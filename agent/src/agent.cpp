@@ -1,0 +1,629 @@
+#include "sightline/agent/agent.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <stdexcept>
+#include <string>
+
+#include "sightline/core/frontier_selection.h"
+#include "sightline/core/voxel_cache.h"
+
+namespace sightline::agent {
+
+const char* to_string(VehicleKind kind) { return kind == VehicleKind::kUgv ? "ugv" : "uav"; }
+
+const char* to_string(Mode mode) {
+  switch (mode) {
+    case Mode::kIdle:
+      return "idle";
+    case Mode::kExplore:
+      return "explore";
+    case Mode::kExploreSync:
+      return "explore_sync";
+    case Mode::kGoto:
+      return "goto";
+    case Mode::kStop:
+      return "stop";
+    case Mode::kReturnHome:
+      return "return_home";
+  }
+  return "unknown";
+}
+
+const char* to_string(SyncPhase phase) {
+  switch (phase) {
+    case SyncPhase::kExploring:
+      return "exploring";
+    case SyncPhase::kReturning:
+      return "returning";
+    case SyncPhase::kSyncing:
+      return "syncing";
+    case SyncPhase::kResuming:
+      return "resuming";
+  }
+  return "unknown";
+}
+
+core::Status validate(const AgentOptions& o) {
+  auto prefixed = [](core::Status st, const char* what) -> core::Status {
+    if (st) return st;
+    return core::make_error(st.error().code, std::string(what) + "." + st.error().message);
+  };
+  if (auto st = prefixed(core::validate(o.pipeline), "pipeline"); !st) return st;
+  if (auto st = prefixed(core::validate(o.tracker), "tracker"); !st) return st;
+  if (auto st = prefixed(core::validate(o.schedule), "schedule"); !st) return st;
+  if (auto st = prefixed(core::validate(o.observers), "observers"); !st) return st;
+  if (auto st = prefixed(core::validate(o.terrain), "terrain"); !st) return st;
+  if (auto st = prefixed(core::validate(o.flight), "flight"); !st) return st;
+  if (auto st = prefixed(core::validate(o.discount), "discount"); !st) return st;
+  if (auto st = prefixed(core::validate(o.topometric), "topometric"); !st) return st;
+  auto bad = [](const std::string& m) {
+    return core::make_error(core::ErrorCode::kInvalidArgument, m);
+  };
+  if (o.selector != "paper" && o.selector != "nearest" && o.selector != "largest") {
+    return bad("selector must be paper, nearest or largest, got '" + o.selector + "'");
+  }
+  if (!(o.sensor_height_m > 0.0 && o.sensor_height_m <= 5.0))
+    return bad("sensor_height_m must be in (0, 5]");
+  if (!(o.goal_tolerance_m > 0.0 && o.goal_tolerance_m <= 10.0))
+    return bad("goal_tolerance_m must be in (0, 10]");
+  if (!(o.explore_sync_s > 0.0 && o.explore_sync_s <= 86400.0))
+    return bad("explore_sync_s must be in (0, 86400]");
+  if (!(o.sync_dwell_s >= 0.0 && o.sync_dwell_s <= 3600.0))
+    return bad("sync_dwell_s must be in [0, 3600]");
+  if (!(o.cache_radius_m >= o.pipeline.point_set.max_range_m && o.cache_radius_m <= 1000.0)) {
+    return bad("cache_radius_m must be in [pipeline.point_set.max_range_m, 1000]");
+  }
+  if (!(o.replan_period_s > 0.0 && o.replan_period_s <= 600.0))
+    return bad("replan_period_s must be in (0, 600]");
+  return core::Ok{};
+}
+
+namespace {
+
+struct ObserverInfo {
+  std::optional<core::Vec3> observer;
+  double reward = 0.0;
+};
+
+core::VoxelCache make_cache(double voxel_m) {
+  core::VoxelCacheOptions o;
+  o.voxel_size_m = voxel_m;
+  return core::VoxelCache(o);
+}
+
+}  // namespace
+
+struct Agent::Impl {
+  Impl(core::AgentId agent_id, const AgentOptions& o, const core::Vec3& home_base)
+      : id(agent_id),
+        options(o),
+        home(home_base),
+        frontier_cache(o.pipeline.voxel_cache),
+        ground_cache(make_cache(o.terrain.cell_m)),
+        tracker(trajectory, o.tracker),
+        scheduler(o.schedule),
+        ground(o.terrain),
+        topo(o.topometric),
+        discount(o.discount) {
+    const std::string name = o.selector == "paper"
+                                 ? (o.kind == VehicleKind::kUgv ? "paper-ugv" : "paper-uav")
+                                 : o.selector;
+    selector = std::move(core::make_selector(name).value());
+    if (o.kind == VehicleKind::kUgv) ground.add_footprint(home);
+  }
+
+  // --- state ---
+  core::AgentId id;
+  AgentOptions options;
+  core::Vec3 home;
+  core::VoxelCache frontier_cache;
+  core::VoxelCache ground_cache;  // UGV: the traversability map's finer voxels
+  core::Trajectory trajectory;
+  core::FrontierTracker tracker;
+  core::UpdateScheduler scheduler;
+  core::TraversabilityMap ground;
+  core::TopometricMap topo;
+  core::DiscountSet discount;
+  std::unique_ptr<core::FrontierSelector> selector;
+  std::map<std::uint64_t, ObserverInfo> observers;  // own frontiers by uid
+  std::map<core::AgentId, AgentSummary> teammates;
+  std::vector<core::Vec3> failed_goals;
+
+  core::PoseId next_pose = 1;
+  double now = 0.0;
+  core::Vec3 sensor = core::Vec3::Zero();
+  core::Vec3 base = core::Vec3::Zero();
+  double yaw = 0.0;
+  bool have_pose = false;
+
+  Mode mode = Mode::kIdle;
+  SyncPhase phase = SyncPhase::kExploring;
+  double sync_started_s = 0.0;
+  double sync_duration_s = 180.0;
+  double link_up_since_s = -1.0;
+  std::optional<core::Vec3> last_link_position;
+  std::optional<core::Vec3> resume_position;
+  std::optional<core::Vec3> target;  // goto / return / resume target
+
+  std::optional<core::Vec3> goal_point;            // where the current path leads
+  std::optional<core::FrontierKey> goal_frontier;  // when it is a frontier's
+  std::optional<std::vector<core::Vec3>> pending_path;
+  double last_plan_s = -1e9;
+  AgentStats stats;
+
+  // --- helpers ---
+  core::Vec3 base_of(const core::Vec3& sensor_position) const {
+    return options.kind == VehicleKind::kUgv
+               ? sensor_position - core::Vec3(0, 0, options.sensor_height_m)
+               : sensor_position;
+  }
+
+  std::vector<core::FrontierSummary> own_frontiers() const {
+    std::vector<core::FrontierSummary> out = tracker.summaries(id);
+    for (auto& f : out) {
+      auto it = observers.find(f.uid);
+      if (it != observers.end()) {
+        f.observer = it->second.observer;
+        f.reward = it->second.reward;
+      }
+    }
+    return out;
+  }
+
+  std::vector<core::FrontierSummary> candidate_frontiers() const {
+    std::vector<core::FrontierSummary> all = own_frontiers();
+    for (const auto& [other, s] : teammates) {
+      all.insert(all.end(), s.frontiers.begin(), s.frontiers.end());
+    }
+    return all;
+  }
+
+  std::vector<core::FrontierKey> taken() const {
+    std::vector<core::FrontierKey> out;
+    for (const auto& [other, s] : teammates) {
+      if (s.goal_frontier) out.push_back(*s.goal_frontier);
+    }
+    return out;
+  }
+
+  // Plans a path for the vehicle from its base to `goal`.
+  std::optional<std::vector<core::Vec3>> plan(const core::Vec3& goal,
+                                              const std::optional<core::FrontierKey>& key) {
+    ++stats.paths_planned;
+    if (options.kind == VehicleKind::kUav) {
+      auto p = core::plan_flight(frontier_cache, base, goal, options.flight);
+      if (!p) ++stats.paths_not_found;
+      return p;
+    }
+    if (auto p = ground.path(base, goal, 1.5)) {
+      // The path starts at the cell nearest the base; start from the base
+      // itself so the first leg never points into a wall the base is near.
+      if (p->size() > 1) p->front() = base;
+      return p;
+    }
+    // Too far or not seen from here: follow the topometric map (places some
+    // robot has driven) to the frontier's node, or to the node nearest the point.
+    std::optional<core::TopoPath> route;
+    if (key) {
+      route = topo.path_to_frontier(base, *key, id);
+    } else {
+      const auto a = topo.nearest_node(base, id);
+      const auto b = topo.nearest_node(goal);
+      if (a && b) route = topo.shortest_path(*a, *b);
+    }
+    if (!route || route->waypoints.empty()) {
+      ++stats.paths_not_found;
+      return std::nullopt;
+    }
+    std::vector<core::Vec3> out{base};
+    out.insert(out.end(), route->waypoints.begin(), route->waypoints.end());
+    if (!key) out.push_back(goal);
+    return out;
+  }
+
+  void set_path(std::optional<std::vector<core::Vec3>> path) {
+    pending_path = path ? std::move(*path) : std::vector<core::Vec3>{};
+    last_plan_s = now;
+  }
+
+  void clear_goal() {
+    goal_point.reset();
+    goal_frontier.reset();
+    discount.set_current_goal(id, std::nullopt);
+  }
+
+  // Selects a frontier and plans a path to it; tries a few when paths fail.
+  void select_and_plan() {
+    for (int attempt = 0; attempt < 5; ++attempt) {
+      const std::vector<core::FrontierSummary> frontiers = candidate_frontiers();
+      const std::vector<core::FrontierKey> others = taken();
+      core::SelectionContext ctx;
+      ctx.time_s = now;
+      ctx.agent = base;
+      ctx.self = id;
+      ctx.frontiers = frontiers;
+      ctx.taken = others;
+      ctx.discount = &discount;
+      if (options.kind == VehicleKind::kUgv) {
+        // The topometric distance (IV-C), never below the straight line; the
+        // chosen goal alone gets a full path below (plan()), and a goal it
+        // cannot reach fails and the next one is tried.
+        ctx.path_distance = [this](const core::FrontierSummary& f,
+                                   const core::Vec3& g) -> std::optional<double> {
+          const double straight = (g - base).norm();
+          if (auto d = topo.distance_to_frontier(base, core::key_of(f), id)) {
+            return std::max(*d, straight);
+          }
+          return straight;
+        };
+      }
+      const core::Selection sel = selector->select(ctx);
+      if (!sel.has_goal()) {
+        clear_goal();
+        set_path(std::vector<core::Vec3>{});
+        return;
+      }
+      const bool same = goal_frontier && *goal_frontier == *sel.frontier && goal_point &&
+                        (*goal_point - sel.goal).norm() < 0.5;
+      if (same && now - last_plan_s < options.replan_period_s) return;
+      auto path = plan(sel.goal, sel.frontier);
+      if (std::getenv("SL_AGENT_DEBUG")) {
+        std::fprintf(stderr,
+                     "t=%.1f agent %u select uid %lu goal (%.1f %.1f %.1f) util %.2f dist %.1f "
+                     "path %s (%zu pts)\n",
+                     now, id, static_cast<unsigned long>(sel.frontier->uid), sel.goal.x(),
+                     sel.goal.y(), sel.goal.z(), sel.utility, sel.distance_m, path ? "yes" : "no",
+                     path ? path->size() : 0);
+      }
+      if (path) {
+        if (!same) ++stats.goals_selected;
+        goal_point = sel.goal;
+        goal_frontier = sel.frontier;
+        discount.set_current_goal(id, sel.goal);
+        set_path(std::move(path));
+        return;
+      }
+      fail_goal(sel.goal);
+    }
+  }
+
+  void fail_goal(const core::Vec3& where) {
+    if (std::getenv("SL_AGENT_DEBUG")) {
+      std::fprintf(stderr, "t=%.1f agent %u FAIL goal (%.1f %.1f %.1f) at base (%.1f %.1f %.1f)\n",
+                   now, id, where.x(), where.y(), where.z(), base.x(), base.y(), base.z());
+    }
+    ++stats.goals_failed;
+    (void)selector->fail_current();
+    discount.add_failed_goal(id, where);
+    failed_goals.push_back(where);
+    clear_goal();
+  }
+
+  void head_to(const core::Vec3& point) {
+    target = point;
+    goal_frontier.reset();
+    goal_point = point;
+    set_path(plan(point, std::nullopt));
+  }
+
+  bool near(const core::Vec3& p) const { return (p - base).norm() <= options.goal_tolerance_m; }
+
+  // Decides what to do next; called after every scan.
+  void think(bool updated) {
+    switch (mode) {
+      case Mode::kIdle:
+      case Mode::kStop:
+        return;
+      case Mode::kGoto:
+      case Mode::kReturnHome:
+        if (target && near(*target)) {
+          mode = Mode::kIdle;
+          clear_goal();
+          set_path(std::vector<core::Vec3>{});
+        }
+        return;
+      case Mode::kExplore:
+        explore_step(updated);
+        return;
+      case Mode::kExploreSync:
+        sync_step(updated);
+        return;
+    }
+  }
+
+  void explore_step(bool updated) {
+    const core::GoalUpdate g = selector->track(now, base);
+    if (g.progress == core::GoalProgress::kFailed) {
+      fail_goal(g.goal);
+      select_and_plan();
+      return;
+    }
+    if (g.progress == core::GoalProgress::kCompleted) {
+      clear_goal();
+      select_and_plan();
+      return;
+    }
+    if (updated || !goal_point || (goal_point && near(*goal_point))) select_and_plan();
+  }
+
+  void sync_step(bool updated) {
+    switch (phase) {
+      case SyncPhase::kExploring:
+        if (now - sync_started_s >= sync_duration_s) {
+          phase = SyncPhase::kReturning;
+          resume_position = base;
+          head_to(last_link_position.value_or(home));
+          return;
+        }
+        explore_step(updated);
+        return;
+      case SyncPhase::kReturning:
+        if (link_up_since_s >= 0.0) {
+          phase = SyncPhase::kSyncing;
+          clear_goal();
+          set_path(std::vector<core::Vec3>{});
+          return;
+        }
+        if (target && near(*target)) head_to(home);  // no link where it last was: go home
+        return;
+      case SyncPhase::kSyncing:
+        if (link_up_since_s >= 0.0 && now - link_up_since_s >= options.sync_dwell_s) {
+          phase = SyncPhase::kResuming;
+          head_to(resume_position.value_or(base));
+        }
+        return;
+      case SyncPhase::kResuming:
+        if (!target || near(*target) || !pending_path_ok()) {
+          phase = SyncPhase::kExploring;
+          sync_started_s = now;
+          clear_goal();
+          select_and_plan();
+        }
+        return;
+    }
+  }
+
+  bool pending_path_ok() const { return !pending_path || !pending_path->empty(); }
+
+  // The frontier update (Algorithm 2 and III-C) for the current pose.
+  void update_frontiers(core::PoseId anchor, bool store) {
+    auto vf = core::compute_viewpoint_frontiers(frontier_cache, sensor, options.pipeline, yaw);
+    if (!vf) return;  // too few points so far (e.g. the first scans)
+    auto report = tracker.update(*vf, anchor, now, store);
+    if (!report) return;
+    ++stats.updates;
+    for (const std::uint64_t uid : report->removed) {
+      observers.erase(uid);
+      topo.remove_frontier(core::FrontierKey{id, uid});
+    }
+    std::vector<std::uint64_t> changed = report->added;
+    for (const auto& u : report->updated) changed.push_back(u.uid);
+    if (options.kind == VehicleKind::kUgv) {
+      std::vector<core::Vec3> voxels;
+      ground_cache.collect_means_in_range(base, options.pipeline.point_set.max_range_m + 2.0,
+                                          voxels);
+      ground.update(voxels, base, options.pipeline.point_set.max_range_m);
+    }
+    core::TraversableGraph graph;
+    if (options.kind == VehicleKind::kUgv && !changed.empty()) {
+      if (auto g = core::build_traversable_graph(vf->mesh, base, options.observers)) graph = *g;
+    }
+    for (const std::uint64_t uid : changed) {
+      const auto f = tracker.frontier(uid);
+      if (!f) continue;
+      ObserverInfo info;
+      if (options.kind == VehicleKind::kUgv) {
+        const auto tris = core::observer_triangles(f->vertices, f->triangles);
+        const core::ObserverChoice c = core::best_observer(tris, graph, options.observers);
+        if (c.observer) {
+          info.observer = c.observer;
+          info.reward = c.reward;
+        } else if (auto old = observers.find(uid); old != observers.end()) {
+          info = old->second;  // not updated from here: keep the previous observer
+        }
+      } else {
+        info.observer = f->gaussian.mean;  // the UAV goes to the frontier's mean (IV-B)
+        info.reward = f->area_m2;
+      }
+      observers[uid] = info;
+      if (info.observer) {
+        (void)topo.set_frontier(core::FrontierKey{id, uid}, *info.observer, now);
+      }
+    }
+    (void)frontier_cache.evict_outside(sensor, options.cache_radius_m);
+    if (options.kind == VehicleKind::kUgv)
+      (void)ground_cache.evict_outside(sensor, options.cache_radius_m);
+  }
+};
+
+Agent::Agent(core::AgentId id, const AgentOptions& options, const core::Vec3& home) {
+  if (auto st = validate(options); !st) throw std::invalid_argument(st.error().message);
+  if (!home.allFinite()) throw std::invalid_argument("Agent: home must be finite");
+  impl_ = std::make_unique<Impl>(id, options, home);
+  impl_->base = home;
+}
+
+Agent::~Agent() = default;
+Agent::Agent(Agent&&) noexcept = default;
+Agent& Agent::operator=(Agent&&) noexcept = default;
+
+core::AgentId Agent::id() const { return impl_->id; }
+VehicleKind Agent::kind() const { return impl_->options.kind; }
+
+bool Agent::on_scan(double time_s, const std::vector<core::Vec3f>& points,
+                    const std::vector<core::Vec3f>& origins, const core::Vec3& sensor_position,
+                    double yaw_rad) {
+  Impl& m = *impl_;
+  if (!sensor_position.allFinite() || !std::isfinite(yaw_rad) || !std::isfinite(time_s) ||
+      points.size() != origins.size() || (m.have_pose && time_s <= m.now)) {
+    return false;  // a bad or out-of-order sample changes nothing
+  }
+  m.now = time_s;
+  m.sensor = sensor_position;
+  m.base = m.base_of(sensor_position);
+  m.yaw = yaw_rad;
+  m.have_pose = true;
+  ++m.stats.scans;
+  (void)m.frontier_cache.insert(points, origins);
+  if (m.options.kind == VehicleKind::kUgv) {
+    (void)m.ground_cache.insert(points, origins);
+    m.ground.add_footprint(m.base);
+  }
+  const core::PoseId pose = m.next_pose++;
+  const Eigen::Isometry3d iso =
+      Eigen::Translation3d(sensor_position) * Eigen::AngleAxisd(yaw_rad, core::Vec3::UnitZ());
+  if (!m.trajectory.add(pose, time_s, iso)) return false;
+  (void)m.topo.add_pose(m.id, pose, time_s, m.base);
+  (void)m.discount.offer_trajectory(m.id, time_s, m.base);
+
+  const core::ScheduleDecision d = m.scheduler.offer(sensor_position, time_s);
+  if (d.process) m.update_frontiers(pose, d.store_viewpoint);
+  m.think(d.process);
+  return d.process;
+}
+
+void Agent::on_motion(double time_s, const MotionFeedback& feedback) {
+  Impl& m = *impl_;
+  m.now = std::max(m.now, time_s);
+  if (feedback.blocked && m.goal_point) {
+    // The world disagreed with the map: give the goal up and choose again.
+    if (m.goal_frontier) {
+      m.fail_goal(*m.goal_point);
+      if (m.mode == Mode::kExplore ||
+          (m.mode == Mode::kExploreSync && m.phase == SyncPhase::kExploring)) {
+        m.select_and_plan();
+      }
+    } else if (m.target) {
+      m.set_path(m.plan(*m.target, std::nullopt));
+    }
+  }
+  if (feedback.arrived && m.goal_point && m.goal_frontier && !m.near(*m.goal_point)) {
+    m.set_path(m.plan(*m.goal_point, m.goal_frontier));
+  }
+}
+
+void Agent::set_link(double time_s, bool up) {
+  Impl& m = *impl_;
+  if (up) {
+    if (m.link_up_since_s < 0.0) m.link_up_since_s = time_s;
+    if (m.have_pose) m.last_link_position = m.base;
+  } else {
+    m.link_up_since_s = -1.0;
+  }
+}
+
+AgentSummary Agent::summary(double time_s) const {
+  const Impl& m = *impl_;
+  AgentSummary s;
+  s.id = m.id;
+  s.kind = m.options.kind;
+  s.time_s = time_s;
+  s.position = m.base;
+  s.mode = m.mode;
+  s.goal = m.goal_point;
+  s.goal_frontier = m.goal_frontier;
+  s.frontiers = m.own_frontiers();
+  for (std::size_t n = 0; n < m.topo.node_count(); ++n) {
+    const core::TopoNode& node = m.topo.node(static_cast<core::TopoNodeId>(n));
+    if (node.kind == core::TopoNodeKind::kTrajectory && node.agent == m.id) {
+      s.trajectory.push_back({node.pose, node.time_s, node.position});
+    }
+  }
+  s.failed_goals = m.failed_goals;
+  return s;
+}
+
+void Agent::receive(const AgentSummary& other) {
+  Impl& m = *impl_;
+  if (other.id == m.id) return;
+  auto& known = m.teammates[other.id];
+  const std::size_t seen = known.trajectory.size();
+  for (std::size_t i = seen; i < other.trajectory.size(); ++i) {
+    const TrajectorySample& t = other.trajectory[i];
+    (void)m.topo.add_trajectory_node(other.id, t.pose, t.time_s, t.position);
+    (void)m.discount.offer_trajectory(other.id, t.time_s, t.position);
+  }
+  if (other.trajectory.size() > seen) (void)m.topo.link_agents();
+  for (std::size_t i = known.failed_goals.size(); i < other.failed_goals.size(); ++i) {
+    m.discount.add_failed_goal(other.id, other.failed_goals[i]);
+  }
+  m.discount.set_current_goal(other.id, other.goal);
+  for (const core::FrontierSummary& f : other.frontiers) {
+    if (f.observer) (void)m.topo.set_frontier(core::key_of(f), *f.observer, f.updated_s);
+  }
+  for (const core::FrontierSummary& f : known.frontiers) {
+    const bool still = std::any_of(other.frontiers.begin(), other.frontiers.end(),
+                                   [&](const core::FrontierSummary& g) { return g.uid == f.uid; });
+    if (!still) m.topo.remove_frontier(core::key_of(f));
+  }
+  known = other;
+}
+
+void Agent::explore() {
+  Impl& m = *impl_;
+  m.mode = Mode::kExplore;
+  m.target.reset();
+  m.clear_goal();
+  if (m.have_pose) m.select_and_plan();
+}
+
+void Agent::explore_sync(double duration_s) {
+  Impl& m = *impl_;
+  m.mode = Mode::kExploreSync;
+  m.phase = SyncPhase::kExploring;
+  m.sync_started_s = m.now;
+  m.sync_duration_s =
+      duration_s > 0.0 && std::isfinite(duration_s) ? duration_s : m.options.explore_sync_s;
+  m.target.reset();
+  m.clear_goal();
+  if (m.have_pose) m.select_and_plan();
+}
+
+void Agent::go_to(const core::Vec3& target) {
+  Impl& m = *impl_;
+  if (!target.allFinite()) return;
+  m.mode = Mode::kGoto;
+  m.head_to(target);
+}
+
+void Agent::stop() {
+  Impl& m = *impl_;
+  m.mode = Mode::kStop;
+  m.target.reset();
+  m.clear_goal();
+  m.set_path(std::vector<core::Vec3>{});
+}
+
+void Agent::return_home() {
+  Impl& m = *impl_;
+  m.mode = Mode::kReturnHome;
+  m.head_to(m.home);
+}
+
+Mode Agent::mode() const { return impl_->mode; }
+SyncPhase Agent::sync_phase() const { return impl_->phase; }
+std::optional<core::Vec3> Agent::goal() const { return impl_->goal_point; }
+
+std::optional<std::vector<core::Vec3>> Agent::take_path() {
+  auto p = std::move(impl_->pending_path);
+  impl_->pending_path.reset();
+  return p;
+}
+
+AgentStats Agent::stats() const {
+  AgentStats s = impl_->stats;
+  s.viewpoints = impl_->tracker.viewpoint_count();
+  s.frontiers = impl_->tracker.frontier_count();
+  s.remote_frontiers = 0;
+  for (const auto& [other, summary] : impl_->teammates)
+    s.remote_frontiers += summary.frontiers.size();
+  return s;
+}
+
+std::vector<core::FrontierSummary> Agent::frontiers() const { return impl_->own_frontiers(); }
+
+}  // namespace sightline::agent

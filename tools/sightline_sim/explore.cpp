@@ -1,0 +1,371 @@
+#include "explore.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <numeric>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "sightline/agent/agent.h"
+#include "sightline/io/point_cloud_io.h"
+#include "sightline/sim/comms.h"
+#include "sightline/sim/ground_truth.h"
+#include "sightline/sim/lidar.h"
+#include "sightline/sim/ray_caster.h"
+#include "sightline/sim/reachability.h"
+#include "sightline/sim/starts.h"
+#include "sightline/sim/terrain.h"
+#include "sightline/sim/vehicle.h"
+
+namespace sightline::tools {
+
+namespace {
+
+using Json = nlohmann::ordered_json;
+using Clock = std::chrono::steady_clock;
+
+int fail(const std::string& message) {
+  std::fprintf(stderr, "sightline-sim explore: error: %s\n", message.c_str());
+  return 1;
+}
+
+struct TeamSpec {
+  int ugvs = 0;
+  int uavs = 0;
+};
+
+core::Result<TeamSpec> parse_team(const std::string& text) {
+  TeamSpec t;
+  std::size_t pos = 0;
+  while (pos < text.size()) {
+    std::size_t end = text.find(',', pos);
+    if (end == std::string::npos) end = text.size();
+    const std::string part = text.substr(pos, end - pos);
+    const std::size_t colon = part.find(':');
+    const std::string kind = part.substr(0, colon);
+    int n = 1;
+    if (colon != std::string::npos) {
+      try {
+        std::size_t used = 0;
+        n = std::stoi(part.substr(colon + 1), &used);
+        if (used != part.size() - colon - 1) throw std::invalid_argument("trailing");
+      } catch (const std::exception&) {
+        return core::make_error(core::ErrorCode::kParse, "--agents: bad count in '" + part + "'");
+      }
+    }
+    if (n < 0 || n > 20)
+      return core::make_error(core::ErrorCode::kParse, "--agents: 0 to 20 per kind");
+    if (kind == "ugv") {
+      t.ugvs = n;
+    } else if (kind == "uav") {
+      t.uavs = n;
+    } else {
+      return core::make_error(core::ErrorCode::kParse,
+                              "--agents: expected ugv:N,uav:M, got '" + part + "'");
+    }
+    pos = end + 1;
+  }
+  if (t.ugvs + t.uavs == 0) return core::make_error(core::ErrorCode::kParse, "--agents: no agents");
+  return t;
+}
+
+struct Member {
+  agent::Agent agent;
+  sim::Vehicle vehicle;
+  agent::VehicleKind kind;
+  sim::Pose sensor_pose;  // at the end of the last scan
+  std::map<std::string, double> mode_time_s;
+  std::map<std::string, double> mode_distance_m;
+};
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const auto i = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size()))) - 1;
+  return v[std::min(v.size() - 1, i)];
+}
+
+}  // namespace
+
+int run_explore(const ExploreArgs& a) {
+  auto team = parse_team(a.agents);
+  if (!team) return fail(team.error().message);
+  if (!(a.duration_s > 0.0 && a.duration_s <= 86400.0))
+    return fail("--duration must be in (0, 86400] s");
+  if (a.selector != "paper" && a.selector != "nearest" && a.selector != "largest") {
+    return fail("--selector must be paper, nearest or largest");
+  }
+  if (a.behaviour != "explore" && a.behaviour != "explore-sync") {
+    return fail("--behaviour must be explore or explore-sync");
+  }
+  auto lidar = lidar_preset(a.lidar);
+  if (!lidar) return fail(lidar.error().message);
+  auto world = resolve_world(a.world);
+  if (!world) return fail(world.error().message);
+  auto caster = sim::RayCaster::create(world->mesh);
+  if (!caster) return fail(caster.error().message);
+  const sim::UgvLimits ugv_limits;
+  const sim::UavLimits uav_limits;
+  auto surface = sim::WalkableSurface::build(*caster, world->bounds, ugv_limits);
+  if (!surface) return fail(surface.error().message);
+
+  // Starts: the world's, or placed around --start.
+  if (!a.start.empty()) {
+    auto p = parse_pose(a.start);
+    if (!p) return fail("--start: " + p.error().message);
+    const auto ground = surface->ground_below(p->position + core::Vec3(0, 0, 0.5), 5.0);
+    if (!ground) return fail("--start: no drivable ground below " + a.start);
+    sim::Bounds near{*ground - core::Vec3(6, 6, 0.5), *ground + core::Vec3(6, 6, 0.5)};
+    world->ugv_starts.clear();
+    world->uav_starts.clear();
+    world->ugv_starts.push_back({*ground, p->yaw_rad});
+    std::vector<core::Vec3> cells;
+    for (const auto& c : surface->cells()) {
+      if (c.state == sim::SurfaceState::kTraversable && near.contains(c.point) &&
+          surface->connected(*ground, c.point)) {
+        cells.push_back(c.point);
+      }
+    }
+    std::sort(cells.begin(), cells.end(), [&](const core::Vec3& x, const core::Vec3& y) {
+      return (x - *ground).squaredNorm() < (y - *ground).squaredNorm();
+    });
+    for (const core::Vec3& c : cells) {
+      if (static_cast<int>(world->ugv_starts.size()) >= std::max(team->ugvs, team->uavs)) break;
+      bool spaced = true;
+      for (const auto& s : world->ugv_starts) spaced = spaced && (s.position - c).norm() >= 1.5;
+      if (spaced) world->ugv_starts.push_back({c, p->yaw_rad});
+    }
+  }
+  if (auto st = sim::place_default_starts(*world, *surface, *caster, std::max(team->ugvs, 1),
+                                          std::max(team->uavs, 1));
+      !st && (world->ugv_starts.size() < static_cast<std::size_t>(team->ugvs) ||
+              world->uav_starts.size() < static_cast<std::size_t>(team->uavs))) {
+    return fail(st.error().message);
+  }
+  while (world->uav_starts.size() < static_cast<std::size_t>(team->uavs) &&
+         world->uav_starts.size() < world->ugv_starts.size()) {
+    const sim::Pose& g = world->ugv_starts[world->uav_starts.size()];
+    world->uav_starts.push_back({g.position + core::Vec3(0, 0, 1.0), g.yaw_rad});
+  }
+  if (world->ugv_starts.size() < static_cast<std::size_t>(team->ugvs) ||
+      world->uav_starts.size() < static_cast<std::size_t>(team->uavs)) {
+    return fail("not enough start places for the team");
+  }
+
+  // Ground truth over what the team can reach, at 0.5 m (coarser only for huge worlds).
+  double cell = 0.5;
+  while (world->bounds.size().prod() / std::pow(cell, 3) > 6.0e7) cell *= 1.5;
+  auto reach = sim::analyse_reachability(*world, *caster, *surface, uav_limits, cell);
+  if (!reach) return fail(reach.error().message);
+  // The team's reachable free space: the union over its vehicle kinds.
+  sim::VoxelMask team_mask = reach->ugv;
+  for (std::size_t i = 0; i < team_mask.cell_count(); ++i) {
+    team_mask.set_index(i, (team->ugvs > 0 && reach->ugv.get_index(i)) ||
+                               (team->uavs > 0 && reach->uav.get_index(i)));
+  }
+  sim::GroundTruth truth(team_mask, lidar->max_range_m);
+
+  sim::CommsOptions comms_options;
+  comms_options.range_m = a.comms_range_m;
+  const core::Vec3 base_station = world->ugv_starts.front().position + core::Vec3(0, 0, 1.0);
+  sim::CommsModel comms(*caster, base_station, comms_options);
+
+  // The team.
+  std::vector<Member> members;
+  auto add = [&](agent::VehicleKind kind, const sim::Pose& start) -> core::Status {
+    agent::AgentOptions o;
+    o.kind = kind;
+    o.selector = a.selector;
+    o.explore_sync_s = a.sync_s;
+    o.sensor_height_m = ugv_limits.sensor_height_m;
+    // The map knows walls to within a fine voxel: keep a little more clearance
+    // than the vehicle's half width.
+    o.terrain.footprint_radius_m = 0.5 * ugv_limits.width_m + 0.03;
+    o.terrain.max_step_m = ugv_limits.max_step_m;
+    o.terrain.body_height_m = ugv_limits.height_m;
+    o.flight.clearance_m = uav_limits.radius_m + 0.2;
+    auto vehicle = kind == agent::VehicleKind::kUgv
+                       ? sim::Vehicle::create_ugv(ugv_limits, start, *caster, *surface)
+                       : sim::Vehicle::create_uav(uav_limits, start, *caster);
+    if (!vehicle) return vehicle.error();
+    const auto id = static_cast<core::AgentId>(members.size() + 1);
+    members.push_back(
+        Member{agent::Agent(id, o, start.position), std::move(*vehicle), kind, {}, {}, {}});
+    return core::Ok{};
+  };
+  for (int i = 0; i < team->ugvs; ++i) {
+    if (auto st = add(agent::VehicleKind::kUgv, world->ugv_starts[i]); !st)
+      return fail(st.error().message);
+  }
+  for (int i = 0; i < team->uavs; ++i) {
+    if (auto st = add(agent::VehicleKind::kUav, world->uav_starts[i]); !st)
+      return fail(st.error().message);
+  }
+  auto sensor_of = [&](const Member& m) {
+    sim::Pose p = m.vehicle.pose();
+    if (m.kind == agent::VehicleKind::kUgv) p.position.z() += ugv_limits.sensor_height_m;
+    return p;
+  };
+  for (Member& m : members) m.sensor_pose = sensor_of(m);
+
+  const double dt = sim::scan_period_s(*lidar);
+  const auto steps = static_cast<std::size_t>(std::ceil(a.duration_s / dt));
+  std::vector<double> update_ms;
+  Json frontier_timeline = Json::array();
+  sim::Scan scan;
+  const bool tty = a.progress && ::isatty(STDERR_FILENO) != 0;
+  const auto wall0 = Clock::now();
+  std::vector<double> last_distance(members.size(), 0.0);
+  for (std::size_t step = 0; step <= steps; ++step) {
+    const double t = static_cast<double>(step) * dt;
+    for (std::size_t i = 0; i < members.size(); ++i) {
+      Member& m = members[i];
+      if (step == 0) {
+        if (a.behaviour == "explore-sync") {
+          m.agent.explore_sync(a.sync_s);
+        } else {
+          m.agent.explore();
+        }
+      }
+      const sim::Pose before = m.sensor_pose;
+      const sim::MotionStatus status = step == 0 ? m.vehicle.status() : m.vehicle.step(dt);
+      m.sensor_pose = sensor_of(m);
+      sim::simulate_scan(*caster, *lidar, before, m.sensor_pose, a.seed * 1000003 + step * 31 + i,
+                         scan, t);
+      truth.add_scan(scan);
+      const double moved = m.vehicle.distance_travelled_m() - last_distance[i];
+      last_distance[i] = m.vehicle.distance_travelled_m();
+      truth.add_distance(i, moved);
+      const std::string mode = agent::to_string(m.agent.mode());
+      m.mode_time_s[mode] += dt;
+      m.mode_distance_m[mode] += moved;
+
+      const auto c0 = Clock::now();
+      const bool updated = m.agent.on_scan(t, scan.points, scan.origins, m.sensor_pose.position,
+                                           m.sensor_pose.yaw_rad);
+      const auto c1 = Clock::now();
+      if (updated) update_ms.push_back(std::chrono::duration<double, std::milli>(c1 - c0).count());
+      if (status == sim::MotionStatus::kBlocked && std::getenv("SL_AGENT_DEBUG")) {
+        std::fprintf(stderr, "t=%.1f vehicle %zu blocked at (%.2f %.2f %.2f): %s\n", t, i,
+                     m.vehicle.pose().position.x(), m.vehicle.pose().position.y(),
+                     m.vehicle.pose().position.z(), m.vehicle.blocked_reason().c_str());
+      }
+      m.agent.on_motion(
+          t, {status == sim::MotionStatus::kArrived, status == sim::MotionStatus::kBlocked});
+      if (auto path = m.agent.take_path()) {
+        if (path->empty()) {
+          m.vehicle.stop();
+        } else {
+          (void)m.vehicle.set_path(std::move(*path));
+        }
+      }
+    }
+    // Links and exchange, once a second.
+    if (step % static_cast<std::size_t>(std::lround(1.0 / dt)) == 0) {
+      std::vector<core::Vec3> positions;
+      for (const Member& m : members) positions.push_back(m.sensor_pose.position);
+      const std::vector<bool> up = comms.connected_to_base_all(positions);
+      comms.record(t, positions);
+      for (std::size_t i = 0; i < members.size(); ++i) members[i].agent.set_link(t, up[i]);
+      for (std::size_t i = 0; i < members.size(); ++i) {
+        for (std::size_t j = 0; j < members.size(); ++j) {
+          if (i == j) continue;
+          const bool linked = (up[i] && up[j]) || comms.link_up(positions[i], positions[j]);
+          if (linked) members[j].agent.receive(members[i].agent.summary(t));
+        }
+      }
+    }
+    if (step % static_cast<std::size_t>(std::lround(10.0 / dt)) == 0 || step == steps) {
+      (void)truth.sample(t);
+      std::size_t frontiers = 0;
+      for (const Member& m : members) frontiers += m.agent.stats().frontiers;
+      frontier_timeline.push_back({{"time_s", t}, {"frontiers", frontiers}});
+      if (tty) {
+        const double f = static_cast<double>(step) / static_cast<double>(steps);
+        const int bar = static_cast<int>(f * 30);
+        std::fprintf(
+            stderr,
+            "\r[%-30s] %3.0f%% sim %6.0f/%0.f s, explored %5.1f%% (%7.0f m^3), %3zu frontiers",
+            std::string(static_cast<std::size_t>(bar), '#').c_str(), 100 * f, t, a.duration_s,
+            100 * truth.observed_fraction(), truth.observed_free_m3(), frontiers);
+        std::fflush(stderr);
+      }
+    }
+  }
+  if (tty) std::fprintf(stderr, "\n");
+  const double wall_s = std::chrono::duration<double>(Clock::now() - wall0).count();
+
+  Json doc;
+  doc["world"] = {
+      {"name", world->name},
+      {"triangles", world->mesh.triangles.size()},
+      {"bounds_min", {world->bounds.min.x(), world->bounds.min.y(), world->bounds.min.z()}},
+      {"bounds_max", {world->bounds.max.x(), world->bounds.max.y(), world->bounds.max.z()}},
+      {"reachable_m3", truth.reachable_m3()},
+      {"ugv_reachable_m3", reach->ugv_m3},
+      {"uav_reachable_m3", reach->uav_m3}};
+  doc["run"] = {{"agents", a.agents},         {"selector", a.selector},
+                {"behaviour", a.behaviour},   {"frontiers", "visibility"},
+                {"duration_s", a.duration_s}, {"seed", a.seed},
+                {"lidar", a.lidar},           {"wall_s", wall_s}};
+  Json timeline = Json::array();
+  for (const auto& s : truth.timeline()) {
+    timeline.push_back({{"time_s", s.time_s},
+                        {"observed_free_m3", s.observed_free_m3},
+                        {"fraction", s.fraction},
+                        {"cmu_m3", s.cmu_m3},
+                        {"distance_m", s.distance_m}});
+  }
+  doc["timeline"] = std::move(timeline);
+  doc["frontier_counts"] = std::move(frontier_timeline);
+  Json agents = Json::array();
+  for (std::size_t i = 0; i < members.size(); ++i) {
+    const Member& m = members[i];
+    const agent::AgentStats s = m.agent.stats();
+    agents.push_back({{"id", m.agent.id()},
+                      {"kind", agent::to_string(m.kind)},
+                      {"distance_m", m.vehicle.distance_travelled_m()},
+                      {"time_per_mode_s", m.mode_time_s},
+                      {"distance_per_mode_m", m.mode_distance_m},
+                      {"updates", s.updates},
+                      {"viewpoints", s.viewpoints},
+                      {"frontiers", s.frontiers},
+                      {"goals_selected", s.goals_selected},
+                      {"goals_failed", s.goals_failed},
+                      {"paths_not_found", s.paths_not_found},
+                      {"final_mode", agent::to_string(m.agent.mode())},
+                      {"final_status", sim::to_string(m.vehicle.status())},
+                      {"final_position",
+                       {m.vehicle.pose().position.x(), m.vehicle.pose().position.y(),
+                        m.vehicle.pose().position.z()}}});
+  }
+  doc["agents"] = std::move(agents);
+  doc["update_compute_ms"] = {{"count", update_ms.size()},
+                              {"median", percentile(update_ms, 0.5)},
+                              {"p95", percentile(update_ms, 0.95)},
+                              {"max", percentile(update_ms, 1.0)}};
+  doc["final"] = {{"observed_free_m3", truth.observed_free_m3()},
+                  {"fraction", truth.observed_fraction()},
+                  {"cmu_m3", truth.cmu_volume_m3()}};
+  const std::string text = doc.dump(1) + "\n";
+  if (!a.out.empty()) {
+    if (auto st = io::write_file_atomically(a.out, text); !st) return fail(st.error().message);
+  }
+  std::printf(
+      "%s: %s for %.0f s: explored %.1f%% of %.0f m^3 (%.0f m^3; CMU %.0f m^3), %zu updates, "
+      "median %.1f ms, wall %.1f s\n",
+      world->name.c_str(), a.agents.c_str(), a.duration_s, 100 * truth.observed_fraction(),
+      truth.reachable_m3(), truth.observed_free_m3(), truth.cmu_volume_m3(), update_ms.size(),
+      percentile(update_ms, 0.5), wall_s);
+  return 0;
+}
+
+}  // namespace sightline::tools

@@ -1,0 +1,39 @@
+#pragma once
+
+// sightline-sim explore: the closed loop. The simulator moves the vehicles
+// and casts their LiDARs; each agent plans only from what it has sensed; the
+// ground truth scores the run. Writes result.json.
+
+#include <cstdint>
+#include <string>
+
+#include "sim_tool.h"
+
+namespace sightline::tools {
+
+struct ExploreArgs {
+  WorldArgs world;
+  /// "ugv:N,uav:M" (either part optional).
+  std::string agents = "ugv:1";
+  /// "X,Y,Z": start the team here (on the ground below it) instead of at
+  /// the world's starts.
+  std::string start;
+  double duration_s = 600.0;
+  std::uint64_t seed = 1;
+  /// paper | nearest | largest
+  std::string selector = "paper";
+  /// explore | explore-sync
+  std::string behaviour = "explore";
+  double sync_s = 180.0;
+  /// vlp16 | vlp16-rotating
+  std::string lidar = "vlp16-rotating";
+  /// Comms range to the base station (at the first start), metres.
+  double comms_range_m = 60.0;
+  std::string out;
+  /// Print a progress bar on stderr when it is a terminal.
+  bool progress = true;
+};
+
+int run_explore(const ExploreArgs& args);
+
+}  // namespace sightline::tools
