@@ -247,6 +247,31 @@ core::Result<LoadedCloud> load_ply(const std::filesystem::path& path, const Load
   return out;
 }
 
+// Writes through `write(temporary path)` (PCL's writer: < 0 on failure) to a
+// temporary file beside `path`, renamed into place: never a partial file.
+template <typename Write>
+core::Status write_pcd_atomically(const std::filesystem::path& path, Write&& write) {
+  const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : ".";
+  const std::filesystem::path tmp = dir / ("." + path.filename().string() + ".tmp");
+  std::error_code ignored;
+  try {
+    if (write(tmp.string()) < 0) {
+      std::filesystem::remove(tmp, ignored);
+      return make_error(ErrorCode::kIo, path.string() + ": cannot write PCD");
+    }
+  } catch (const std::exception& e) {
+    std::filesystem::remove(tmp, ignored);
+    return make_error(ErrorCode::kIo, path.string() + ": " + e.what());
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::filesystem::remove(tmp, ignored);
+    return make_error(ErrorCode::kIo, path.string() + ": " + ec.message());
+  }
+  return core::Ok{};
+}
+
 }  // namespace
 
 core::Result<LoadedCloud> load_point_cloud(const std::filesystem::path& path,
@@ -309,22 +334,8 @@ core::Status save_pcd(const std::filesystem::path& path, const std::vector<core:
       Eigen::Vector4f(static_cast<float>(sensor_origin.x()), static_cast<float>(sensor_origin.y()),
                       static_cast<float>(sensor_origin.z()), 0.0f);
   cloud.sensor_orientation_ = Eigen::Quaternionf::Identity();
-  const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : ".";
-  const std::filesystem::path tmp = dir / ("." + path.filename().string() + ".tmp");
-  try {
-    pcl::PCDWriter writer;
-    if (writer.writeBinary(tmp.string(), cloud) < 0) {
-      return make_error(ErrorCode::kIo, path.string() + ": cannot write PCD");
-    }
-  } catch (const std::exception& e) {
-    std::error_code ignored;
-    std::filesystem::remove(tmp, ignored);
-    return make_error(ErrorCode::kIo, path.string() + ": " + e.what());
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) return make_error(ErrorCode::kIo, path.string() + ": " + ec.message());
-  return core::Ok{};
+  return write_pcd_atomically(
+      path, [&](const std::string& tmp) { return pcl::PCDWriter().writeBinary(tmp, cloud); });
 }
 
 core::Status save_scan_pcd(const std::filesystem::path& path,
@@ -364,24 +375,9 @@ core::Status save_scan_pcd(const std::filesystem::path& path,
                                static_cast<float>(sensor_position.z()), 0.0f);
   const Eigen::Quaternionf orientation(
       Eigen::AngleAxisf(static_cast<float>(sensor_yaw_rad), Eigen::Vector3f::UnitZ()));
-  const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : ".";
-  const std::filesystem::path tmp = dir / ("." + path.filename().string() + ".tmp");
-  try {
-    pcl::PCDWriter writer;
-    if (writer.writeBinary(tmp.string(), blob, origin, orientation) < 0) {
-      std::error_code ignored;
-      std::filesystem::remove(tmp, ignored);
-      return make_error(ErrorCode::kIo, path.string() + ": cannot write PCD");
-    }
-  } catch (const std::exception& e) {
-    std::error_code ignored;
-    std::filesystem::remove(tmp, ignored);
-    return make_error(ErrorCode::kIo, path.string() + ": " + e.what());
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) return make_error(ErrorCode::kIo, path.string() + ": " + ec.message());
-  return core::Ok{};
+  return write_pcd_atomically(path, [&](const std::string& tmp) {
+    return pcl::PCDWriter().writeBinary(tmp, blob, origin, orientation);
+  });
 }
 
 }  // namespace sightline::io

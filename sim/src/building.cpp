@@ -1,4 +1,5 @@
 #include "sightline/sim/building.h"
+#include "generator_common.h"
 
 #include <algorithm>
 #include <cmath>
@@ -17,6 +18,10 @@
 
 namespace sightline::sim {
 
+using detail::bad_option;
+using detail::in_closed;
+using detail::sample_room_widths;
+
 namespace {
 
 using core::Vec3;
@@ -34,12 +39,6 @@ constexpr double kShaftLandmarkHeightM = 1.5;
 constexpr double kStartSpacingM = 1.5;
 constexpr double kMinRoomDepthM = 2.0;
 
-core::Error bad_option(const std::string& field, const std::string& why) {
-  return core::make_error(core::ErrorCode::kInvalidArgument, field + " " + why);
-}
-
-bool in_closed(double v, double lo, double hi) { return v >= lo && v <= hi; }  // false for NaN
-
 // True when a span of `length` can be cut into a whole number of rooms whose
 // widths all lie in [lo, hi].
 bool rooms_fit(double length, double lo, double hi) {
@@ -47,30 +46,6 @@ bool rooms_fit(double length, double lo, double hi) {
 }
 
 // Room widths that sum to `length`, each in [lo, hi] (as in make_office_floor).
-std::vector<double> sample_room_widths(std::mt19937_64& rng, double length, double lo, double hi) {
-  const auto n_lo = static_cast<std::int64_t>(std::ceil(length / hi - 1e-9));
-  const auto n_hi = static_cast<std::int64_t>(std::floor(length / lo + 1e-9));
-  const auto n_mid = static_cast<std::int64_t>(std::llround(length / (0.5 * (lo + hi))));
-  const std::int64_t n = std::clamp(n_mid + uniform_int(rng, -1, 1), n_lo, n_hi);
-  const double slack = length - static_cast<double>(n) * lo;
-  std::vector<double> widths(static_cast<std::size_t>(n));
-  for (int attempt = 0; attempt < 64; ++attempt) {
-    double sum = 0.0;
-    for (double& w : widths) {
-      w = -std::log(1.0 - uniform01(rng));
-      sum += w;
-    }
-    bool fits = true;
-    for (double& w : widths) {
-      w = lo + slack * w / sum;
-      fits = fits && w <= hi;
-    }
-    if (fits) return widths;
-  }
-  std::fill(widths.begin(), widths.end(), length / static_cast<double>(n));
-  return widths;
-}
-
 // Everything about the plan that follows from the options alone (the same on
 // every floor and for every seed).
 struct Plan {
@@ -193,14 +168,8 @@ void append_clutter(core::TriangleMesh& mesh, std::mt19937_64& rng, const Room& 
 }  // namespace
 
 core::Status validate(const BuildingOptions& b) {
-  struct Range {
-    const char* name;
-    double value;
-    double lo;
-    double hi;
-  };
   const UgvLimits ugv;
-  const Range ranges[] = {
+  const detail::OptionRange ranges[] = {
       {"floor_height_m", b.floor_height_m, 2.8, 6.0},
       {"slab_thickness_m", b.slab_thickness_m, 0.1, 0.6},
       {"length_m", b.length_m, 20.0, 200.0},
@@ -226,12 +195,7 @@ core::Status validate(const BuildingOptions& b) {
       {"shaft_window_width_m", b.shaft_window_width_m, 1.0, 6.0},
       {"shaft_window_height_m", b.shaft_window_height_m, 1.0, 6.0},
   };
-  for (const Range& r : ranges) {
-    if (!in_closed(r.value, r.lo, r.hi)) {
-      return bad_option(r.name, "must be in [" + std::to_string(r.lo) + ", " +
-                                    std::to_string(r.hi) + "], got " + std::to_string(r.value));
-    }
-  }
+  if (auto st = detail::check_ranges(ranges); !st) return st;
   if (b.floor_count < 3 || b.floor_count > 12) {
     return bad_option("floor_count", "must be in [3, 12], got " + std::to_string(b.floor_count));
   }

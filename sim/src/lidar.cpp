@@ -1,4 +1,5 @@
 #include "sightline/sim/lidar.h"
+#include "generator_common.h"
 
 #include <algorithm>
 #include <cmath>
@@ -12,6 +13,10 @@
 
 namespace sightline::sim {
 
+using detail::bad_option;
+using detail::in_closed;
+using detail::sample_room_widths;
+
 namespace {
 
 constexpr double kDegToRad = std::numbers::pi / 180.0;
@@ -20,8 +25,6 @@ core::Error out_of_range(const std::string& field, const std::string& range, dou
   return core::make_error(core::ErrorCode::kInvalidArgument,
                           field + " must be in " + range + ", got " + std::to_string(value));
 }
-
-bool in_closed(double v, double lo, double hi) { return v >= lo && v <= hi; }  // false for NaN
 
 double beam_elevation_rad(const LidarOptions& o, int beam) {
   if (o.beams == 1) return o.min_elevation_deg * kDegToRad;

@@ -1,4 +1,5 @@
 #include "sightline/sim/mine.h"
+#include "generator_common.h"
 
 #include <algorithm>
 #include <array>
@@ -16,6 +17,10 @@
 
 namespace sightline::sim {
 
+using detail::bad_option;
+using detail::in_closed;
+using detail::sample_room_widths;
+
 namespace {
 
 using core::Vec3;
@@ -29,12 +34,6 @@ constexpr double kRampLandmarkSetbackM = 0.5;
 constexpr double kStartSpacingM = 1.5;
 constexpr double kMaxCells = 6e7;
 constexpr double kSpurJitterRad = 15.0 * std::numbers::pi / 180.0;
-
-core::Error bad_option(const std::string& field, const std::string& why) {
-  return core::make_error(core::ErrorCode::kInvalidArgument, field + " " + why);
-}
-
-bool in_closed(double v, double lo, double hi) { return v >= lo && v <= hi; }  // false for NaN
 
 double deg_to_rad(double deg) { return deg * std::numbers::pi / 180.0; }
 
@@ -354,13 +353,7 @@ struct Edge {
 }  // namespace
 
 core::Status validate(const MineOptions& m) {
-  struct Range {
-    const char* name;
-    double value;
-    double lo;
-    double hi;
-  };
-  const Range ranges[] = {
+  const detail::OptionRange ranges[] = {
       {"level_drop_m", m.level_drop_m, 3.0, 30.0},
       {"junction_spacing_m", m.junction_spacing_m, 12.0, 60.0},
       {"junction_jitter_m", m.junction_jitter_m, 0.0, 12.0},
@@ -377,12 +370,7 @@ core::Status validate(const MineOptions& m) {
       {"portal_length_m", m.portal_length_m, 15.0, 100.0},
       {"cell_size_m", m.cell_size_m, 0.1, 1.0},
   };
-  for (const Range& r : ranges) {
-    if (!in_closed(r.value, r.lo, r.hi)) {
-      return bad_option(r.name, "must be in [" + std::to_string(r.lo) + ", " +
-                                    std::to_string(r.hi) + "], got " + std::to_string(r.value));
-    }
-  }
+  if (auto st = detail::check_ranges(ranges); !st) return st;
   const struct {
     const char* name;
     int value;

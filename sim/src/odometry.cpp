@@ -1,17 +1,20 @@
 #include "sightline/sim/odometry.h"
+#include "generator_common.h"
 
 #include <cmath>
 #include <string>
 
 namespace sightline::sim {
 
+using detail::bad_option;
+using detail::in_closed;
+using detail::sample_room_widths;
+
 namespace {
 
 core::Error bad_field(const std::string& field, const std::string& range) {
   return core::make_error(core::ErrorCode::kInvalidArgument, field + " must lie in " + range);
 }
-
-bool in_closed(double v, double lo, double hi) { return v >= lo && v <= hi; }  // false for NaN
 
 bool finite_pose(const Pose& p) { return p.position.allFinite() && std::isfinite(p.yaw_rad); }
 

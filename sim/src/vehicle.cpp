@@ -1,4 +1,5 @@
 #include "sightline/sim/vehicle.h"
+#include "generator_common.h"
 
 #include <algorithm>
 #include <array>
@@ -12,6 +13,10 @@
 
 namespace sightline::sim {
 
+using detail::bad_option;
+using detail::in_closed;
+using detail::sample_room_widths;
+
 namespace {
 
 constexpr int kSphereRays = 64;
@@ -23,7 +28,6 @@ core::Error bad_field(const std::string& field, const std::string& range, double
 }
 
 bool in_open_closed(double v, double lo, double hi) { return v > lo && v <= hi; }  // false for NaN
-bool in_closed(double v, double lo, double hi) { return v >= lo && v <= hi; }
 
 // Unit directions of a Fibonacci lattice on the sphere: every direction lies
 // within 20 degrees of one of them (19.5 measured, see vehicle_test.cpp).

@@ -1,4 +1,5 @@
 #include "sightline/sim/worlds.h"
+#include "generator_common.h"
 
 #include <algorithm>
 #include <array>
@@ -13,6 +14,10 @@
 #include "sightline/sim/random.h"
 
 namespace sightline::sim {
+
+using detail::bad_option;
+using detail::in_closed;
+using detail::sample_room_widths;
 
 namespace {
 
@@ -156,8 +161,10 @@ core::Vec3 across_axis(WallAxis axis) {
 
 bool overlaps(double a0, double a1, double b0, double b1) { return a0 < b1 && b0 < a1; }
 
-// Room widths along the corridor that sum to `length`, each in [lo, hi].
-std::vector<double> sample_room_widths(std::mt19937_64& rng, double length, double lo, double hi) {
+}  // namespace
+
+std::vector<double> detail::sample_room_widths(std::mt19937_64& rng, double length, double lo,
+                                               double hi) {
   const auto n_lo = static_cast<std::int64_t>(std::ceil(length / hi - 1e-9));
   const auto n_hi = static_cast<std::int64_t>(std::floor(length / lo + 1e-9));
   const auto n_mid = static_cast<std::int64_t>(std::llround(length / (0.5 * (lo + hi))));
@@ -182,14 +189,6 @@ std::vector<double> sample_room_widths(std::mt19937_64& rng, double length, doub
   std::fill(widths.begin(), widths.end(), length / static_cast<double>(n));
   return widths;
 }
-
-core::Error bad_option(const std::string& field, const std::string& why) {
-  return core::make_error(core::ErrorCode::kInvalidArgument, field + " " + why);
-}
-
-bool in_closed(double v, double lo, double hi) { return v >= lo && v <= hi; }  // false for NaN
-
-}  // namespace
 
 void append_box(core::TriangleMesh& mesh, const core::Vec3& min_corner,
                 const core::Vec3& max_corner, Facing facing) {
@@ -447,13 +446,7 @@ void append_stair_flight(core::TriangleMesh& mesh, const StairFlightSpec& f) {
 }
 
 core::Status validate(const OfficeFloorOptions& o) {
-  struct Range {
-    const char* name;
-    double value;
-    double lo;
-    double hi;
-  };
-  const Range ranges[] = {
+  const detail::OptionRange ranges[] = {
       {"length_m", o.length_m, 10.0, 1000.0},
       {"width_m", o.width_m, 8.0, 1000.0},
       {"ceiling_height_m", o.ceiling_height_m, 0.6, 20.0},
@@ -471,12 +464,7 @@ core::Status validate(const OfficeFloorOptions& o) {
       {"path_height_m", o.path_height_m, 1e-3, 20.0},
       {"path_spacing_m", o.path_spacing_m, 0.05, 100.0},
   };
-  for (const Range& r : ranges) {
-    if (!in_closed(r.value, r.lo, r.hi)) {
-      return bad_option(r.name, "must be in [" + std::to_string(r.lo) + ", " +
-                                    std::to_string(r.hi) + "], got " + std::to_string(r.value));
-    }
-  }
+  if (auto st = detail::check_ranges(ranges); !st) return st;
   if (o.max_clutter_per_room < 0 || o.max_clutter_per_room > 100) {
     return bad_option("max_clutter_per_room",
                       "must be in [0, 100], got " + std::to_string(o.max_clutter_per_room));

@@ -12,6 +12,7 @@
 #include <string>
 
 #include "sightline/io/point_cloud_io.h"
+#include "tool_runner.h"
 
 namespace sightline::test {
 namespace {
@@ -19,48 +20,9 @@ namespace {
 namespace fs = std::filesystem;
 using Json = nlohmann::json;
 
-struct ToolRun {
-  int code = -1;
-  std::string out;
-  std::string err;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-class FrontiersTool : public ::testing::Test {
+class FrontiersTool : public ToolTest {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() /
-           ("sightline_tool_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
-  ToolRun run(const std::string& args) const {
-    const fs::path out = dir_ / "stdout.txt";
-    const fs::path err = dir_ / "stderr.txt";
-    const std::string cmd = std::string(SIGHTLINE_FRONTIERS_BIN) + " " + args + " >" +
-                            out.string() + " 2>" + err.string();
-    const int status = std::system(cmd.c_str());
-    ToolRun r;
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = slurp(out);
-    r.err = slurp(err);
-    return r;
-  }
-
-  fs::path write(const std::string& name, const std::string& content) const {
-    const fs::path p = dir_ / name;
-    std::ofstream(p, std::ios::binary) << content;
-    return p;
-  }
+  FrontiersTool() : ToolTest(SIGHTLINE_FRONTIERS_BIN) {}
 
   // A closed 6 x 5 x 3 m room with a doorway, as text "x y z".
   static std::vector<core::Vec3f> room_points() {
@@ -85,8 +47,6 @@ class FrontiersTool : public ::testing::Test {
     }
     return pts;
   }
-
-  fs::path dir_;
 };
 
 TEST_F(FrontiersTool, RealHalfSpaceScanHasFrontiersAtTheFieldOfViewEdge) {

@@ -8,43 +8,16 @@
 #include <string>
 
 #include "sightline/io/point_cloud_io.h"
+#include "tool_runner.h"
 
 namespace sightline::test {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct SimRun {
-  int code = -1;
-  std::string out;
-  std::string err;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-class SimTool : public ::testing::Test {
+class SimTool : public ToolTest {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() /
-           ("sightline_simtool_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  SimRun run(const std::string& args) const {
-    const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
-    const std::string cmd =
-        std::string(SIGHTLINE_SIM_BIN) + " " + args + " >" + out.string() + " 2>" + err.string();
-    const int status = std::system(cmd.c_str());
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
-  }
-  fs::path dir_;
+  SimTool() : ToolTest(SIGHTLINE_SIM_BIN) {}
 };
 
 const std::string kWorlds = SIGHTLINE_TEST_DATA_DIR "/worlds";
@@ -53,7 +26,8 @@ TEST_F(SimTool, GeneratedWorldsExportToObjAndPly) {
   for (const char* name : {"building", "mine", "office"}) {
     for (const char* ext : {".obj", ".ply"}) {
       const fs::path out = dir_ / (std::string(name) + ext);
-      const SimRun r = run(std::string("world --name ") + name + " --seed 3 --out " + out.string());
+      const ToolRun r =
+          run(std::string("world --name ") + name + " --seed 3 --out " + out.string());
       ASSERT_EQ(r.code, 0) << name << ": " << r.err;
       EXPECT_NE(r.out.find(name), std::string::npos) << r.out;
       EXPECT_NE(r.out.find("UGV starts"), std::string::npos);
@@ -69,8 +43,8 @@ TEST_F(SimTool, GeneratedWorldsExportToObjAndPly) {
 }
 
 TEST_F(SimTool, RealMeshesLoadWithUnitsAndUpAxis) {
-  SimRun r = run("world --world " + kWorlds + "/parking_garage.dae --out " +
-                 (dir_ / "garage.ply").string());
+  ToolRun r = run("world --world " + kWorlds + "/parking_garage.dae --out " +
+                  (dir_ / "garage.ply").string());
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("6413 triangles"), std::string::npos) << r.out;
   r = run("world --world " + kWorlds + "/pittsburgh_mine.dae --up z");
@@ -86,7 +60,7 @@ TEST_F(SimTool, RealMeshesLoadWithUnitsAndUpAxis) {
 
 TEST_F(SimTool, ScanWritesAPcdWithOriginsAndPose) {
   const fs::path pcd = dir_ / "scan.pcd";
-  const SimRun r = run("scan --world office --seed 2 --pose 20,7,1.2,30 --out " + pcd.string());
+  const ToolRun r = run("scan --world office --seed 2 --pose 20,7,1.2,30 --out " + pcd.string());
   ASSERT_EQ(r.code, 0) << r.err;
   auto cloud = io::load_point_cloud(pcd);
   ASSERT_TRUE(cloud.ok()) << cloud.error().message;
@@ -112,7 +86,7 @@ TEST_F(SimTool, ScanWritesAPcdWithOriginsAndPose) {
 
 TEST_F(SimTool, TrajectoryWritesScansAndAPoseTable) {
   const fs::path out = dir_ / "run";
-  const SimRun r =
+  const ToolRun r =
       run("trajectory --world office --waypoints '5,7,1.2;9,7,1.2;9,8,1.2' "
           "--speed 1 --max-scans 12 --out " +
           out.string());
@@ -157,7 +131,7 @@ TEST_F(SimTool, BadInputIsAClearError) {
       {"frobnicate", "subcommand"},
   };
   for (const Case& c : cases) {
-    const SimRun r = run(c.args);
+    const ToolRun r = run(c.args);
     EXPECT_NE(r.code, 0) << c.args;
     EXPECT_NE(r.err.find(c.expect), std::string::npos) << c.args << "\nstderr: " << r.err;
   }
@@ -169,7 +143,7 @@ TEST_F(SimTool, BadInputIsAClearError) {
 // A generous bound, distinct from the benchmarks' targets.
 TEST_F(SimTool, ClosedLoopUgvExploresMostOfTheOfficeFloor) {
   const fs::path out = dir_ / "result.json";
-  const SimRun r =
+  const ToolRun r =
       run("explore --world office --seed 1 --agents ugv:1 --duration 240 --no-progress --out " +
           out.string());
   ASSERT_EQ(r.code, 0) << r.err;
