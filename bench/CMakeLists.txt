@@ -1,12 +1,11 @@
 # Benchmarks: harnesses that print figures (see docs/benchmarks.md).
-find_package(octomap REQUIRED)
 find_package(CLI11 REQUIRED)
 
 if(SIGHTLINE_WITH_SIM)
   add_executable(sightline-bench-frontiers frontier_bench.cpp)
-  target_include_directories(sightline-bench-frontiers SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+  # The OctoMap path is the agent's dense baseline (OctomapFrontierMap).
   target_link_libraries(sightline-bench-frontiers PRIVATE
-    sightline::core sightline::sim ${OCTOMAP_LIBRARIES} CLI11::CLI11 sightline_warnings)
+    sightline::core sightline::agent sightline::sim CLI11::CLI11 sightline_warnings)
 
   add_executable(sightline-bench-raycast raycast_bench.cpp)
   target_link_libraries(sightline-bench-raycast PRIVATE sightline::sim CLI11::CLI11 sightline_warnings)

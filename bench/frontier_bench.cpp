@@ -11,7 +11,6 @@
 // d_min = 1 m of motion and at least T_min = 0.5 s, i.e. every 10 scans here.
 #include <malloc.h>
 
-#include <octomap/octomap.h>
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <array>
@@ -23,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "sightline/agent/octomap_frontiers.h"
 #include "sightline/core/frontier_pipeline.h"
 #include "sightline/core/options_json.h"
 #include "sightline/core/voxel_cache.h"
@@ -186,67 +186,22 @@ struct OctomapRun {
   double total_ms = 0;
 };
 
-// Free leaves within `range` of `a` with an unknown 6-neighbour, counted at the
-// finest resolution (a pruned free leaf contributes the voxels on its faces).
-std::size_t octomap_frontiers(const octomap::OcTree& tree, const octomap::point3d& a,
-                              double range) {
-  const double res = tree.getResolution();
-  const unsigned max_depth = tree.getTreeDepth();
-  const octomap::point3d lo(a.x() - range, a.y() - range, a.z() - range);
-  const octomap::point3d hi(a.x() + range, a.y() + range, a.z() + range);
-  std::size_t count = 0;
-  const double r2 = range * range;
-  for (auto it = tree.begin_leafs_bbx(lo, hi), end = tree.end_leafs_bbx(); it != end; ++it) {
-    if (tree.isNodeOccupied(*it)) continue;
-    const int side = 1 << (max_depth - it.getDepth());
-    const octomap::OcTreeKey base = it.getIndexKey();
-    for (int x = 0; x < side; ++x) {
-      for (int y = 0; y < side; ++y) {
-        for (int z = 0; z < side; ++z) {
-          const bool on_face =
-              x == 0 || y == 0 || z == 0 || x == side - 1 || y == side - 1 || z == side - 1;
-          if (!on_face) continue;
-          const octomap::OcTreeKey k(static_cast<octomap::key_type>(base[0] + x),
-                                     static_cast<octomap::key_type>(base[1] + y),
-                                     static_cast<octomap::key_type>(base[2] + z));
-          const octomap::point3d c = tree.keyToCoord(k);
-          if ((c - a).norm_sq() > r2) continue;
-          bool frontier = false;
-          for (int axis = 0; axis < 3 && !frontier; ++axis) {
-            for (int sgn = -1; sgn <= 1 && !frontier; sgn += 2) {
-              octomap::OcTreeKey n = k;
-              n[axis] = static_cast<octomap::key_type>(n[axis] + sgn);
-              if (tree.search(n) == nullptr) frontier = true;
-            }
-          }
-          count += frontier ? 1 : 0;
-        }
-      }
-    }
-  }
-  (void)res;
-  return count;
-}
-
 OctomapRun run_octomap(const Recorded& rec, double resolution, double range,
                        std::size_t update_every) {
   OctomapRun run;
-  octomap::OcTree tree(resolution);
+  agent::OctomapFrontierOptions options;
+  options.resolution_m = resolution;
+  options.max_range_m = range;
+  agent::OctomapFrontierMap map(options);
   for (std::size_t i = 0; i < rec.scans.size(); ++i) {
-    octomap::Pointcloud cloud;
-    cloud.reserve(rec.scans[i].points.size());
-    for (const auto& p : rec.scans[i].points) cloud.push_back(p.x(), p.y(), p.z());
-    const core::Vec3& o = rec.origins[i];
-    const octomap::point3d origin(static_cast<float>(o.x()), static_cast<float>(o.y()),
-                                  static_cast<float>(o.z()));
     const auto t0 = Clock::now();
-    tree.insertPointCloud(cloud, origin, range);
+    map.insert(rec.scans[i].points, rec.origins[i]);
     const auto t1 = Clock::now();
     run.insert_ms.push_back(ms(t0, t1));
     run.total_ms += ms(t0, t1);
     if ((i + 1) % update_every != 0) continue;
     const auto e0 = Clock::now();
-    const std::size_t n = octomap_frontiers(tree, origin, range);
+    const std::size_t n = map.extract(rec.origins[i], range);
     const auto e1 = Clock::now();
     run.extract_ms.push_back(ms(e0, e1));
     run.total_ms += ms(e0, e1);

@@ -53,3 +53,10 @@ target_compile_definitions(sightline_tool_tests PRIVATE
   SIGHTLINE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   SIGHTLINE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/deploy/config")
 gtest_discover_tests(sightline_tool_tests DISCOVERY_TIMEOUT 60)
+
+# The agent module: onboard autonomy and the OctoMap baseline.
+add_executable(sightline_agent_tests
+  agent/octomap_frontiers_test.cpp
+)
+target_link_libraries(sightline_agent_tests PRIVATE sightline::agent GTest::gtest_main sightline_warnings)
+gtest_discover_tests(sightline_agent_tests DISCOVERY_TIMEOUT 60)

@@ -66,6 +66,12 @@ core::Status validate(const AgentOptions& o) {
   if (o.selector != "paper" && o.selector != "nearest" && o.selector != "largest") {
     return bad("selector must be paper, nearest or largest, got '" + o.selector + "'");
   }
+  if (o.frontier_source != "visibility" && o.frontier_source != "octomap") {
+    return bad("frontier_source must be visibility or octomap, got '" + o.frontier_source + "'");
+  }
+  if (auto st = prefixed(validate(o.octomap), "octomap"); !st) return st;
+  if (!(o.octomap_observer_radius_m > 0.0 && o.octomap_observer_radius_m <= 50.0))
+    return bad("octomap_observer_radius_m must be in (0, 50]");
   if (!(o.sensor_height_m > 0.0 && o.sensor_height_m <= 5.0))
     return bad("sensor_height_m must be in (0, 5]");
   if (!(o.goal_tolerance_m > 0.0 && o.goal_tolerance_m <= 10.0))
@@ -79,6 +85,8 @@ core::Status validate(const AgentOptions& o) {
   }
   if (!(o.replan_period_s > 0.0 && o.replan_period_s <= 600.0))
     return bad("replan_period_s must be in (0, 600]");
+  if (!(o.retry_failed_s > 0.0 && o.retry_failed_s <= 3600.0))
+    return bad("retry_failed_s must be in (0, 3600]");
   return core::Ok{};
 }
 
@@ -87,6 +95,7 @@ namespace {
 struct ObserverInfo {
   std::optional<core::Vec3> observer;
   double reward = 0.0;
+  core::PoseId anchor = 0;  // OctoMap frontiers: the pose of their last update
 };
 
 core::VoxelCache make_cache(double voxel_m) {
@@ -114,6 +123,7 @@ struct Agent::Impl {
                                  : o.selector;
     selector = std::move(core::make_selector(name).value());
     if (o.kind == VehicleKind::kUgv) ground.add_footprint(home);
+    if (o.frontier_source == "octomap") octo = std::make_unique<OctomapFrontierMap>(o.octomap);
   }
 
   // --- state ---
@@ -129,6 +139,7 @@ struct Agent::Impl {
   core::TopometricMap topo;
   core::DiscountSet discount;
   std::unique_ptr<core::FrontierSelector> selector;
+  std::unique_ptr<OctomapFrontierMap> octo;         // the dense baseline, when chosen
   std::map<std::uint64_t, ObserverInfo> observers;  // own frontiers by uid
   std::map<core::AgentId, AgentSummary> teammates;
   std::vector<core::Vec3> failed_goals;
@@ -153,6 +164,7 @@ struct Agent::Impl {
   std::optional<core::FrontierKey> goal_frontier;  // when it is a frontier's
   std::optional<std::vector<core::Vec3>> pending_path;
   double last_plan_s = -1e9;
+  double last_failure_s = -1e9;
   AgentStats stats;
 
   // --- helpers ---
@@ -163,6 +175,7 @@ struct Agent::Impl {
   }
 
   std::vector<core::FrontierSummary> own_frontiers() const {
+    if (octo) return octomap_summaries();
     std::vector<core::FrontierSummary> out = tracker.summaries(id);
     for (auto& f : out) {
       auto it = observers.find(f.uid);
@@ -170,6 +183,26 @@ struct Agent::Impl {
         f.observer = it->second.observer;
         f.reward = it->second.reward;
       }
+    }
+    return out;
+  }
+
+  std::vector<core::FrontierSummary> octomap_summaries() const {
+    std::vector<core::FrontierSummary> out;
+    for (const OctomapFrontier& f : octo->frontiers()) {
+      core::FrontierSummary s;
+      s.owner = id;
+      s.uid = f.uid;
+      s.version = f.version;
+      s.gaussian = f.gaussian;
+      s.area_m2 = f.area_m2;
+      s.updated_s = f.updated_s;
+      if (auto it = observers.find(f.uid); it != observers.end()) {
+        s.observer = it->second.observer;
+        s.reward = it->second.reward;
+        s.anchor = it->second.anchor;
+      }
+      out.push_back(std::move(s));
     }
     return out;
   }
@@ -262,6 +295,14 @@ struct Agent::Impl {
         };
       }
       const core::Selection sel = selector->select(ctx);
+      if (!sel.has_goal() && selector->failure_count() > 0 &&
+          now - last_failure_s >= options.retry_failed_s) {
+        // Nothing left but frontiers that failed: try them again, the map
+        // has grown since.
+        selector->forget_failures();
+        last_failure_s = now;
+        continue;
+      }
       if (!sel.has_goal()) {
         clear_goal();
         set_path(std::vector<core::Vec3>{});
@@ -297,6 +338,7 @@ struct Agent::Impl {
                    now, id, where.x(), where.y(), where.z(), base.x(), base.y(), base.z());
     }
     ++stats.goals_failed;
+    last_failure_s = now;
     (void)selector->fail_current();
     discount.add_failed_goal(id, where);
     failed_goals.push_back(where);
@@ -389,8 +431,57 @@ struct Agent::Impl {
 
   bool pending_path_ok() const { return !pending_path || !pending_path->empty(); }
 
+  void update_ground() {
+    std::vector<core::Vec3> voxels;
+    ground_cache.collect_means_in_range(base, options.pipeline.point_set.max_range_m + 2.0, voxels);
+    ground.update(voxels, base, options.pipeline.point_set.max_range_m);
+  }
+
+  // The OctoMap baseline's update: frontier voxels regrown around the sensor;
+  // observers by the nearest traversable place (UGV) or the mean (UAV).
+  void update_octomap_frontiers(core::PoseId anchor) {
+    const OctomapUpdateReport report = octo->update(sensor, now);
+    ++stats.updates;
+    for (const std::uint64_t uid : report.removed) {
+      observers.erase(uid);
+      topo.remove_frontier(core::FrontierKey{id, uid});
+    }
+    if (options.kind == VehicleKind::kUgv) update_ground();
+    std::vector<std::uint64_t> changed = report.added;
+    changed.insert(changed.end(), report.updated.begin(), report.updated.end());
+    for (const std::uint64_t uid : changed) {
+      const auto f = octo->frontier(uid);
+      if (!f) continue;
+      ObserverInfo info;
+      info.anchor = anchor;
+      info.reward = f->area_m2;
+      if (options.kind == VehicleKind::kUgv) {
+        // The nearest traversable place, if the agent's map connects it to
+        // the agent (frontiers change only near the agent, so this is local).
+        info.observer =
+            ground.nearest_traversable(f->gaussian.mean, options.octomap_observer_radius_m);
+        if (info.observer && !ground.path_length(base, *info.observer, 1.5)) info.observer.reset();
+      } else {
+        info.observer = f->gaussian.mean;
+      }
+      observers[uid] = info;
+      if (info.observer) {
+        (void)topo.set_frontier(core::FrontierKey{id, uid}, *info.observer, now);
+      } else {
+        topo.remove_frontier(core::FrontierKey{id, uid});
+      }
+    }
+    (void)frontier_cache.evict_outside(sensor, options.cache_radius_m);
+    if (options.kind == VehicleKind::kUgv)
+      (void)ground_cache.evict_outside(sensor, options.cache_radius_m);
+  }
+
   // The frontier update (Algorithm 2 and III-C) for the current pose.
   void update_frontiers(core::PoseId anchor, bool store) {
+    if (octo) {
+      update_octomap_frontiers(anchor);
+      return;
+    }
     auto vf = core::compute_viewpoint_frontiers(frontier_cache, sensor, options.pipeline, yaw);
     if (!vf) return;  // too few points so far (e.g. the first scans)
     auto report = tracker.update(*vf, anchor, now, store);
@@ -402,12 +493,7 @@ struct Agent::Impl {
     }
     std::vector<std::uint64_t> changed = report->added;
     for (const auto& u : report->updated) changed.push_back(u.uid);
-    if (options.kind == VehicleKind::kUgv) {
-      std::vector<core::Vec3> voxels;
-      ground_cache.collect_means_in_range(base, options.pipeline.point_set.max_range_m + 2.0,
-                                          voxels);
-      ground.update(voxels, base, options.pipeline.point_set.max_range_m);
-    }
+    if (options.kind == VehicleKind::kUgv) update_ground();
     core::TraversableGraph graph;
     if (options.kind == VehicleKind::kUgv && !changed.empty()) {
       if (auto g = core::build_traversable_graph(vf->mesh, base, options.observers)) graph = *g;
@@ -469,6 +555,7 @@ bool Agent::on_scan(double time_s, const std::vector<core::Vec3f>& points,
   m.have_pose = true;
   ++m.stats.scans;
   (void)m.frontier_cache.insert(points, origins);
+  if (m.octo) m.octo->insert(points, sensor_position);
   if (m.options.kind == VehicleKind::kUgv) {
     (void)m.ground_cache.insert(points, origins);
     m.ground.add_footprint(m.base);
@@ -489,6 +576,19 @@ bool Agent::on_scan(double time_s, const std::vector<core::Vec3f>& points,
 void Agent::on_motion(double time_s, const MotionFeedback& feedback) {
   Impl& m = *impl_;
   m.now = std::max(m.now, time_s);
+  if (feedback.blocked && m.options.kind == VehicleKind::kUgv) {
+    // The base cannot go there: keep the planner from trying it again.
+    // (The step that failed may be shorter than a cell: forbid the next cell
+    // in its direction.)
+    if (feedback.blocked_at) {
+      core::Vec3 d = *feedback.blocked_at - m.base;
+      d.z() = 0.0;
+      if (d.norm() > 1e-6) {
+        const double reach = std::max(d.norm(), m.options.terrain.cell_m);
+        m.ground.forbid(m.base + d.normalized() * reach, m.base);
+      }
+    }
+  }
   if (feedback.blocked && m.goal_point) {
     // The world disagreed with the map: give the goal up and choose again.
     if (m.goal_frontier) {
@@ -617,7 +717,7 @@ std::optional<std::vector<core::Vec3>> Agent::take_path() {
 AgentStats Agent::stats() const {
   AgentStats s = impl_->stats;
   s.viewpoints = impl_->tracker.viewpoint_count();
-  s.frontiers = impl_->tracker.frontier_count();
+  s.frontiers = impl_->octo ? impl_->octo->frontier_count() : impl_->tracker.frontier_count();
   s.remote_frontiers = 0;
   for (const auto& [other, summary] : impl_->teammates)
     s.remote_frontiers += summary.frontiers.size();

@@ -127,21 +127,55 @@ void TraversabilityMap::add_footprint(const Vec3& base) {
       const double cx = (static_cast<double>(ix) + 0.5) * c;
       const double cy = (static_cast<double>(iy) + 0.5) * c;
       if (std::hypot(cx - base.x(), cy - base.y()) > r + 0.5 * c) continue;
-      auto& levels = ground_[key(ix, iy)];
+      const ColumnKey k = key(ix, iy);
+      auto& levels = ground_[k];
       bool found = false;
+      const bool own = ix == column_index(base.x()) && iy == column_index(base.y());
       for (Level& l : levels) {
         if (std::abs(l.z - base.z()) <= options_.max_step_m) {
           l.footprint = true;
-          l.traversable = true;
+          l.traversable = own || !is_forbidden(k, l.z);
           found = true;
         }
       }
       if (!found && levels.size() < kMaxLevels) {
         levels.push_back(Level{static_cast<float>(base.z()), static_cast<float>(cx),
-                               static_cast<float>(cy), true, true});
+                               static_cast<float>(cy), true,
+                               own || !is_forbidden(k, static_cast<float>(base.z()))});
         std::sort(levels.begin(), levels.end(),
                   [](const Level& a, const Level& b) { return a.z > b.z; });
       }
+    }
+  }
+}
+
+bool TraversabilityMap::is_forbidden(ColumnKey k, float z) const {
+  const auto it = forbidden_.find(k);
+  if (it == forbidden_.end()) return false;
+  return std::any_of(it->second.begin(), it->second.end(),
+                     [&](float f) { return std::abs(f - z) <= options_.max_step_m; });
+}
+
+void TraversabilityMap::forbid(const Vec3& p, const Vec3& base) {
+  if (!p.allFinite() || !base.allFinite()) return;
+  const ColumnKey k = key(column_index(p.x()), column_index(p.y()));
+  if (k == key(column_index(base.x()), column_index(base.y()))) return;
+  const auto z = static_cast<float>(p.z());
+  if (is_forbidden(k, z)) return;
+  forbidden_[k].push_back(z);
+  forbidden_order_.emplace_back(k, z);
+  while (forbidden_order_.size() > kMaxForbidden) {
+    const auto [old_key, old_z] = forbidden_order_.front();
+    forbidden_order_.pop_front();
+    auto it = forbidden_.find(old_key);
+    if (it == forbidden_.end()) continue;
+    auto& v = it->second;
+    if (auto f = std::find(v.begin(), v.end(), old_z); f != v.end()) v.erase(f);
+    if (v.empty()) forbidden_.erase(it);
+  }
+  if (auto g = ground_.find(k); g != ground_.end()) {
+    for (Level& l : g->second) {
+      if (std::abs(l.z - z) <= options_.max_step_m) l.traversable = false;
     }
   }
 }
@@ -162,7 +196,7 @@ void TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std::int64_
         l.x = static_cast<float>(cx);
         l.y = static_cast<float>(cy);
         if (l.footprint) {
-          l.traversable = true;
+          l.traversable = !is_forbidden(key(ix, iy), l.z);
           continue;
         }
         const double lo = l.z + options_.max_step_m;
@@ -204,7 +238,7 @@ void TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std::int64_
             }
           }
         }
-        l.traversable = best >= r * r;
+        l.traversable = best >= r * r && !is_forbidden(key(ix, iy), l.z);
       }
     }
   }

@@ -210,6 +210,7 @@ core::Status Vehicle::set_path(std::vector<core::Vec3> waypoints) {
   next_ = 0;
   overrun_m_ = 0.0;
   blocked_reason_.clear();
+  blocked_at_.reset();
   status_ = path_.empty() ? MotionStatus::kIdle : MotionStatus::kMoving;
   return core::Ok{};
 }
@@ -219,6 +220,7 @@ void Vehicle::stop() {
   next_ = 0;
   overrun_m_ = 0.0;
   blocked_reason_.clear();
+  blocked_at_.reset();
   if (status_ != MotionStatus::kGrounded) status_ = MotionStatus::kIdle;
 }
 
@@ -226,9 +228,10 @@ std::vector<core::Vec3> Vehicle::remaining_waypoints() const {
   return {path_.begin() + static_cast<std::ptrdiff_t>(next_), path_.end()};
 }
 
-void Vehicle::block(std::string reason) {
+void Vehicle::block(std::string reason, const core::Vec3& at) {
   status_ = MotionStatus::kBlocked;
   blocked_reason_ = std::move(reason);
+  blocked_at_ = at;
   path_.clear();
   next_ = 0;
 }
@@ -260,6 +263,7 @@ MotionStatus Vehicle::step(double dt_s) {
       path_.clear();
       next_ = 0;
       blocked_reason_.clear();
+      blocked_at_.reset();
       status_ = MotionStatus::kGrounded;
     }
   }
@@ -294,7 +298,7 @@ double Vehicle::advance_ugv(double budget_m) {
       }
       const std::optional<std::size_t> cell = surface.step_to(cell_, q);
       if (!cell) {
-        block(ugv_block_reason(surface, cell_, q));
+        block(ugv_block_reason(surface, cell_, q), q);
         return used;
       }
       q.z() = surface.ground_height(*cell, q);
@@ -333,7 +337,7 @@ double Vehicle::advance_uav(double budget_m) {
     const bool reaches = ds >= left;
     const core::Vec3 q = reaches ? target : core::Vec3(pose_.position + ds * dir);
     if (!uav_clear(pose_.position, q)) {
-      block("geometry within radius_m (" + format_m(uav_.radius_m) + ") of " + format_point(q));
+      block("geometry within radius_m (" + format_m(uav_.radius_m) + ") of " + format_point(q), q);
       return used;
     }
     if (std::hypot(dir.x(), dir.y()) > 1e-6) pose_.yaw_rad = std::atan2(dir.y(), dir.x());

@@ -224,6 +224,14 @@ TEST(FrontierSelection, FailurePenaltyAppliesUntilTheFrontierIsUpdated) {
   UgvSelector probe;
   EXPECT_TRUE(probe.select(cb).has_goal());  // no failure recorded in probe
   EXPECT_FALSE(paper.select(cb).has_goal());
+  {
+    // forget_failures() gives it another chance (the agent does so when only
+    // failed frontiers are left, some time after the last failure).
+    UgvSelector retry = paper;
+    retry.forget_failures();
+    EXPECT_EQ(retry.failure_count(), 0u);
+    EXPECT_TRUE(retry.select(cb).has_goal());
+  }
   // Its owner updates it: the penalty is cleared.
   s.f[1].reward = 60.0;
   s.f[1].version = 2;

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "scenes.h"
 
 namespace sightline::core {
@@ -141,6 +143,39 @@ TEST(TraversabilityMap, UpdateReplacesWhatWasSensedInTheDisc) {
   without.collect_means_in_range(Vec3(5, 3, 2.5), 40, voxels);
   map.update(voxels, Vec3(5, 3, 2.5), 30.0);
   EXPECT_TRUE(map.path(Vec3(1, 1, 0), Vec3(9, 5, 0)).has_value());
+}
+
+TEST(TraversabilityMap, ForbiddenCellsStayUntraversableAcrossUpdates) {
+  const Vec3 eye(5, 3, 2.0);
+  TraversabilityMap map = map_of(room(0, false), eye);
+  ASSERT_TRUE(map.path(Vec3(1, 3, 0), Vec3(9, 3, 0)).has_value());
+  // The vehicle was stopped on every cell across the room at x = 5 (say a
+  // glass wall the LiDAR does not see): no way through any more.
+  const double c = TraversabilityOptions{}.cell_m;
+  for (double y = 0.5 * c; y < 6.0; y += c) map.forbid(Vec3(5.0, y, 0.0), Vec3(1, 3, 0));
+  EXPECT_FALSE(map.path(Vec3(1, 3, 0), Vec3(9, 3, 0)).has_value());
+  // A new scan of the same place does not bring them back.
+  VoxelCache cache = fine_cache();
+  const Scene scene = room(0, false);
+  (void)cache.insert(scene.visible_from(scene.sample(0.05), eye), eye.cast<float>());
+  std::vector<Vec3> voxels;
+  cache.collect_means_in_range(eye, 35.0, voxels);
+  map.update(voxels, eye, 30.0);
+  EXPECT_FALSE(map.path(Vec3(1, 3, 0), Vec3(9, 3, 0)).has_value());
+  // Nor does driving next to them (footprints), and the cell the vehicle
+  // stands on is never forbidden.
+  map.add_footprint(Vec3(4.7, 3.0, 0.0));
+  EXPECT_FALSE(map.path(Vec3(1, 3, 0), Vec3(9, 3, 0)).has_value());
+  const std::size_t n = map.forbidden_count();
+  map.forbid(Vec3(2.0, 2.0, 0.0), Vec3(2.01, 2.01, 0.0));
+  EXPECT_EQ(map.forbidden_count(), n);
+  EXPECT_TRUE(map.nearest_traversable(Vec3(2.0, 2.0, 0.0), 0.05).has_value());
+  // Bounded memory.
+  for (int i = 0; i < static_cast<int>(TraversabilityMap::kMaxForbidden) + 100; ++i) {
+    map.forbid(Vec3(20.0 + c * (i % 100), 20.0 + c * (i / 100), 0.0), Vec3(0, 0, 0));
+  }
+  EXPECT_EQ(map.forbidden_count(), TraversabilityMap::kMaxForbidden);
+  map.forbid(Vec3(std::nan(""), 0, 0), Vec3(0, 0, 0));  // ignored
 }
 
 TEST(TraversabilityMap, InvalidOptionsThrow) {

@@ -110,11 +110,16 @@ TEST(UgvMotion, BlockedByWallBeforeTouchingIt) {
   const double face = 4.0 - 0.075;
   EXPECT_LE(v.pose().position.x(), face - 0.3 + 0.1);  // footprint radius, within a cell
   EXPECT_GT(v.pose().position.x(), face - 0.3 - 0.2);
+  // Where it tried to go: just ahead, towards the goal (what a bumper says).
+  ASSERT_TRUE(v.blocked_at().has_value());
+  EXPECT_GT(v.blocked_at()->x(), v.pose().position.x());
+  EXPECT_LT(v.blocked_at()->x(), v.pose().position.x() + 0.3);
   EXPECT_TRUE(v.remaining_waypoints().empty());
   EXPECT_EQ(v.step(0.1), MotionStatus::kBlocked);  // until a new path
   ASSERT_TRUE(v.set_path({rig.s.start}).ok());
   EXPECT_EQ(run(v, &rig.surface), MotionStatus::kArrived);
   EXPECT_TRUE(v.blocked_reason().empty());
+  EXPECT_FALSE(v.blocked_at().has_value());
 }
 
 TEST(UgvMotion, GapNarrowerThanItsWidthBlocksDoorDoesNot) {

@@ -4,6 +4,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 #include <string>
 
@@ -128,6 +130,9 @@ TEST_F(SimTool, BadInputIsAClearError) {
       {"trajectory --world office --waypoints '1,2,3;4,5,6' --speed 0 --out " +
            (dir_ / "t").string(),
        "speed"},
+      {"explore --world office --frontiers voxels --duration 1", "frontiers"},
+      {"explore --world office --agents ugv:x --duration 1", "--agents"},
+      {"explore --world office --duration -5", "duration"},
       {"frobnicate", "subcommand"},
   };
   for (const Case& c : cases) {
@@ -156,6 +161,56 @@ TEST_F(SimTool, ClosedLoopUgvExploresMostOfTheOfficeFloor) {
   EXPECT_GT(fraction, 0.7) << r.out;
   EXPECT_NE(json.find("\"timeline\""), std::string::npos);
   EXPECT_NE(json.find("\"update_compute_ms\""), std::string::npos);
+}
+
+// Explore-sync (issue 4): with the base station's link short, the UGV
+// explores, turns back when the time is up, returns until the link is up,
+// stays to upload, then goes back to where it turned and explores again
+// (the paper's agents did not go back; it named that a flaw).
+TEST_F(SimTool, ExploreSyncReturnsToItsRegionAfterSyncing) {
+  const fs::path out = dir_ / "sync.json";
+  const ToolRun r =
+      run("explore --world office --seed 1 --agents ugv:1 --duration 150 --behaviour explore-sync "
+          "--sync 40 --comms-range 5 --no-progress --out " +
+          out.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto doc = nlohmann::json::parse(slurp(out));
+  const auto& events = doc.at("agents").at(0).at("sync_events");
+  auto pos = [](const nlohmann::json& e) {
+    return core::Vec3(e.at("position")[0], e.at("position")[1], e.at("position")[2]);
+  };
+  std::optional<core::Vec3> turned;
+  bool synced = false;
+  std::optional<core::Vec3> resumed_at;
+  for (const auto& e : events) {
+    const std::string phase = e.at("phase");
+    if (phase == "returning" && !turned) turned = pos(e);
+    if (phase == "syncing" && turned) synced = true;
+    if (phase == "exploring" && synced && !resumed_at) resumed_at = pos(e);
+  }
+  ASSERT_TRUE(turned.has_value()) << events.dump();
+  ASSERT_TRUE(synced) << events.dump();
+  ASSERT_TRUE(resumed_at.has_value()) << events.dump();
+  // Back where it turned, within the goal tolerance plus a step.
+  EXPECT_LT((*resumed_at - *turned).norm(), 1.5) << events.dump();
+  // It had gone out of range: the return was real.
+  const auto& modes = doc.at("agents").at(0).at("distance_per_mode_m");
+  EXPECT_GT(modes.at("explore_sync").get<double>(), 10.0);
+}
+
+// The dense baseline runs in the same harness, with the same selection.
+TEST_F(SimTool, OctomapFrontiersDriveTheSameLoop) {
+  const fs::path out = dir_ / "octo.json";
+  const ToolRun r =
+      run("explore --world office --seed 1 --agents ugv:1 --duration 60 --frontiers octomap "
+          "--no-progress --out " +
+          out.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto doc = nlohmann::json::parse(slurp(out));
+  EXPECT_EQ(doc.at("run").at("frontiers"), "octomap");
+  EXPECT_GT(doc.at("final").at("fraction").get<double>(), 0.15);
+  EXPECT_GT(doc.at("agents").at(0).at("updates").get<int>(), 5);
+  EXPECT_GT(doc.at("agents").at(0).at("compute_s").get<double>(), 0.0);
 }
 
 }  // namespace

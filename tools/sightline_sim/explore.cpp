@@ -84,6 +84,9 @@ struct Member {
   sim::Pose sensor_pose;  // at the end of the last scan
   std::map<std::string, double> mode_time_s;
   std::map<std::string, double> mode_distance_m;
+  double compute_s = 0.0;  // every on_scan call: insertion and updates
+  std::string phase;       // explore-sync phase, as last seen
+  Json sync_events = Json::array();
 };
 
 double percentile(std::vector<double> v, double q) {
@@ -102,6 +105,9 @@ int run_explore(const ExploreArgs& a) {
     return fail("--duration must be in (0, 86400] s");
   if (a.selector != "paper" && a.selector != "nearest" && a.selector != "largest") {
     return fail("--selector must be paper, nearest or largest");
+  }
+  if (a.frontiers != "visibility" && a.frontiers != "octomap") {
+    return fail("--frontiers must be visibility or octomap");
   }
   if (a.behaviour != "explore" && a.behaviour != "explore-sync") {
     return fail("--behaviour must be explore or explore-sync");
@@ -184,6 +190,7 @@ int run_explore(const ExploreArgs& a) {
     agent::AgentOptions o;
     o.kind = kind;
     o.selector = a.selector;
+    o.frontier_source = a.frontiers;
     o.explore_sync_s = a.sync_s;
     o.sensor_height_m = ugv_limits.sensor_height_m;
     // The map knows walls to within a fine voxel: keep a little more clearance
@@ -197,8 +204,15 @@ int run_explore(const ExploreArgs& a) {
                        : sim::Vehicle::create_uav(uav_limits, start, *caster);
     if (!vehicle) return vehicle.error();
     const auto id = static_cast<core::AgentId>(members.size() + 1);
-    members.push_back(
-        Member{agent::Agent(id, o, start.position), std::move(*vehicle), kind, {}, {}, {}});
+    members.push_back(Member{agent::Agent(id, o, start.position),
+                             std::move(*vehicle),
+                             kind,
+                             {},
+                             {},
+                             {},
+                             0.0,
+                             {},
+                             Json::array()});
     return core::Ok{};
   };
   for (int i = 0; i < team->ugvs; ++i) {
@@ -245,6 +259,15 @@ int run_explore(const ExploreArgs& a) {
       last_distance[i] = m.vehicle.distance_travelled_m();
       truth.add_distance(i, moved);
       const std::string mode = agent::to_string(m.agent.mode());
+      if (m.agent.mode() == agent::Mode::kExploreSync) {
+        const std::string phase = agent::to_string(m.agent.sync_phase());
+        if (phase != m.phase) {
+          const core::Vec3& p = m.vehicle.pose().position;
+          m.sync_events.push_back(
+              {{"time_s", t}, {"phase", phase}, {"position", {p.x(), p.y(), p.z()}}});
+          m.phase = phase;
+        }
+      }
       m.mode_time_s[mode] += dt;
       m.mode_distance_m[mode] += moved;
 
@@ -252,14 +275,15 @@ int run_explore(const ExploreArgs& a) {
       const bool updated = m.agent.on_scan(t, scan.points, scan.origins, m.sensor_pose.position,
                                            m.sensor_pose.yaw_rad);
       const auto c1 = Clock::now();
+      m.compute_s += std::chrono::duration<double>(c1 - c0).count();
       if (updated) update_ms.push_back(std::chrono::duration<double, std::milli>(c1 - c0).count());
       if (status == sim::MotionStatus::kBlocked && std::getenv("SL_AGENT_DEBUG")) {
         std::fprintf(stderr, "t=%.1f vehicle %zu blocked at (%.2f %.2f %.2f): %s\n", t, i,
                      m.vehicle.pose().position.x(), m.vehicle.pose().position.y(),
                      m.vehicle.pose().position.z(), m.vehicle.blocked_reason().c_str());
       }
-      m.agent.on_motion(
-          t, {status == sim::MotionStatus::kArrived, status == sim::MotionStatus::kBlocked});
+      m.agent.on_motion(t, {status == sim::MotionStatus::kArrived,
+                            status == sim::MotionStatus::kBlocked, m.vehicle.blocked_at()});
       if (auto path = m.agent.take_path()) {
         if (path->empty()) {
           m.vehicle.stop();
@@ -313,7 +337,7 @@ int run_explore(const ExploreArgs& a) {
       {"ugv_reachable_m3", reach->ugv_m3},
       {"uav_reachable_m3", reach->uav_m3}};
   doc["run"] = {{"agents", a.agents},         {"selector", a.selector},
-                {"behaviour", a.behaviour},   {"frontiers", "visibility"},
+                {"behaviour", a.behaviour},   {"frontiers", a.frontiers},
                 {"duration_s", a.duration_s}, {"seed", a.seed},
                 {"lidar", a.lidar},           {"wall_s", wall_s}};
   Json timeline = Json::array();
@@ -336,11 +360,13 @@ int run_explore(const ExploreArgs& a) {
                       {"time_per_mode_s", m.mode_time_s},
                       {"distance_per_mode_m", m.mode_distance_m},
                       {"updates", s.updates},
+                      {"compute_s", m.compute_s},
                       {"viewpoints", s.viewpoints},
                       {"frontiers", s.frontiers},
                       {"goals_selected", s.goals_selected},
                       {"goals_failed", s.goals_failed},
                       {"paths_not_found", s.paths_not_found},
+                      {"sync_events", m.sync_events},
                       {"final_mode", agent::to_string(m.agent.mode())},
                       {"final_status", sim::to_string(m.vehicle.status())},
                       {"final_position",

@@ -22,6 +22,8 @@ struct ExploreArgs {
   std::uint64_t seed = 1;
   /// paper | nearest | largest
   std::string selector = "paper";
+  /// visibility | octomap
+  std::string frontiers = "visibility";
   /// explore | explore-sync
   std::string behaviour = "explore";
   double sync_s = 180.0;

@@ -73,6 +73,10 @@ int main(int argc, char** argv) {
   explore->add_option("--run-seed", ex.seed, "Seed of the sensor noise");
   explore->add_option("--selector", ex.selector, "paper, nearest or largest")
       ->check(CLI::IsMember({"paper", "nearest", "largest"}));
+  explore
+      ->add_option("--frontiers", ex.frontiers,
+                   "visibility (the paper's) or octomap (the dense baseline)")
+      ->check(CLI::IsMember({"visibility", "octomap"}));
   explore->add_option("--behaviour", ex.behaviour, "explore or explore-sync")
       ->check(CLI::IsMember({"explore", "explore-sync"}));
   explore->add_option("--sync", ex.sync_s, "Explore-sync: seconds of exploring between syncs");

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "sightline/agent/octomap_frontiers.h"
 #include "sightline/core/flight_planner.h"
 #include "sightline/core/frontier_discount.h"
 #include "sightline/core/frontier_pipeline.h"
@@ -41,6 +42,15 @@ struct AgentOptions {
   /// Frontier selection: "paper" (eq. 15 for UGVs, eq. 16 for UAVs),
   /// "nearest" or "largest" (the baselines).
   std::string selector = "paper";
+  /// Where frontiers come from: "visibility" (the paper's pipeline) or
+  /// "octomap" (the dense baseline, see octomap_frontiers.h; observers are
+  /// then the traversable place nearest each frontier for a UGV, the
+  /// frontier's mean for a UAV, and the reward is the frontier's area).
+  std::string frontier_source = "visibility";
+  OctomapFrontierOptions octomap;
+  /// OctoMap baseline, UGV: an observer is the traversable cell nearest the
+  /// frontier's mean within this distance, metres.
+  double octomap_observer_radius_m = 4.0;
   core::FrontierPipelineOptions pipeline;
   core::TrackerOptions tracker;
   core::UpdateScheduleOptions schedule;
@@ -62,6 +72,9 @@ struct AgentOptions {
   double cache_radius_m = 30.0;
   /// A path is replanned at most this often while the goal stays, seconds.
   double replan_period_s = 5.0;
+  /// When only failed frontiers are left, they are tried again this long
+  /// after the last failure, seconds.
+  double retry_failed_s = 20.0;
 };
 
 /// Validates every component; the message names the field.
@@ -71,6 +84,8 @@ core::Status validate(const AgentOptions& options);
 struct MotionFeedback {
   bool arrived = false;  ///< the end of the path was reached
   bool blocked = false;  ///< stopped by geometry it did not know about
+  /// Where the vehicle tried to put its base when it was blocked.
+  std::optional<core::Vec3> blocked_at;
 };
 
 /// A trajectory place shared with teammates (a topometric node).

@@ -135,6 +135,9 @@ class FrontierSelector {
   /// True when `frontier` failed at its present version.
   bool failed_since_update(const FrontierSummary& frontier) const;
   std::size_t failure_count() const { return failed_.size(); }
+  /// Gives every failed frontier another chance (e.g. when nothing else is
+  /// left and the agent's map has changed since).
+  void forget_failures() { failed_.clear(); }
 
  protected:
   explicit FrontierSelector(const ProgressOptions& progress);

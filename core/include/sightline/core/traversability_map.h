@@ -18,6 +18,7 @@
 // stood on are ground too (the LiDAR does not see the floor right under a robot). A* finds paths.
 
 #include <cstdint>
+#include <deque>
 #include <optional>
 #include <span>
 #include <unordered_map>
@@ -72,6 +73,16 @@ class TraversabilityMap {
   /// every cell within the footprint radius, at the base's height.
   void add_footprint(const Vec3& base);
 
+  /// The vehicle could not move its base to `p` (it was stopped by something
+  /// the sensed map does not show, e.g. below the LiDAR's field of view, or a
+  /// gap narrower than the map's clearance says): the cell there, on that
+  /// level, stops being traversable, footprint or not, for good. Ignored for
+  /// the cell holding `base` (where the vehicle stands). At most kMaxForbidden
+  /// are kept, the oldest go first.
+  void forbid(const Vec3& p, const Vec3& base);
+  std::size_t forbidden_count() const { return forbidden_order_.size(); }
+  static constexpr std::size_t kMaxForbidden = 4096;
+
   /// The traversable cell nearest to `p` (within max_distance_m in 3-D),
   /// as its ground point.
   std::optional<Vec3> nearest_traversable(const Vec3& p, double max_distance_m) const;
@@ -109,6 +120,9 @@ class TraversabilityMap {
   // Ground levels per column and the obstacle heights per column (voxel means).
   std::unordered_map<ColumnKey, std::vector<Level>> ground_;
   std::unordered_map<ColumnKey, std::vector<Vec3f>> obstacles_;
+  std::unordered_map<ColumnKey, std::vector<float>> forbidden_;  // heights, by forbid()
+  std::deque<std::pair<ColumnKey, float>> forbidden_order_;
+  bool is_forbidden(ColumnKey k, float z) const;
 };
 
 }  // namespace sightline::core

@@ -29,6 +29,7 @@
 // below it (kGrounded) and stays there.
 
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -107,6 +108,9 @@ class Vehicle {
   double flight_time_left_s() const { return flight_left_s_; }
   /// Why the vehicle is blocked (empty unless status() is kBlocked).
   const std::string& blocked_reason() const { return blocked_reason_; }
+  /// Where the vehicle tried to move when it was blocked (its own intent,
+  /// as a bumper would tell it; not where the obstacle is).
+  const std::optional<core::Vec3>& blocked_at() const { return blocked_at_; }
   /// Waypoints not yet reached, next first.
   std::vector<core::Vec3> remaining_waypoints() const;
 
@@ -117,7 +121,7 @@ class Vehicle {
   double advance_uav(double budget_m);
   bool uav_clear(const core::Vec3& from, const core::Vec3& to) const;
   bool uav_sphere_clear(const core::Vec3& centre) const;
-  void block(std::string reason);
+  void block(std::string reason, const core::Vec3& at);
 
   VehicleKind kind_ = VehicleKind::kUgv;
   UgvLimits ugv_;
@@ -134,6 +138,7 @@ class Vehicle {
   double overrun_m_ = 0.0;  // UGV: motion beyond the last step's budget, paid back next step
   double flight_left_s_ = 0.0;
   std::string blocked_reason_;
+  std::optional<core::Vec3> blocked_at_;
 };
 
 }  // namespace sightline::sim
