@@ -70,8 +70,8 @@ core::Status validate(const AgentOptions& o) {
     return bad("frontier_source must be visibility or octomap, got '" + o.frontier_source + "'");
   }
   if (auto st = prefixed(validate(o.octomap), "octomap"); !st) return st;
-  if (!(o.octomap_observer_radius_m > 0.0 && o.octomap_observer_radius_m <= 50.0))
-    return bad("octomap_observer_radius_m must be in (0, 50]");
+  if (!(o.observer_fallback_radius_m > 0.0 && o.observer_fallback_radius_m <= 50.0))
+    return bad("observer_fallback_radius_m must be in (0, 50]");
   if (!(o.sensor_height_m > 0.0 && o.sensor_height_m <= 5.0))
     return bad("sensor_height_m must be in (0, 5]");
   if (!(o.goal_tolerance_m > 0.0 && o.goal_tolerance_m <= 10.0))
@@ -165,6 +165,9 @@ struct Agent::Impl {
   std::optional<std::vector<core::Vec3>> pending_path;
   double last_plan_s = -1e9;
   double last_failure_s = -1e9;
+  std::optional<core::FrontierKey> arrived_key;  // at this frontier's observer
+  std::size_t arrived_updates = 0;               // stats.updates on arrival
+  bool force_update = false;                     // update at the next scan
   AgentStats stats;
 
   // --- helpers ---
@@ -390,6 +393,20 @@ struct Agent::Impl {
       return;
     }
     if (updated || !goal_point || (goal_point && near(*goal_point))) select_and_plan();
+    // At the chosen frontier's observer: look again from here (an update
+    // even without d_min of motion); if the same frontier is still chosen
+    // with its goal here after that, it cannot be resolved from here.
+    if (goal_point && goal_frontier && near(*goal_point)) {
+      if (!arrived_key || !(*arrived_key == *goal_frontier)) {
+        arrived_key = *goal_frontier;
+        arrived_updates = stats.updates;
+        force_update = true;
+      } else if (stats.updates > arrived_updates) {
+        arrived_key.reset();
+        fail_goal(*goal_point);
+        select_and_plan();
+      }
+    }
   }
 
   void sync_step(bool updated) {
@@ -431,6 +448,14 @@ struct Agent::Impl {
 
   bool pending_path_ok() const { return !pending_path || !pending_path->empty(); }
 
+  // UGV: the traversable place nearest `p`, if the agent's map connects it
+  // to the agent (called for frontiers that just changed, so near the agent).
+  std::optional<core::Vec3> reachable_place_near(const core::Vec3& p) const {
+    auto q = ground.nearest_traversable(p, options.observer_fallback_radius_m);
+    if (q && !ground.path_length(base, *q, 1.5)) q.reset();
+    return q;
+  }
+
   void update_ground() {
     std::vector<core::Vec3> voxels;
     ground_cache.collect_means_in_range(base, options.pipeline.point_set.max_range_m + 2.0, voxels);
@@ -458,9 +483,7 @@ struct Agent::Impl {
       if (options.kind == VehicleKind::kUgv) {
         // The nearest traversable place, if the agent's map connects it to
         // the agent (frontiers change only near the agent, so this is local).
-        info.observer =
-            ground.nearest_traversable(f->gaussian.mean, options.octomap_observer_radius_m);
-        if (info.observer && !ground.path_length(base, *info.observer, 1.5)) info.observer.reset();
+        info.observer = reachable_place_near(f->gaussian.mean);
       } else {
         info.observer = f->gaussian.mean;
       }
@@ -505,7 +528,18 @@ struct Agent::Impl {
       if (options.kind == VehicleKind::kUgv) {
         const auto tris = core::observer_triangles(f->vertices, f->triangles);
         const core::ObserverChoice c = core::best_observer(tris, graph, options.observers);
-        if (c.observer) {
+        if (c.observer && near(*c.observer)) {
+          // The best observer is where the agent stands (e.g. it saw little
+          // floor from a tight start): it would never move. Observe from the
+          // traversable place nearest the frontier instead, if it can get there.
+          if (auto q = reachable_place_near(f->gaussian.mean); q && !near(*q)) {
+            info.observer = *q;
+            info.reward = c.reward;
+          } else {
+            info.observer = c.observer;
+            info.reward = c.reward;
+          }
+        } else if (c.observer) {
           info.observer = c.observer;
           info.reward = c.reward;
         } else if (auto old = observers.find(uid); old != observers.end()) {
@@ -568,9 +602,11 @@ bool Agent::on_scan(double time_s, const std::vector<core::Vec3f>& points,
   (void)m.discount.offer_trajectory(m.id, time_s, m.base);
 
   const core::ScheduleDecision d = m.scheduler.offer(sensor_position, time_s);
-  if (d.process) m.update_frontiers(pose, d.store_viewpoint);
-  m.think(d.process);
-  return d.process;
+  const bool process = d.process || m.force_update;
+  if (process) m.update_frontiers(pose, d.store_viewpoint || m.force_update);
+  m.force_update = false;
+  m.think(process);
+  return process;
 }
 
 void Agent::on_motion(double time_s, const MotionFeedback& feedback) {

@@ -48,9 +48,10 @@ struct AgentOptions {
   /// frontier's mean for a UAV, and the reward is the frontier's area).
   std::string frontier_source = "visibility";
   OctomapFrontierOptions octomap;
-  /// OctoMap baseline, UGV: an observer is the traversable cell nearest the
-  /// frontier's mean within this distance, metres.
-  double octomap_observer_radius_m = 4.0;
+  /// UGV: the traversable cell nearest a frontier's mean within this
+  /// distance, metres, serves as its observer when eq. 10-13 give none away
+  /// from where the agent stands, and always for OctoMap frontiers.
+  double observer_fallback_radius_m = 4.0;
   core::FrontierPipelineOptions pipeline;
   core::TrackerOptions tracker;
   core::UpdateScheduleOptions schedule;
