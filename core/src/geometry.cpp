@@ -23,6 +23,8 @@ const char* to_string(ErrorCode code) {
       return "io_error";
     case ErrorCode::kLimitExceeded:
       return "limit_exceeded";
+    case ErrorCode::kTransport:
+      return "transport_error";
   }
   return "unknown";
 }

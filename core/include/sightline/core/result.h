@@ -20,6 +20,7 @@ enum class ErrorCode {
   kParse,            ///< Text (JSON, numbers) could not be parsed.
   kIo,               ///< A file could not be read or written (io module only).
   kLimitExceeded,    ///< A size limit (points, voxels, file size) was exceeded.
+  kTransport,        ///< The middleware (DDS, api module only) reported an error.
 };
 
 /// Short stable name of an error code, e.g. "degenerate_input".
