@@ -57,6 +57,7 @@ list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 # Modules, in dependency order (see docs/architecture.md).
 # ---------------------------------------------------------------------------
 add_subdirectory(core)
+add_subdirectory(api)
 add_subdirectory(io)
 add_subdirectory(agent)
 if(SIGHTLINE_WITH_SIM)
