@@ -8,6 +8,7 @@ set(SIGHTLINE_API_GEN_ROOT "${CMAKE_CURRENT_BINARY_DIR}/gen")
 add_subdirectory(idl "${SIGHTLINE_API_GEN_ROOT}/sightline/msg")
 
 add_library(sightline_api
+  src/dds.cpp
   src/dds_config.cpp
   src/topics.cpp
   src/types.cpp
