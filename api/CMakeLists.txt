@@ -8,10 +8,12 @@ set(SIGHTLINE_API_GEN_ROOT "${CMAKE_CURRENT_BINARY_DIR}/gen")
 add_subdirectory(idl "${SIGHTLINE_API_GEN_ROOT}/sightline/msg")
 
 add_library(sightline_api
+  src/convert.cpp
   src/dds.cpp
   src/dds_config.cpp
   src/topics.cpp
   src/types.cpp
+  src/validate.cpp
 )
 add_library(sightline::api ALIAS sightline_api)
 target_include_directories(sightline_api PUBLIC
