@@ -28,6 +28,21 @@ target_compile_definitions(sightline_core_tests PRIVATE
   SIGHTLINE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/deploy/config")
 gtest_discover_tests(sightline_core_tests DISCOVERY_TIMEOUT 60)
 
+# The DDS wire. Every test runs on its own domain and partition over the
+# loopback configuration (tests/api/dds_test_support.h); ctest runs them in
+# parallel without crossing.
+add_executable(sightline_api_tests
+  api/convert_test.cpp
+  api/cross_process_test.cpp
+  api/dds_semantics_test.cpp
+  api/dds_test_support.cpp
+  api/topics_test.cpp
+  api/validation_test.cpp
+  api/wire_roundtrip_test.cpp
+)
+target_link_libraries(sightline_api_tests PRIVATE sightline::api GTest::gtest_main sightline_warnings)
+gtest_discover_tests(sightline_api_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
+
 if(SIGHTLINE_WITH_SIM)
   add_subdirectory(sim)
 endif()
