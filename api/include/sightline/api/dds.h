@@ -246,7 +246,10 @@ class Writer {
   }
   /// Reliable writers: waits until every matched reader has acknowledged
   /// everything written so far: true, or false when `deadline` passed first.
-  /// A process that is about to exit calls it so its last samples arrive.
+  /// Cyclone does not wait for a reader that has matched but not yet answered
+  /// a heartbeat, so a process about to exit must not take true as proof of
+  /// delivery to a reader that just appeared (tests/api/cross_process_test.cpp
+  /// waits for an answer on another topic instead).
   core::Result<bool> wait_for_acks(Deadline deadline) const {
     return detail::wait_for_acks(handle(), topic_, deadline);
   }
