@@ -58,6 +58,7 @@ list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 # ---------------------------------------------------------------------------
 add_subdirectory(core)
 add_subdirectory(io)
+add_subdirectory(storage)
 add_subdirectory(agent)
 if(SIGHTLINE_WITH_SIM)
   add_subdirectory(sim)
