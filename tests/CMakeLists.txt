@@ -53,3 +53,16 @@ target_compile_definitions(sightline_tool_tests PRIVATE
   SIGHTLINE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   SIGHTLINE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/deploy/config")
 gtest_discover_tests(sightline_tool_tests DISCOVERY_TIMEOUT 60)
+
+# storage: the mission database through real SQLite files (the tests also
+# open the files with SQLite directly, to make old or damaged ones).
+find_package(SQLite3 3.35 REQUIRED)
+add_executable(sightline_storage_tests
+  storage/bad_input_test.cpp
+  storage/crash_durability_test.cpp
+  storage/mission_store_test.cpp
+  storage/schema_migration_test.cpp
+)
+target_link_libraries(sightline_storage_tests PRIVATE
+  sightline::storage SQLite::SQLite3 GTest::gtest_main sightline_warnings)
+gtest_discover_tests(sightline_storage_tests DISCOVERY_TIMEOUT 60)
