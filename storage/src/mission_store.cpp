@@ -280,6 +280,8 @@ class SqliteMissionStore final : public MissionStore {
   fs::path path() const override { return file_; }
 
   Status close() override {
+    // A second caller waits for the first to finish and gets its result.
+    std::lock_guard closing(close_mutex_);
     {
       std::lock_guard lock(mutex_);
       if (closed_) return close_result_;
@@ -525,6 +527,7 @@ class SqliteMissionStore final : public MissionStore {
   std::optional<StoreWriter> writer_;
   bool synchronous_full_ = false;
 
+  std::mutex close_mutex_;
   mutable std::mutex mutex_;
   std::condition_variable work_cv_;   // the writer waits for entries
   std::condition_variable space_cv_;  // write() waits for room
