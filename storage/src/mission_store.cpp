@@ -35,6 +35,9 @@ using Clock = std::chrono::steady_clock;
 /// Bounds the write-ahead log after a checkpoint (it otherwise keeps its
 /// largest size): 64 MiB.
 constexpr std::int64_t kJournalSizeLimitBytes = std::int64_t{64} << 20;
+/// Page cache of the write connection, KiB (SQLite's default is 2 MiB): the
+/// frontier tables and the hot end of the indexes stay in memory.
+constexpr int kWriterCacheKiB = 64 << 10;
 
 Status check_range(bool ok, const char* field, const char* range) {
   if (ok) return Ok{};
@@ -132,6 +135,10 @@ Status configure_writer(sqlite::Database& db) {
   auto fk = db.query_int("PRAGMA foreign_keys");
   if (!fk) return fk.error();
   if (*fk != 1) return make_error(ErrorCode::kInternal, "this SQLite has no foreign key support");
+  if (auto s = db.exec("PRAGMA cache_size = -" + std::to_string(kWriterCacheKiB), "cache_size");
+      !s) {
+    return s;
+  }
   auto limit =
       db.query_int("PRAGMA journal_size_limit = " + std::to_string(kJournalSizeLimitBytes));
   if (!limit) return limit.error();

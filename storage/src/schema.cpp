@@ -125,11 +125,13 @@ CREATE TABLE events (
 // as transitions. Version 1 kept no intermediate states, so those stay unknown
 // (NULL) rather than invented.
 constexpr const char* kVersion2 = R"sql(
+-- Append-only (rowid order is arrival order): new versions of many
+-- frontiers land on the last page instead of all over a keyed table.
 CREATE TABLE frontier_history (
+  history_id  INTEGER PRIMARY KEY,
   owner       INTEGER NOT NULL,
   uid         INTEGER NOT NULL,
   version     INTEGER NOT NULL,
-  state       TEXT    NOT NULL CHECK (state IN ('alive', 'removed')),
   mx REAL NOT NULL, my REAL NOT NULL, mz REAL NOT NULL,
   cxx REAL NOT NULL, cxy REAL NOT NULL, cxz REAL NOT NULL,
   cyx REAL NOT NULL, cyy REAL NOT NULL, cyz REAL NOT NULL,
@@ -139,15 +141,18 @@ CREATE TABLE frontier_history (
   ox REAL, oy REAL, oz REAL,
   anchor_pose INTEGER NOT NULL,
   updated_s   REAL    NOT NULL,
+  state       TEXT    NOT NULL CHECK (state IN ('alive', 'removed')),
   removed_s   REAL,
-  PRIMARY KEY (owner, uid, version, state),
   FOREIGN KEY (owner, uid) REFERENCES frontiers (owner, uid) ON DELETE CASCADE
-) WITHOUT ROWID;
+);
+CREATE UNIQUE INDEX frontier_history_by_key ON frontier_history (owner, uid, version, state);
 
-INSERT INTO frontier_history
-  SELECT owner, uid, version, state, mx, my, mz, cxx, cxy, cxz, cyx, cyy, cyz, czx, czy, czz,
-         area_m2, reward, ox, oy, oz, anchor_pose, updated_s, removed_s
-  FROM frontiers;
+INSERT INTO frontier_history (owner, uid, version, mx, my, mz, cxx, cxy, cxz, cyx, cyy, cyz,
+                              czx, czy, czz, area_m2, reward, ox, oy, oz, anchor_pose,
+                              updated_s, state, removed_s)
+  SELECT owner, uid, version, mx, my, mz, cxx, cxy, cxz, cyx, cyy, cyz, czx, czy, czz,
+         area_m2, reward, ox, oy, oz, anchor_pose, updated_s, state, removed_s
+  FROM frontiers ORDER BY owner, uid;
 
 ALTER TABLE commands ADD COLUMN sent_s REAL;
 ALTER TABLE commands ADD COLUMN accepted_s REAL;

@@ -80,9 +80,10 @@ Result<StoreWriter> StoreWriter::create(sqlite::Database& db) {
       {&w.remove_topo_edge_,
        "DELETE FROM topo_edges WHERE agent_id = ?1 AND from_node = ?2 AND to_agent = ?3 AND "
        "to_node = ?4"},
-      // A stale version (lower than the stored one) leaves the current state
-      // alone; the same version re-applies only while the frontier is alive,
-      // so a late duplicate cannot bring a removed frontier back.
+      // Only a newer version changes the current state: the owner bumps the
+      // version with every change, so the same version again is a resend and
+      // an older one a late sample, and neither may roll the frontier back or
+      // bring a removed one back.
       {&w.upsert_frontier_,
        "INSERT INTO frontiers (" + frontier_columns + ") VALUES (" + kFrontierValues +
            ", 'alive', NULL) ON CONFLICT (owner, uid) DO UPDATE SET version = excluded.version, "
@@ -92,8 +93,7 @@ Result<StoreWriter> StoreWriter::create(sqlite::Database& db) {
            "area_m2 = excluded.area_m2, reward = excluded.reward, ox = excluded.ox, "
            "oy = excluded.oy, oz = excluded.oz, anchor_pose = excluded.anchor_pose, "
            "updated_s = excluded.updated_s, state = 'alive', removed_s = NULL "
-           "WHERE excluded.version > frontiers.version OR "
-           "(excluded.version = frontiers.version AND frontiers.state = 'alive')"},
+           "WHERE excluded.version > frontiers.version"},
       {&w.insert_frontier_version_, "INSERT INTO frontier_history (" + frontier_columns +
                                         ") VALUES (" + kFrontierValues +
                                         ", 'alive', NULL) ON CONFLICT DO NOTHING"},
@@ -209,6 +209,7 @@ Status StoreWriter::apply_op(const core::FrontierSummary& f) {
   SIGHTLINE_TRY(ensure_agent(f.owner));
   SIGHTLINE_TRY(bind_frontier(upsert_frontier_, f));
   SIGHTLINE_TRY(upsert_frontier_.run());
+  if (db_->changes() == 0) return Ok{};  // a resend or a late, older version
   SIGHTLINE_TRY(bind_frontier(insert_frontier_version_, f));
   return insert_frontier_version_.run();
 }

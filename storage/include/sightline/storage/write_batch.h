@@ -48,10 +48,11 @@ class WriteBatch {
   Status upsert_topo_edge(TopoEdgeRecord edge);
   Status remove_topo_edge(const TopoEdgeKey& key);
 
-  /// Sets a frontier's current state and appends the version to its history.
-  /// A version older than the stored one changes only the history (samples
-  /// can arrive late after a link outage); the same version again is a no-op,
-  /// except that a removed frontier comes back only with a newer version.
+  /// Sets a frontier's current state and appends the version to its history,
+  /// when the version is newer than the stored one (or the frontier is new).
+  /// The same version again (a resend after a link outage) or an older one (a
+  /// late sample) changes nothing; a removed frontier comes back with a newer
+  /// version.
   Status upsert_frontier(const core::FrontierSummary& frontier);
   /// Marks a frontier removed at `stamp_s` (its owner disposed it) and
   /// appends that to its history; removing an absent or removed frontier is a
