@@ -14,7 +14,14 @@ if(SIGHTLINE_WITH_SIM)
     SIGHTLINE_GARAGE_DAE="${PROJECT_SOURCE_DIR}/tests/data/worlds/parking_garage.dae")
 endif()
 
+add_executable(sightline-bench-storage storage_bench.cpp)
+target_link_libraries(sightline-bench-storage PRIVATE sightline::storage CLI11::CLI11 sightline_warnings)
+
 # Keep the harness from rotting: a short run as a test (no timing is asserted).
+if(SIGHTLINE_BUILD_TESTS)
+  add_test(NAME bench_storage_smoke
+           COMMAND sightline-bench-storage --frontiers 2000 --unbatched 200 --commands 5)
+endif()
 if(SIGHTLINE_WITH_SIM AND SIGHTLINE_BUILD_TESTS)
   add_test(NAME bench_frontiers_smoke COMMAND sightline-bench-frontiers --scans 40)
   add_test(NAME bench_raycast_smoke COMMAND sightline-bench-raycast --scans 2)
