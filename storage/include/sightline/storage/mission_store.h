@@ -20,11 +20,11 @@
 //                               committed.
 //
 // Durability: a commit survives a crash of the process (SIGKILL) in either
-// mode. After a power loss or OS crash, the last bulk commits before the most
-// recent durable commit or checkpoint may be lost (the agents resend their
-// latest state on reconnect), but a command or transition that was returned
-// to the caller is never lost: the FULL commit syncs the write-ahead log, and
-// with it every commit before it.
+// mode. After a power loss or OS crash, bulk commits made since the latest
+// durable commit or checkpoint may be lost (the agents resend their latest
+// state on reconnect), but a command or transition that was returned to the
+// caller is never lost: the FULL commit syncs the write-ahead log, and with
+// it every commit before it.
 //
 // Queue limits: a WriteBatch is never split. When the queue lacks room for
 // it (StoreOptions::max_queue_ops, max_queue_bytes), write() blocks until the
@@ -33,8 +33,9 @@
 //
 // Failure: if a commit fails (disk full, I/O error, lock held by another
 // process beyond the busy timeout), its transaction is rolled back, the store
-// stops (fail-stop) and every later call returns kClosed with the original
-// cause; stats() counts the operations that were lost that way.
+// stops writing (fail-stop): every later write, durable call and flush()
+// returns kClosed naming the cause, close() returns the cause itself, and
+// stats() counts the operations that were lost. Reads keep working.
 //
 // Reads use a second connection (WAL readers do not block the writer) and
 // see committed data only: flush() first to read your own writes.
@@ -143,7 +144,8 @@ class MissionStore {
   virtual Result<std::vector<TopoEdgeRecord>> load_topo_edges() = 0;
   /// Current frontiers by (owner, uid); removed ones only when asked.
   virtual Result<std::vector<FrontierRecord>> load_frontiers(bool include_removed = false) = 0;
-  /// Every stored version of one frontier, oldest first (a removal last).
+  /// Every applied version of one frontier, oldest first (a removal after
+  /// the version it removed). Empty for an unknown frontier.
   virtual Result<std::vector<FrontierRecord>> frontier_history(core::AgentId owner,
                                                                std::uint64_t uid) = 0;
 
@@ -163,8 +165,9 @@ class MissionStore {
   virtual std::filesystem::path path() const = 0;
 
   /// Commits everything queued, stops the writer and closes the file; the
-  /// destructor does the same. Returns the first commit error, if any. Every
-  /// call after close() returns kClosed.
+  /// destructor does the same. Returns the first commit error, if any; a
+  /// second close() returns the same. Writes and reads after it return
+  /// kClosed.
   virtual Status close() = 0;
 };
 

@@ -44,6 +44,7 @@ class WriteBatch {
   Status remove_viewpoint(core::AgentId agent, ViewpointId id);
 
   Status upsert_topo_node(TopoNodeRecord node);
+  /// Deletes a node; edges are keyed on their own and are not touched.
   Status remove_topo_node(core::AgentId agent, core::TopoNodeId id);
   Status upsert_topo_edge(TopoEdgeRecord edge);
   Status remove_topo_edge(const TopoEdgeKey& key);
