@@ -591,6 +591,10 @@ Status validate(const StoreOptions& o) {
 Result<std::unique_ptr<MissionStore>> open_mission_store(const fs::path& file,
                                                          const StoreOptions& options) {
   if (auto s = validate(options); !s) return s.error();
+  // The store uses its two connections from different threads.
+  if (sqlite3_threadsafe() == 0) {
+    return make_error(ErrorCode::kInternal, "this SQLite library was built without thread support");
+  }
   if (auto s = check_path(file, options.create_if_missing); !s) return s.error();
 
   auto write_db = open_connection(file, options.create_if_missing, options.busy_timeout_ms);
