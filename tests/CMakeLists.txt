@@ -75,3 +75,16 @@ add_executable(sightline_agent_tests
 )
 target_link_libraries(sightline_agent_tests PRIVATE sightline::agent GTest::gtest_main sightline_warnings)
 gtest_discover_tests(sightline_agent_tests DISCOVERY_TIMEOUT 60)
+
+# storage: the mission database through real SQLite files (the tests also
+# open the files with SQLite directly, to make old or damaged ones).
+find_package(SQLite3 3.35 REQUIRED)
+add_executable(sightline_storage_tests
+  storage/bad_input_test.cpp
+  storage/crash_durability_test.cpp
+  storage/mission_store_test.cpp
+  storage/schema_migration_test.cpp
+)
+target_link_libraries(sightline_storage_tests PRIVATE
+  sightline::storage SQLite::SQLite3 GTest::gtest_main sightline_warnings)
+gtest_discover_tests(sightline_storage_tests DISCOVERY_TIMEOUT 60)
