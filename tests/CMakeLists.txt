@@ -71,6 +71,7 @@ gtest_discover_tests(sightline_tool_tests DISCOVERY_TIMEOUT 60)
 
 # The agent module: onboard autonomy and the OctoMap baseline.
 add_executable(sightline_agent_tests
+  agent/agent_test.cpp
   agent/octomap_frontiers_test.cpp
 )
 target_link_libraries(sightline_agent_tests PRIVATE sightline::agent GTest::gtest_main sightline_warnings)

@@ -185,14 +185,33 @@ void TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std::int64_
   const double c = options_.cell_m;
   const double r = options_.footprint_radius_m;
   const auto reach = static_cast<std::int64_t>(std::ceil(r / c)) + 1;
+  // The columns of the region and its margin, looked up once each (a cell's
+  // neighbourhood spans (2 reach + 1)^2 columns: hashing each for every cell
+  // was most of an update's cost).
+  const std::int64_t gx0 = ix0 - reach, gy0 = iy0 - reach;
+  const std::int64_t gw = ix1 - ix0 + 1 + 2 * reach, gh = iy1 - iy0 + 1 + 2 * reach;
+  if (gw <= 0 || gh <= 0) return;
+  std::vector<const std::vector<Vec3f>*> obstacle_grid(static_cast<std::size_t>(gw * gh), nullptr);
+  std::vector<std::vector<Level>*> ground_grid(static_cast<std::size_t>(gw * gh), nullptr);
+  auto at = [&](std::int64_t ix, std::int64_t iy) {
+    return static_cast<std::size_t>((ix - gx0) * gh + (iy - gy0));
+  };
+  for (std::int64_t ix = gx0; ix < gx0 + gw; ++ix) {
+    for (std::int64_t iy = gy0; iy < gy0 + gh; ++iy) {
+      const ColumnKey k = key(ix, iy);
+      if (auto o = obstacles_.find(k); o != obstacles_.end())
+        obstacle_grid[at(ix, iy)] = &o->second;
+      if (auto g = ground_.find(k); g != ground_.end()) ground_grid[at(ix, iy)] = &g->second;
+    }
+  }
   std::vector<Vec3f> near;  // obstacles (and higher ground) around one cell
   for (std::int64_t ix = ix0; ix <= ix1; ++ix) {
     for (std::int64_t iy = iy0; iy <= iy1; ++iy) {
-      auto it = ground_.find(key(ix, iy));
-      if (it == ground_.end()) continue;
+      std::vector<Level>* column = ground_grid[at(ix, iy)];
+      if (column == nullptr) continue;
       const double cx = (static_cast<double>(ix) + 0.5) * c;
       const double cy = (static_cast<double>(iy) + 0.5) * c;
-      for (Level& l : it->second) {
+      for (Level& l : *column) {
         l.x = static_cast<float>(cx);
         l.y = static_cast<float>(cy);
         if (l.footprint) {
@@ -204,16 +223,15 @@ void TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std::int64_
         near.clear();
         for (std::int64_t dx = -reach; dx <= reach; ++dx) {
           for (std::int64_t dy = -reach; dy <= reach; ++dy) {
-            const ColumnKey k = key(ix + dx, iy + dy);
-            if (auto o = obstacles_.find(k); o != obstacles_.end()) {
-              for (const Vec3f& q : o->second) {
+            if (const auto* o = obstacle_grid[at(ix + dx, iy + dy)]) {
+              for (const Vec3f& q : *o) {
                 if (q.z() > lo && q.z() <= hi) near.push_back(q);
               }
             }
-            if (auto g = ground_.find(k); g != ground_.end()) {
+            if (const auto* g = ground_grid[at(ix + dx, iy + dy)]) {
               const float gx = static_cast<float>((static_cast<double>(ix + dx) + 0.5) * c);
               const float gy = static_cast<float>((static_cast<double>(iy + dy) + 0.5) * c);
-              for (const Level& other : g->second) {
+              for (const Level& other : *g) {
                 if (other.z > lo && other.z <= hi) near.emplace_back(gx, gy, other.z);
               }
             }

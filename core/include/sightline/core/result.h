@@ -32,13 +32,14 @@ struct Error {
   std::string message;
 };
 
-/// Either a value or an Error. Accessing the wrong alternative is a bug and
-/// throws std::logic_error.
-template <typename T>
+/// Either a value or an error `E` (core's Error by default; a module with its
+/// own failure codes, e.g. storage, supplies its own struct with a `message`).
+/// Accessing the wrong alternative is a bug and throws std::logic_error.
+template <typename T, typename E = Error>
 class [[nodiscard]] Result {
  public:
-  Result(T value) : data_(std::move(value)) {}      // NOLINT(google-explicit-constructor)
-  Result(Error error) : data_(std::move(error)) {}  // NOLINT(google-explicit-constructor)
+  Result(T value) : data_(std::move(value)) {}  // NOLINT(google-explicit-constructor)
+  Result(E error) : data_(std::move(error)) {}  // NOLINT(google-explicit-constructor)
 
   bool ok() const { return std::holds_alternative<T>(data_); }
   explicit operator bool() const { return ok(); }
@@ -60,19 +61,18 @@ class [[nodiscard]] Result {
   T& operator*() & { return value(); }
   const T& operator*() const& { return value(); }
 
-  const Error& error() const {
+  const E& error() const {
     if (ok()) throw std::logic_error("Result::error() called on a value");
-    return std::get<Error>(data_);
+    return std::get<E>(data_);
   }
 
  private:
   void check_value() const {
     if (!ok()) {
-      throw std::logic_error("Result::value() called on an error: " +
-                             std::get<Error>(data_).message);
+      throw std::logic_error("Result::value() called on an error: " + std::get<E>(data_).message);
     }
   }
-  std::variant<T, Error> data_;
+  std::variant<T, E> data_;
 };
 
 /// Result of an operation that yields nothing on success.

@@ -4,13 +4,13 @@
 // (a file that is not a database, a schema from a newer build, a full write
 // queue, an illegal command transition) and the server maps them to different
 // answers (exit at startup, 404, 409, 503), so the module has its own codes.
-// The shape follows core::Result: a value or an Error, and reading the wrong
-// alternative is a bug that throws std::logic_error.
+// Results are core::Result with this module's Error: a value or an Error,
+// and reading the wrong alternative is a bug that throws std::logic_error.
 
-#include <stdexcept>
 #include <string>
 #include <utility>
-#include <variant>
+
+#include "sightline/core/result.h"
 
 namespace sightline::storage {
 
@@ -47,51 +47,12 @@ inline Error make_error(ErrorCode code, std::string message) {
   return Error{code, std::move(message)};
 }
 
-/// Either a value or an Error. Accessing the wrong alternative is a bug and
-/// throws std::logic_error.
+/// Either a value or a storage Error: core's Result with this module's codes.
 template <typename T>
-class [[nodiscard]] Result {
- public:
-  Result(T value) : data_(std::move(value)) {}      // NOLINT(google-explicit-constructor)
-  Result(Error error) : data_(std::move(error)) {}  // NOLINT(google-explicit-constructor)
-
-  bool ok() const { return std::holds_alternative<T>(data_); }
-  explicit operator bool() const { return ok(); }
-
-  T& value() & {
-    check_value();
-    return std::get<T>(data_);
-  }
-  const T& value() const& {
-    check_value();
-    return std::get<T>(data_);
-  }
-  T&& value() && {
-    check_value();
-    return std::get<T>(std::move(data_));
-  }
-  T* operator->() { return &value(); }
-  const T* operator->() const { return &value(); }
-  T& operator*() & { return value(); }
-  const T& operator*() const& { return value(); }
-
-  const Error& error() const {
-    if (ok()) throw std::logic_error("storage::Result::error() called on a value");
-    return std::get<Error>(data_);
-  }
-
- private:
-  void check_value() const {
-    if (!ok()) {
-      throw std::logic_error("storage::Result::value() called on an error: " +
-                             std::get<Error>(data_).message);
-    }
-  }
-  std::variant<T, Error> data_;
-};
+using Result = core::Result<T, Error>;
 
 /// Result of an operation that yields nothing on success.
-struct Ok {};
+using Ok = core::Ok;
 using Status = Result<Ok>;
 
 }  // namespace sightline::storage

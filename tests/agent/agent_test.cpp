@@ -1,0 +1,120 @@
+// The agent object on hand-built scans: options, frontier sources, commands.
+#include "sightline/agent/agent.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <stdexcept>
+
+#include "../core/scenes.h"
+
+namespace sightline::agent {
+namespace {
+
+using core::Vec3;
+using core::Vec3f;
+using test::Box;
+using test::Scene;
+
+// A 6 x 6 x 3 m room (mid-voxel walls) with a 1 m x 2 m doorway at x = 6.15.
+Scene room() {
+  Scene s;
+  s.add_box(Box{Vec3(0.15, 0.15, 0.15), Vec3(6.15, 6.15, 3.15)},
+            {Box{Vec3(6.05, 2.65, 0.0), Vec3(6.25, 3.65, 2.15)}});
+  return s;
+}
+
+// Feeds the agent `n` scans of the room from a sensor standing still at `eye`.
+void feed(Agent& a, const Scene& scene, const Vec3& eye, int n, double t0 = 0.0) {
+  const std::vector<Vec3f> pts = scene.visible_from(scene.sample(0.04), eye);
+  const std::vector<Vec3f> origins(pts.size(), eye.cast<float>());
+  for (int i = 0; i < n; ++i) (void)a.on_scan(t0 + 0.1 * (i + 1), pts, origins, eye, 0.0);
+}
+
+TEST(AgentOptions, EveryFieldIsValidated) {
+  AgentOptions o;
+  EXPECT_TRUE(validate(o).ok());
+  o.frontier_source = "lidar";
+  EXPECT_NE(validate(o).error().message.find("frontier_source"), std::string::npos);
+  o = {};
+  o.selector = "random";
+  EXPECT_NE(validate(o).error().message.find("selector"), std::string::npos);
+  o = {};
+  o.retry_failed_s = 0.0;
+  EXPECT_NE(validate(o).error().message.find("retry_failed_s"), std::string::npos);
+  o = {};
+  o.observer_fallback_radius_m = -1.0;
+  EXPECT_FALSE(validate(o).ok());
+  o = {};
+  o.octomap.resolution_m = 5.0;
+  EXPECT_NE(validate(o).error().message.find("octomap.resolution_m"), std::string::npos);
+  o = {};
+  o.cache_radius_m = 1.0;  // below the pipeline's d_max
+  EXPECT_FALSE(validate(o).ok());
+  o.cache_radius_m = 30.0;
+  o.goal_tolerance_m = std::nan("");
+  EXPECT_THROW(Agent(1, o, Vec3::Zero()), std::invalid_argument);
+  EXPECT_THROW(Agent(1, AgentOptions{}, Vec3(std::nan(""), 0, 0)), std::invalid_argument);
+}
+
+class BothSources : public ::testing::TestWithParam<const char*> {};
+
+// Either frontier source finds the doorway's frontier, owned by the agent,
+// with a finite Gaussian and an observer inside the room.
+TEST_P(BothSources, FindTheDoorwayFrontier) {
+  AgentOptions o;
+  o.frontier_source = GetParam();
+  Agent a(7, o, Vec3(3, 3, 0.15));
+  const Vec3 eye(3, 3, 0.15 + o.sensor_height_m);
+  feed(a, room(), eye, 3);
+  const AgentStats s = a.stats();
+  EXPECT_GE(s.updates, 1u);
+  ASSERT_GE(s.frontiers, 1u);
+  const std::vector<core::FrontierSummary> fs = a.frontiers();
+  ASSERT_EQ(fs.size(), s.frontiers);
+  bool towards_door = false;
+  for (const auto& f : fs) {
+    EXPECT_EQ(f.owner, 7u);
+    EXPECT_TRUE(f.gaussian.mean.allFinite());
+    EXPECT_GT(f.area_m2, 0.0);
+    if (f.gaussian.mean.x() > eye.x() + 1.0 && std::abs(f.gaussian.mean.y() - 3.15) < 1.0)
+      towards_door = true;
+  }
+  EXPECT_TRUE(towards_door);
+}
+
+INSTANTIATE_TEST_SUITE_P(Agent, BothSources, ::testing::Values("visibility", "octomap"));
+
+// Commands change the mode; stop hands the vehicle an empty path; bad
+// targets are ignored; out-of-order scans change nothing.
+TEST(Agent, CommandsAndBadSamples) {
+  Agent a(1, AgentOptions{}, Vec3(3, 3, 0.15));
+  const Vec3 eye(3, 3, 0.85);
+  feed(a, room(), eye, 2);
+  EXPECT_EQ(a.mode(), Mode::kIdle);
+  a.go_to(Vec3(std::nan(""), 0, 0));
+  EXPECT_EQ(a.mode(), Mode::kIdle);
+  a.go_to(Vec3(4, 3, 0.15));
+  EXPECT_EQ(a.mode(), Mode::kGoto);
+  ASSERT_TRUE(a.goal().has_value());
+  a.stop();
+  EXPECT_EQ(a.mode(), Mode::kStop);
+  auto p = a.take_path();
+  ASSERT_TRUE(p.has_value());
+  EXPECT_TRUE(p->empty());
+  EXPECT_FALSE(a.take_path().has_value());  // taken once
+  const std::size_t scans = a.stats().scans;
+  const std::vector<Vec3f> one{Vec3f(1, 1, 1)};
+  EXPECT_FALSE(a.on_scan(0.05, one, one, eye, 0.0));  // older than the last
+  EXPECT_FALSE(a.on_scan(5.0, one, {}, eye, 0.0));    // sizes differ
+  EXPECT_FALSE(a.on_scan(5.0, one, one, eye, std::nan("")));
+  EXPECT_EQ(a.stats().scans, scans);
+  a.explore_sync(30.0);
+  EXPECT_EQ(a.mode(), Mode::kExploreSync);
+  EXPECT_EQ(a.sync_phase(), SyncPhase::kExploring);
+  a.return_home();
+  EXPECT_EQ(a.mode(), Mode::kReturnHome);
+}
+
+}  // namespace
+}  // namespace sightline::agent
