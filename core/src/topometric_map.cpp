@@ -138,21 +138,23 @@ Result<TopoNodeId> TopometricMap::add_trajectory_node(AgentId agent, PoseId pose
   const auto pos = std::upper_bound(
       line.begin(), line.end(), time_s,
       [](double t, const std::pair<double, TopoNodeId>& e) { return t < e.first; });
-  const std::optional<TopoNodeId> prev =
-      pos == line.begin() ? std::nullopt : std::optional<TopoNodeId>(std::prev(pos)->second);
-  const std::optional<TopoNodeId> next =
-      pos == line.end() ? std::nullopt : std::optional<TopoNodeId>(pos->second);
+  // Plain ids and flags rather than std::optional: GCC's -Wmaybe-uninitialized
+  // misfires on optionals here under -fsanitize=thread.
+  const bool has_prev = pos != line.begin();
+  const bool has_next = pos != line.end();
+  const TopoNodeId prev = has_prev ? std::prev(pos)->second : TopoNodeId{};
+  const TopoNodeId next = has_next ? pos->second : TopoNodeId{};
   line.insert(pos, {time_s, id});
-  if (prev && next) {
+  if (has_prev && has_next) {
     // The new node sits between them: the trajectory goes through it.
-    const auto& adj = adjacency_[*prev];
+    const auto& adj = adjacency_[prev];
     const auto e = std::find_if(adj.begin(), adj.end(), [&](const TopoEdge& x) {
-      return x.to == *next && x.kind == TopoEdgeKind::kTrajectory;
+      return x.to == next && x.kind == TopoEdgeKind::kTrajectory;
     });
-    if (e != adj.end()) remove_edge(*prev, *next);
+    if (e != adj.end()) remove_edge(prev, next);
   }
-  if (prev) add_edge(*prev, id, TopoEdgeKind::kTrajectory);
-  if (next) add_edge(id, *next, TopoEdgeKind::kTrajectory);
+  if (has_prev) add_edge(prev, id, TopoEdgeKind::kTrajectory);
+  if (has_next) add_edge(id, next, TopoEdgeKind::kTrajectory);
   return id;
 }
 
