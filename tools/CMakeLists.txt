@@ -18,3 +18,13 @@ if(SIGHTLINE_WITH_SIM)
     sightline::sim sightline::agent sightline::io CLI11::CLI11 nlohmann_json::nlohmann_json
     sightline_warnings)
 endif()
+
+# One robot's onboard process on a replay of recorded scans, over DDS.
+find_package(spdlog REQUIRED)
+add_executable(sightline-agent
+  sightline_agent/agent_node.cpp
+  sightline_agent/main.cpp
+  sightline_agent/replay.cpp
+)
+target_link_libraries(sightline-agent PRIVATE
+  sightline::agent sightline::api sightline::io spdlog::spdlog CLI11::CLI11 sightline_warnings)

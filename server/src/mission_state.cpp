@@ -1,0 +1,343 @@
+#include "sightline/server/mission_state.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <utility>
+
+namespace sightline::server {
+namespace {
+
+using nlohmann::json;
+
+json vec_json(const core::Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
+
+std::optional<core::Vec3> vec_from(const json& j) {
+  if (!j.is_array() || j.size() != 3) return std::nullopt;
+  core::Vec3 v;
+  for (int i = 0; i < 3; ++i) {
+    if (!j[static_cast<std::size_t>(i)].is_number()) return std::nullopt;
+    v[i] = j[static_cast<std::size_t>(i)].get<double>();
+  }
+  return v;
+}
+
+// The enum value whose to_string() is `name`, among values 0..max.
+template <typename E>
+std::optional<E> enum_from(const json& j, int max) {
+  if (!j.is_string()) return std::nullopt;
+  const std::string name = j.get<std::string>();
+  for (int i = 0; i <= max; ++i) {
+    const auto e = static_cast<E>(i);
+    if (name == api::to_string(e)) return e;
+  }
+  return std::nullopt;
+}
+
+storage::AgentKind storage_kind(api::VehicleKind kind) {
+  return kind == api::VehicleKind::kUav ? storage::AgentKind::kUav : storage::AgentKind::kUgv;
+}
+
+core::TopoEdgeKind storage_edge_kind(api::TopoEdgeKind kind) {
+  return kind == api::TopoEdgeKind::kTraversable ? core::TopoEdgeKind::kDetected
+                                                 : core::TopoEdgeKind::kTrajectory;
+}
+
+storage::PoseRecord pose_record(core::AgentId agent, const core::TrajectoryPose& pose,
+                                bool corrected) {
+  storage::PoseRecord r;
+  r.agent = agent;
+  r.id = pose.id;
+  r.stamp_s = pose.time_s;
+  r.position = pose.pose.translation();
+  r.orientation = Eigen::Quaterniond(pose.pose.rotation()).normalized();
+  r.corrected = corrected;
+  return r;
+}
+
+storage::TopoEdgeKey storage_edge_key(const api::TopoEdgeKey& k) {
+  return storage::TopoEdgeKey{k.agent, k.from, k.agent, k.to};
+}
+
+}  // namespace
+
+std::string encode_status_json(const api::AgentStatus& s) {
+  json j;
+  j["kind"] = api::to_string(s.kind);
+  j["position"] = vec_json(s.position);
+  j["yaw_rad"] = s.yaw_rad;
+  j["mode"] = api::to_string(s.mode);
+  j["sync_phase"] = api::to_string(s.sync_phase);
+  j["goal"] = s.goal ? vec_json(*s.goal) : json(nullptr);
+  j["goal_frontier"] = s.goal_frontier
+                           ? json{{"owner", s.goal_frontier->owner}, {"uid", s.goal_frontier->uid}}
+                           : json(nullptr);
+  j["link"] = api::to_string(s.link);
+  j["stamp_s"] = s.stamp_s;
+  j["distance_m"] = s.distance_m;
+  return j.dump();
+}
+
+std::optional<api::AgentStatus> decode_status_json(const std::string& text, core::AgentId agent) {
+  const json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
+  if (!j.is_object() || !j.contains("mode")) return std::nullopt;  // a placeholder "{}"
+  api::AgentStatus s;
+  s.agent = agent;
+  auto kind = enum_from<api::VehicleKind>(j.value("kind", json()), 1);
+  auto mode = enum_from<api::AgentMode>(j.value("mode", json()), 5);
+  auto phase = enum_from<api::SyncPhase>(j.value("sync_phase", json()), 3);
+  auto link = enum_from<api::LinkState>(j.value("link", json()), 1);
+  auto position = vec_from(j.value("position", json()));
+  if (!kind || !mode || !phase || !link || !position) return std::nullopt;
+  s.kind = *kind;
+  s.mode = *mode;
+  s.sync_phase = *phase;
+  s.link = *link;
+  s.position = *position;
+  s.yaw_rad = j.value("yaw_rad", 0.0);
+  s.stamp_s = j.value("stamp_s", 0.0);
+  s.distance_m = j.value("distance_m", 0.0);
+  s.goal = vec_from(j.value("goal", json()));
+  const json gf = j.value("goal_frontier", json());
+  if (gf.is_object()) {
+    s.goal_frontier =
+        core::FrontierKey{gf.value("owner", core::AgentId{0}), gf.value("uid", std::uint64_t{0})};
+  }
+  return s;
+}
+
+MissionState state_from_snapshot(const storage::MissionSnapshot& snap) {
+  MissionState st;
+  for (const auto& a : snap.agents) {
+    AgentState& s = st.agents[a.id];
+    s.id = a.id;
+    s.kind = a.kind;
+    s.last_heard_s = a.last_heard_s;
+    s.status = decode_status_json(a.status_json, a.id);
+  }
+  for (const auto& p : snap.poses) {
+    AgentState& s = st.agents[p.agent];
+    s.id = p.agent;
+    // Poses are in (agent, id) order: the last one of an agent is its latest.
+    core::TrajectoryPose tp;
+    tp.id = p.id;
+    tp.time_s = p.stamp_s;
+    tp.pose = Eigen::Isometry3d::Identity();
+    tp.pose.linear() = p.orientation.normalized().toRotationMatrix();
+    tp.pose.translation() = p.position;
+    if (!s.latest_pose || s.latest_pose->id <= tp.id) s.latest_pose = tp;
+  }
+  for (const auto& v : snap.viewpoints) {
+    auto vp = std::make_shared<api::Viewpoint>();
+    vp->agent = v.agent;
+    vp->viewpoint_id = v.id;
+    vp->anchor = v.anchor;
+    vp->stamp_s = v.stamp_s;
+    vp->position = v.position;
+    vp->mesh.vertices.reserve(v.vertices.size());
+    for (const auto& x : v.vertices) vp->mesh.vertices.emplace_back(x[0], x[1], x[2]);
+    vp->mesh.triangles.reserve(v.triangles.size());
+    for (const auto& t : v.triangles) {
+      vp->mesh.triangles.push_back({static_cast<std::int32_t>(t[0]),
+                                    static_cast<std::int32_t>(t[1]),
+                                    static_cast<std::int32_t>(t[2])});
+    }
+    st.viewpoints[api::ViewpointKey{v.agent, v.id}] = std::move(vp);
+  }
+  for (const auto& n : snap.topo_nodes) {
+    api::TopoNode node;
+    node.agent = n.agent;
+    node.node_id = n.id;
+    node.kind = n.kind;
+    node.position = n.position;
+    node.stamp_s = n.stamp_s;
+    node.pose = n.pose;
+    node.frontier = n.frontier;
+    st.topo_nodes[api::TopoNodeRef{n.agent, n.id}] = node;
+  }
+  for (const auto& e : snap.topo_edges) {
+    // Agents publish edges within their own map only (api::TopoEdge).
+    if (e.key.to_agent != e.key.agent) continue;
+    api::TopoEdge edge;
+    edge.agent = e.key.agent;
+    edge.from = e.key.from;
+    edge.to = e.key.to;
+    edge.kind = e.kind == core::TopoEdgeKind::kDetected ? api::TopoEdgeKind::kTraversable
+                                                        : api::TopoEdgeKind::kTrajectory;
+    const auto a = st.topo_nodes.find({edge.agent, edge.from});
+    const auto b = st.topo_nodes.find({edge.agent, edge.to});
+    if (a != st.topo_nodes.end() && b != st.topo_nodes.end()) {
+      edge.length_m = (a->second.position - b->second.position).norm();
+    }
+    st.topo_edges[api::TopoEdgeKey{edge.agent, edge.from, edge.to}] = edge;
+  }
+  for (const auto& f : snap.frontiers) {
+    st.frontiers[core::key_of(f.summary)] = f.summary;
+  }
+  return st;
+}
+
+storage::CommandState command_state_of(api::AckState ack) {
+  switch (ack) {
+    case api::AckState::kAccepted:
+      return storage::CommandState::kAccepted;
+    case api::AckState::kRejected:
+      return storage::CommandState::kRejected;
+    case api::AckState::kCompleted:
+      return storage::CommandState::kCompleted;
+    case api::AckState::kFailed:
+      return storage::CommandState::kFailed;
+  }
+  return storage::CommandState::kFailed;
+}
+
+AgentState& MissionFolder::agent(core::AgentId id) {
+  auto [it, inserted] = state_.agents.try_emplace(id);
+  if (inserted) it->second.id = id;
+  return it->second;
+}
+
+void MissionFolder::check(const storage::Status& s) {
+  if (s) return;
+  ++stats_.records_refused;
+  stats_.last_refusal = s.error().message;
+}
+
+void MissionFolder::on_status(const api::AgentStatus& status, double now_s,
+                              storage::WriteBatch& batch) {
+  AgentState& a = agent(status.agent);
+  a.kind = storage_kind(status.kind);
+  a.status = status;
+  a.last_heard_s = now_s;
+  a.reachable = true;
+  storage::AgentRecord r;
+  r.id = status.agent;
+  r.kind = a.kind;
+  r.name = std::string(api::to_string(status.kind)) + "-" + std::to_string(status.agent);
+  r.status_json = encode_status_json(status);
+  r.last_heard_s = now_s;
+  check(batch.upsert_agent(std::move(r)));
+  changed();
+}
+
+void MissionFolder::on_agent_unreachable(core::AgentId id, double /*now_s*/,
+                                         storage::WriteBatch& /*batch*/) {
+  AgentState& a = agent(id);
+  if (!a.reachable) return;
+  a.reachable = false;
+  changed();
+}
+
+void MissionFolder::on_trajectory(const api::TrajectorySample& sample, storage::WriteBatch& batch) {
+  AgentState& a = agent(sample.agent);
+  if (!a.latest_pose || a.latest_pose->id <= sample.pose.id) a.latest_pose = sample.pose;
+  check(batch.upsert_pose(pose_record(sample.agent, sample.pose, false)));
+  changed();
+}
+
+void MissionFolder::on_pose_correction(const api::PoseCorrection& c, storage::WriteBatch& batch) {
+  AgentState& a = agent(c.agent);
+  core::TrajectoryPose tp{c.correction.id, c.stamp_s, c.correction.pose};
+  if (a.latest_pose && a.latest_pose->id == c.correction.id) {
+    tp.time_s = a.latest_pose->time_s;
+    a.latest_pose = tp;
+  }
+  check(batch.upsert_pose(pose_record(c.agent, tp, true)));
+  changed();
+}
+
+void MissionFolder::on_frontier(const core::FrontierSummary& f, storage::WriteBatch& batch) {
+  agent(f.owner);
+  auto [it, inserted] = state_.frontiers.try_emplace(core::key_of(f), f);
+  if (!inserted) {
+    if (f.version <= it->second.version) {
+      ++stats_.stale_frontiers;
+      return;
+    }
+    it->second = f;
+  }
+  check(batch.upsert_frontier(f));
+  changed();
+}
+
+void MissionFolder::on_frontier_removed(const core::FrontierKey& key, double now_s,
+                                        storage::WriteBatch& batch) {
+  state_.frontiers.erase(key);
+  // Also when it was never seen alive here: the database may hold it from
+  // before a restart, and removing an absent frontier is a no-op there.
+  check(batch.remove_frontier(key.owner, key.uid, now_s));
+  changed();
+}
+
+void MissionFolder::on_viewpoint(const api::Viewpoint& v, storage::WriteBatch& batch) {
+  agent(v.agent);
+  storage::ViewpointRecord r;
+  r.agent = v.agent;
+  r.id = v.viewpoint_id;
+  r.anchor = v.anchor;
+  r.stamp_s = v.stamp_s;
+  r.position = v.position;
+  r.vertices.reserve(v.mesh.vertices.size());
+  for (const auto& p : v.mesh.vertices) {
+    r.vertices.push_back(
+        {static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())});
+  }
+  r.triangles.reserve(v.mesh.triangles.size());
+  for (const auto& t : v.mesh.triangles) {
+    r.triangles.push_back({static_cast<std::uint32_t>(t[0]), static_cast<std::uint32_t>(t[1]),
+                           static_cast<std::uint32_t>(t[2])});
+  }
+  check(batch.upsert_viewpoint(std::move(r)));
+  state_.viewpoints[api::ViewpointKey{v.agent, v.viewpoint_id}] =
+      std::make_shared<const api::Viewpoint>(v);
+  changed();
+}
+
+void MissionFolder::on_viewpoint_removed(const api::ViewpointKey& key, storage::WriteBatch& batch) {
+  state_.viewpoints.erase(key);
+  check(batch.remove_viewpoint(key.agent, key.viewpoint_id));
+  changed();
+}
+
+void MissionFolder::on_topo_node(const api::TopoNode& n, storage::WriteBatch& batch) {
+  agent(n.agent);
+  storage::TopoNodeRecord r;
+  r.agent = n.agent;
+  r.id = n.node_id;
+  r.kind = n.kind;
+  r.pose = n.pose;
+  r.stamp_s = n.stamp_s;
+  r.position = n.position;
+  r.frontier = n.frontier;
+  check(batch.upsert_topo_node(r));
+  state_.topo_nodes[api::TopoNodeRef{n.agent, n.node_id}] = n;
+  changed();
+}
+
+void MissionFolder::on_topo_node_removed(const api::TopoNodeRef& key, storage::WriteBatch& batch) {
+  state_.topo_nodes.erase(key);
+  check(batch.remove_topo_node(key.agent, key.node_id));
+  changed();
+}
+
+void MissionFolder::on_topo_edge(const api::TopoEdge& e, storage::WriteBatch& batch) {
+  agent(e.agent);
+  const api::TopoEdgeKey key{e.agent, e.from, e.to};
+  check(batch.upsert_topo_edge(
+      storage::TopoEdgeRecord{storage_edge_key(key), storage_edge_kind(e.kind)}));
+  state_.topo_edges[key] = e;
+  changed();
+}
+
+void MissionFolder::on_topo_edge_removed(const api::TopoEdgeKey& key, storage::WriteBatch& batch) {
+  state_.topo_edges.erase(key);
+  check(batch.remove_topo_edge(storage_edge_key(key)));
+  changed();
+}
+
+void MissionFolder::on_command_ack(const api::CommandAck& ack) {
+  state_.command_acks[api::CommandAckKey{ack.agent, ack.command_id}] = ack;
+  changed();
+}
+
+}  // namespace sightline::server

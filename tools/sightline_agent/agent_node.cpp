@@ -1,0 +1,370 @@
+#include "agent_node.h"
+
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <deque>
+#include <map>
+#include <optional>
+#include <set>
+#include <utility>
+
+#include "sightline/api/dds.h"
+#include "sightline/api/messages.h"
+#include "sightline/api/publication.h"
+#include "sightline/api/subscription.h"
+
+namespace sightline::tools {
+namespace {
+
+api::AgentMode wire_mode(agent::Mode m) {
+  switch (m) {
+    case agent::Mode::kIdle:
+      return api::AgentMode::kIdle;
+    case agent::Mode::kExplore:
+      return api::AgentMode::kExplore;
+    case agent::Mode::kExploreSync:
+      return api::AgentMode::kExploreSync;
+    case agent::Mode::kGoto:
+      return api::AgentMode::kGoto;
+    case agent::Mode::kStop:
+      return api::AgentMode::kStop;
+    case agent::Mode::kReturnHome:
+      return api::AgentMode::kReturnHome;
+  }
+  return api::AgentMode::kIdle;
+}
+
+api::SyncPhase wire_phase(agent::SyncPhase p) {
+  switch (p) {
+    case agent::SyncPhase::kExploring:
+      return api::SyncPhase::kExploring;
+    case agent::SyncPhase::kReturning:
+      return api::SyncPhase::kReturning;
+    case agent::SyncPhase::kSyncing:
+      return api::SyncPhase::kSyncing;
+    case agent::SyncPhase::kResuming:
+      return api::SyncPhase::kResuming;
+  }
+  return api::SyncPhase::kExploring;
+}
+
+// A command being carried out whose completion the node watches.
+struct ActiveCommand {
+  std::uint64_t id = 0;
+  api::CommandKind kind = api::CommandKind::kStop;
+  core::Vec3 target = core::Vec3::Zero();
+};
+
+}  // namespace
+
+struct AgentNode::Impl {
+  AgentNodeOptions options;
+  agent::Agent agent;
+  std::optional<api::Participant> participant;
+  std::optional<api::Publication<api::msg::AgentStatus>> status;
+  std::optional<api::Publication<api::msg::TrajectorySample>> trajectory;
+  std::optional<api::Publication<api::msg::FrontierSummary>> frontiers;
+  std::optional<api::Publication<api::msg::TopoNode>> topo_nodes;
+  std::optional<api::Publication<api::msg::TopoEdge>> topo_edges;
+  std::optional<api::Publication<api::msg::CommandAck>> acks;
+  std::optional<api::Subscription<api::msg::Command>> commands;
+  std::optional<api::GuardCondition> wake_guard;
+  std::optional<api::WaitSet> waitset;
+
+  std::map<std::uint64_t, std::uint32_t> published_versions;  // own frontiers on the wire
+  std::vector<agent::TrajectorySample> published_nodes;       // node id = index
+  std::set<std::uint64_t> handled_commands;
+  std::deque<std::uint64_t> ack_order;  // registered ack instances, oldest first
+  std::optional<ActiveCommand> active;
+  core::Vec3 position = core::Vec3::Zero();
+  double yaw_rad = 0.0;
+  double distance_m = 0.0;
+  bool have_position = false;
+  AgentNodeStats stats;
+
+  Impl(const AgentNodeOptions& o) : options(o), agent(o.id, o.agent, o.home) {}
+
+  void count(const core::Status& s, const char* what) {
+    if (s) return;
+    ++stats.publish_errors;
+    spdlog::warn("publish {}: {}", what, s.error().message);
+  }
+
+  void publish_state(double time_s);
+  void ack(std::uint64_t id, api::AckState state, std::string reason, double time_s);
+  void execute(const api::Command& c, double time_s);
+  void watch_active(double time_s);
+};
+
+core::Result<std::unique_ptr<AgentNode>> AgentNode::create(const AgentNodeOptions& options) {
+  if (auto s = agent::validate(options.agent); !s) return s.error();
+  auto impl = std::make_unique<Impl>(options);
+  auto p = api::Participant::create({options.domain_id, options.partition});
+  if (!p) return p.error();
+  impl->participant.emplace(std::move(*p));
+  const api::Participant& part = *impl->participant;
+#define SIGHTLINE_OPEN(member, Kind, Msg)            \
+  do {                                               \
+    auto e = api::Kind<api::msg::Msg>::create(part); \
+    if (!e) return e.error();                        \
+    impl->member.emplace(std::move(*e));             \
+  } while (false)
+  SIGHTLINE_OPEN(status, Publication, AgentStatus);
+  SIGHTLINE_OPEN(trajectory, Publication, TrajectorySample);
+  SIGHTLINE_OPEN(frontiers, Publication, FrontierSummary);
+  SIGHTLINE_OPEN(topo_nodes, Publication, TopoNode);
+  SIGHTLINE_OPEN(topo_edges, Publication, TopoEdge);
+  SIGHTLINE_OPEN(acks, Publication, CommandAck);
+  SIGHTLINE_OPEN(commands, Subscription, Command);
+#undef SIGHTLINE_OPEN
+  auto guard = api::GuardCondition::create(part);
+  if (!guard) return guard.error();
+  impl->wake_guard.emplace(std::move(*guard));
+  auto ws = api::WaitSet::create(part);
+  if (!ws) return ws.error();
+  impl->waitset.emplace(std::move(*ws));
+  if (auto s = impl->waitset->attach(impl->commands->reader(), 1); !s) return s.error();
+  if (auto s = impl->waitset->attach(*impl->wake_guard, 0); !s) return s.error();
+  impl->position = options.home;
+  return std::unique_ptr<AgentNode>(new AgentNode(std::move(impl)));
+}
+
+AgentNode::AgentNode(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+AgentNode::~AgentNode() = default;
+
+AgentNodeStats AgentNode::stats() const { return impl_->stats; }
+
+void AgentNode::wake() {
+  if (auto s = impl_->wake_guard->trigger(); !s) spdlog::error("wake: {}", s.error().message);
+}
+
+void AgentNode::on_scan(double time_s, const std::vector<core::Vec3f>& points,
+                        const std::vector<core::Vec3f>& origins, const core::Vec3& sensor_position,
+                        double yaw_rad) {
+  Impl& m = *impl_;
+  m.agent.set_link(time_s, true);  // a replay has no comms model: the link is up
+  m.agent.on_scan(time_s, points, origins, sensor_position, yaw_rad);
+  (void)m.agent.take_path();  // a replay's vehicle follows the recording, not the plan
+  if (m.have_position) m.distance_m += (sensor_position - m.position).norm();
+  m.position = sensor_position;
+  m.yaw_rad = yaw_rad;
+  m.have_position = true;
+  ++m.stats.scans;
+
+  // The agent numbers its poses from 1, one per scan.
+  api::TrajectorySample sample;
+  sample.agent = m.options.id;
+  sample.pose.id = static_cast<core::PoseId>(m.stats.scans);
+  sample.pose.time_s = time_s;
+  sample.pose.pose = Eigen::Isometry3d::Identity();
+  sample.pose.pose.linear() = Eigen::AngleAxisd(yaw_rad, core::Vec3::UnitZ()).toRotationMatrix();
+  sample.pose.pose.translation() = sensor_position;
+  m.count(m.trajectory->publish(sample), "trajectory");
+  m.watch_active(time_s);
+  m.publish_state(time_s);
+  publish_status(time_s);
+}
+
+void AgentNode::publish_status(double time_s) {
+  Impl& m = *impl_;
+  const agent::AgentSummary s = m.agent.summary(time_s);
+  api::AgentStatus st;
+  st.agent = m.options.id;
+  st.kind =
+      m.agent.kind() == agent::VehicleKind::kUav ? api::VehicleKind::kUav : api::VehicleKind::kUgv;
+  st.position = m.position;
+  st.yaw_rad = m.yaw_rad;
+  st.mode = wire_mode(m.agent.mode());
+  st.sync_phase = wire_phase(m.agent.sync_phase());
+  st.goal = s.goal;
+  st.goal_frontier = s.goal_frontier;
+  st.link = api::LinkState::kUp;
+  st.stamp_s = time_s;
+  st.distance_m = m.distance_m;
+  m.count(m.status->publish(st), "status");
+}
+
+void AgentNode::Impl::publish_state(double time_s) {
+  const agent::AgentSummary s = agent.summary(time_s);
+  // Frontiers: a new version is published, a frontier gone is disposed.
+  std::map<std::uint64_t, std::uint32_t> live;
+  for (const core::FrontierSummary& f : s.frontiers) {
+    live[f.uid] = f.version;
+    auto it = published_versions.find(f.uid);
+    if (it != published_versions.end() && it->second == f.version) continue;
+    if (auto st = frontiers->publish(f); st) {
+      ++stats.frontiers_published;
+    } else {
+      count(st, "frontier");
+      live.erase(f.uid);  // try again next time
+    }
+  }
+  for (const auto& [uid, version] : published_versions) {
+    if (live.count(uid) != 0) continue;
+    count(frontiers->dispose(core::FrontierKey{options.id, uid}), "frontier dispose");
+    ++stats.frontiers_disposed;
+  }
+  published_versions = std::move(live);
+
+  // Topometric nodes: the agent's own trajectory nodes, appended in order;
+  // consecutive ones are joined by trajectory edges.
+  for (std::size_t i = published_nodes.size(); i < s.trajectory.size(); ++i) {
+    const agent::TrajectorySample& t = s.trajectory[i];
+    api::TopoNode n;
+    n.agent = options.id;
+    n.node_id = static_cast<std::uint32_t>(i);
+    n.kind = core::TopoNodeKind::kTrajectory;
+    n.position = t.position;
+    n.stamp_s = t.time_s;
+    n.pose = t.pose;
+    count(topo_nodes->publish(n), "topo node");
+    ++stats.topo_nodes_published;
+    if (i > 0) {
+      api::TopoEdge e;
+      e.agent = options.id;
+      e.from = static_cast<std::uint32_t>(i - 1);
+      e.to = static_cast<std::uint32_t>(i);
+      e.kind = api::TopoEdgeKind::kTrajectory;
+      e.length_m = (t.position - s.trajectory[i - 1].position).norm();
+      count(topo_edges->publish(e), "topo edge");
+    }
+    published_nodes.push_back(t);
+  }
+}
+
+void AgentNode::Impl::ack(std::uint64_t id, api::AckState state, std::string reason,
+                          double time_s) {
+  api::CommandAck a;
+  a.command_id = id;
+  a.agent = options.id;
+  a.state = state;
+  a.reason = std::move(reason);
+  a.stamp_s = time_s;
+  count(acks->publish(a), "ack");
+  spdlog::info("command {}: {}{}{}", id, api::to_string(state), a.reason.empty() ? "" : ": ",
+               a.reason);
+  if (ack_order.empty() || ack_order.back() != id) ack_order.push_back(id);
+  // Keep the writer's history bounded: readers that have an old ack keep it.
+  while (ack_order.size() > options.acks_kept) {
+    count(acks->unregister(api::CommandAckKey{options.id, ack_order.front()}), "ack unregister");
+    ack_order.pop_front();
+  }
+}
+
+void AgentNode::Impl::execute(const api::Command& c, double time_s) {
+  if (active) {
+    ack(active->id, api::AckState::kFailed, "superseded by command " + std::to_string(c.command_id),
+        time_s);
+    active.reset();
+  }
+  auto accept_and_watch = [&](const core::Vec3& target) {
+    ack(c.command_id, api::AckState::kAccepted, {}, time_s);
+    active = ActiveCommand{c.command_id, c.kind, target};
+  };
+  switch (c.kind) {
+    case api::CommandKind::kExplore:
+      agent.explore();
+      ack(c.command_id, api::AckState::kAccepted, {}, time_s);
+      break;
+    case api::CommandKind::kExploreSync:
+      agent.explore_sync(c.duration_s);
+      ack(c.command_id, api::AckState::kAccepted, {}, time_s);
+      break;
+    case api::CommandKind::kGotoPoint:
+      agent.go_to(c.target_point);
+      accept_and_watch(c.target_point);
+      break;
+    case api::CommandKind::kGotoFrontier: {
+      if (c.frontier.owner != options.id) {
+        ack(c.command_id, api::AckState::kRejected, "frontier of another agent", time_s);
+        ++stats.commands_rejected;
+        break;
+      }
+      std::optional<core::Vec3> observer;
+      bool known = false;
+      for (const auto& f : agent.frontiers()) {
+        if (f.uid == c.frontier.uid) {
+          known = true;
+          observer = f.observer;
+        }
+      }
+      if (!known || !observer) {
+        ack(c.command_id, api::AckState::kRejected,
+            known ? "frontier has no observer" : "unknown frontier", time_s);
+        ++stats.commands_rejected;
+        break;
+      }
+      agent.go_to(*observer);
+      accept_and_watch(*observer);
+      break;
+    }
+    case api::CommandKind::kGotoNode: {
+      if (c.node.agent != options.id || c.node.node_id >= published_nodes.size()) {
+        ack(c.command_id, api::AckState::kRejected, "unknown topometric node", time_s);
+        ++stats.commands_rejected;
+        break;
+      }
+      const core::Vec3 p = published_nodes[c.node.node_id].position;
+      agent.go_to(p);
+      accept_and_watch(p);
+      break;
+    }
+    case api::CommandKind::kStop:
+      agent.stop();
+      ack(c.command_id, api::AckState::kAccepted, {}, time_s);
+      ack(c.command_id, api::AckState::kCompleted, {}, time_s);
+      break;
+    case api::CommandKind::kReturnHome:
+      agent.return_home();
+      accept_and_watch(options.home);
+      break;
+  }
+}
+
+void AgentNode::Impl::watch_active(double time_s) {
+  if (!active) return;
+  const bool near = (position - active->target).norm() <= options.arrive_tolerance_m;
+  const agent::Mode expected =
+      active->kind == api::CommandKind::kReturnHome ? agent::Mode::kReturnHome : agent::Mode::kGoto;
+  if (near) {
+    ack(active->id, api::AckState::kCompleted, {}, time_s);
+    active.reset();
+  } else if (agent.mode() != expected) {
+    ack(active->id, api::AckState::kFailed, "goal abandoned (no path or blocked)", time_s);
+    active.reset();
+  }
+}
+
+void AgentNode::serve_commands(double time_s, std::chrono::steady_clock::time_point deadline) {
+  Impl& m = *impl_;
+  for (;;) {
+    auto taken = m.commands->take();
+    if (!taken) {
+      spdlog::error("commands: {}", taken.error().message);
+      return;
+    }
+    bool any = false;
+    for (const auto& u : *taken) {
+      if (!u.value || u.value->target != m.options.id) continue;
+      if (!m.handled_commands.insert(u.value->command_id).second) continue;  // seen before
+      ++m.stats.commands_received;
+      any = true;
+      m.execute(*u.value, time_s);
+    }
+    if (any) publish_status(time_s);
+    if (auto t = m.wake_guard->triggered(); t && *t) {
+      (void)m.wake_guard->reset();
+      return;
+    }
+    if (std::chrono::steady_clock::now() >= deadline) return;
+    auto woke = m.waitset->wait_until(deadline);
+    if (!woke) {
+      spdlog::error("wait: {}", woke.error().message);
+      return;
+    }
+    if (woke->empty()) return;  // deadline
+  }
+}
+
+}  // namespace sightline::tools

@@ -1,0 +1,166 @@
+// sightline-agent: one robot's onboard process on a replay of recorded scans
+// (a directory of scan_NNNNNN.pcd files with trajectory.csv, as written by
+// `sightline-sim trajectory`). Parses arguments and wires the replay to an
+// AgentNode; the DDS side is in agent_node.cpp.
+
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <string>
+#include <thread>
+
+#include "agent_node.h"
+#include "replay.h"
+#include "sightline/api/dds_config.h"
+#include "sightline/io/point_cloud_io.h"
+
+int main(int argc, char** argv) {
+  namespace tools = sightline::tools;
+  CLI::App app{"sightline-agent: one robot's onboard process on a replay of recorded scans"};
+  tools::AgentNodeOptions options;
+  std::string scans_dir;
+  std::string kind = "ugv";
+  std::string log_level = "info";
+  double rate_hz = 10.0;
+  bool exit_when_done = false;
+  bool progress = false;
+  std::vector<double> home;
+  app.add_option("--scans", scans_dir, "Directory of scan_*.pcd files (and trajectory.csv)")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  app.add_option("--id", options.id, "Agent id")
+      ->check(CLI::Range(0u, 1000000u))
+      ->capture_default_str();
+  app.add_option("--kind", kind, "ugv or uav")
+      ->check(CLI::IsMember({"ugv", "uav"}))
+      ->capture_default_str();
+  app.add_option("--home", home, "Home base position x y z (default: the first scan's)")
+      ->expected(3);
+  app.add_option("--domain", options.domain_id, "DDS domain id")
+      ->check(CLI::Range(0, 230))
+      ->capture_default_str();
+  app.add_option("--partition", options.partition, "DDS partition (default: the default one)");
+  app.add_option("--rate", rate_hz, "Scans per second of the replay; 0: as fast as possible")
+      ->check(CLI::Range(0.0, 1000.0))
+      ->capture_default_str();
+  app.add_flag("--exit-when-done", exit_when_done,
+               "Exit after the last scan (default: keep serving commands until a signal)");
+  app.add_flag("--progress", progress, "Print 'ready', 'scan <n>' and 'done' lines on stdout");
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}))
+      ->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+
+  spdlog::set_default_logger(spdlog::stderr_color_mt("sightline-agent"));
+  spdlog::set_level(spdlog::level::from_str(log_level));
+  if (auto uri = sightline::api::ensure_dds_config(); !uri) {
+    spdlog::error("{}", uri.error().message);
+    return 1;
+  }
+  auto replay = tools::load_replay(scans_dir);
+  if (!replay) {
+    spdlog::error("{}", replay.error().message);
+    return 1;
+  }
+  options.agent.kind =
+      kind == "uav" ? sightline::agent::VehicleKind::kUav : sightline::agent::VehicleKind::kUgv;
+  if (home.size() == 3) {
+    options.home = {home[0], home[1], home[2]};
+  } else {
+    sightline::tools::ReplayScan& first = replay->front();
+    if (!first.pose_known) {
+      auto cloud = sightline::io::load_point_cloud(first.file);
+      if (cloud && cloud->sensor_origin) {
+        first.start_position = *cloud->sensor_origin;
+        first.start_yaw_rad = cloud->sensor_yaw_rad;
+      }
+    }
+    options.home = first.start_position;
+    if (options.agent.kind == sightline::agent::VehicleKind::kUgv) {
+      options.home.z() -= options.agent.sensor_height_m;
+    }
+  }
+
+  // Signals are taken by a watcher thread; every other thread has them blocked.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  auto node = tools::AgentNode::create(options);
+  if (!node) {
+    spdlog::error("{}", node.error().message);
+    return 1;
+  }
+  std::atomic<bool> stop{false};
+  std::thread watcher([&] {
+    int sig = 0;
+    sigwait(&signals, &sig);
+    stop = true;
+    (*node)->wake();
+  });
+  auto say = [progress](const std::string& line) {
+    if (!progress) return;
+    std::printf("%s\n", line.c_str());
+    std::fflush(stdout);
+  };
+  say("ready");
+  spdlog::info("agent {} ({}) replaying {} scans from {}", options.id, kind, replay->size(),
+               scans_dir);
+
+  using clock = std::chrono::steady_clock;
+  const auto start = clock::now();
+  double mission_s = 0.0;
+  std::size_t n = 0;
+  for (tools::ReplayScan scan : *replay) {
+    if (stop) break;
+    auto cloud = sightline::io::load_point_cloud(scan.file);
+    if (!cloud) {
+      spdlog::warn("{}: skipped: {}", scan.file.string(), cloud.error().message);
+      continue;
+    }
+    if (!scan.pose_known) {
+      if (!cloud->sensor_origin) {
+        spdlog::warn("{}: skipped: no pose (no VIEWPOINT and no trajectory.csv)",
+                     scan.file.string());
+        continue;
+      }
+      scan.start_position = *cloud->sensor_origin;
+      scan.start_yaw_rad = cloud->sensor_yaw_rad;
+    }
+    std::vector<sightline::core::Vec3f> points, origins;
+    tools::finite_points(*cloud, scan.start_position, points, origins);
+    mission_s = scan.time_s;
+    (*node)->on_scan(scan.time_s, points, origins, scan.start_position, scan.start_yaw_rad);
+    say("scan " + std::to_string(++n));
+    // Commands between scans; the replay clock paces the scans.
+    const auto next =
+        rate_hz > 0.0 ? start + std::chrono::duration_cast<clock::duration>(
+                                    std::chrono::duration<double>(static_cast<double>(n) / rate_hz))
+                      : clock::now();
+    (*node)->serve_commands(mission_s, next);
+  }
+  say("done");
+  spdlog::info("replay done after {} scans", n);
+  while (!stop && !exit_when_done) {
+    // Keep the state on the wire (transient-local) and serve commands;
+    // a status heartbeat each second advances the mission clock.
+    mission_s += 1.0;
+    (*node)->serve_commands(mission_s, clock::now() + std::chrono::seconds(1));
+    if (!stop) (*node)->publish_status(mission_s);
+  }
+  const tools::AgentNodeStats s = (*node)->stats();
+  spdlog::info("{} scans, {} frontier versions published, {} disposed, {} commands ({} rejected)",
+               s.scans, s.frontiers_published, s.frontiers_disposed, s.commands_received,
+               s.commands_rejected);
+  if (!stop) {
+    pthread_kill(watcher.native_handle(), SIGTERM);
+  }
+  watcher.join();
+  return 0;
+}

@@ -1,0 +1,102 @@
+#include "replay.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace sightline::tools {
+namespace fs = std::filesystem;
+
+namespace {
+
+core::Error bad(std::string message) {
+  return core::Error{core::ErrorCode::kParse, std::move(message)};
+}
+
+std::vector<std::string> split_csv(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream s(line);
+  std::string cell;
+  while (std::getline(s, cell, ',')) out.push_back(cell);
+  return out;
+}
+
+bool parse_double(const std::string& text, double& out) {
+  try {
+    std::size_t used = 0;
+    out = std::stod(text, &used);
+    return used == text.size() && std::isfinite(out);
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+}  // namespace
+
+core::Result<std::vector<ReplayScan>> load_replay(const fs::path& dir) {
+  std::vector<ReplayScan> scans;
+  const fs::path csv = dir / "trajectory.csv";
+  std::error_code ec;
+  if (fs::exists(csv, ec)) {
+    std::ifstream in(csv);
+    if (!in) return core::Error{core::ErrorCode::kIo, csv.string() + ": cannot open"};
+    std::string line;
+    std::size_t line_no = 0;
+    while (std::getline(in, line)) {
+      ++line_no;
+      if (line_no == 1 || line.empty()) continue;  // header
+      const auto cells = split_csv(line);
+      ReplayScan s;
+      double x = 0, y = 0, z = 0;
+      if (cells.size() < 7 || !parse_double(cells[1], s.time_s) || !parse_double(cells[3], x) ||
+          !parse_double(cells[4], y) || !parse_double(cells[5], z) ||
+          !parse_double(cells[6], s.start_yaw_rad) || cells[2].find('/') != std::string::npos) {
+        return bad(csv.string() + ":" + std::to_string(line_no) +
+                   ": expected index,time_s,file,start_x,start_y,start_z,start_yaw,...");
+      }
+      s.file = dir / cells[2];
+      s.start_position = {x, y, z};
+      s.pose_known = true;
+      if (!fs::is_regular_file(s.file, ec)) {
+        return core::Error{core::ErrorCode::kIo, csv.string() + ":" + std::to_string(line_no) +
+                                                     ": no such scan " + s.file.string()};
+      }
+      scans.push_back(std::move(s));
+    }
+  } else {
+    for (const auto& e : fs::directory_iterator(dir, ec)) {
+      const std::string name = e.path().filename().string();
+      if (e.is_regular_file() && name.rfind("scan_", 0) == 0 && e.path().extension() == ".pcd") {
+        scans.push_back(ReplayScan{e.path(), 0.0, core::Vec3::Zero(), 0.0, false});
+      }
+    }
+    if (ec) return core::Error{core::ErrorCode::kIo, dir.string() + ": " + ec.message()};
+    std::sort(scans.begin(), scans.end(),
+              [](const ReplayScan& a, const ReplayScan& b) { return a.file < b.file; });
+    for (std::size_t i = 0; i < scans.size(); ++i) scans[i].time_s = 0.1 * static_cast<double>(i);
+  }
+  if (scans.empty()) {
+    return core::Error{core::ErrorCode::kIo, dir.string() + ": no scan_*.pcd files"};
+  }
+  return scans;
+}
+
+void finite_points(const io::LoadedCloud& cloud, const core::Vec3& fallback_origin,
+                   std::vector<core::Vec3f>& points, std::vector<core::Vec3f>& origins) {
+  points.clear();
+  origins.clear();
+  const bool own = cloud.origins.size() == cloud.points.size();
+  const core::Vec3f fallback = fallback_origin.cast<float>();
+  for (std::size_t i = 0; i < cloud.points.size(); ++i) {
+    const core::Vec3f& p = cloud.points[i];
+    if (!p.allFinite()) continue;
+    const core::Vec3f& o = own ? cloud.origins[i] : fallback;
+    if (!o.allFinite()) continue;
+    points.push_back(p);
+    origins.push_back(o);
+  }
+}
+
+}  // namespace sightline::tools

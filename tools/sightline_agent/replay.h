@@ -1,0 +1,39 @@
+#pragma once
+
+// The replay input of sightline-agent: a directory of scans as
+// `sightline-sim trajectory` writes them (scan_NNNNNN.pcd through
+// io::save_scan_pcd, and trajectory.csv with each scan's time and start
+// pose). Without trajectory.csv the scans are taken in name order, 0.1 s
+// apart, with the pose of their PCD VIEWPOINT header.
+
+#include <filesystem>
+#include <optional>
+#include <vector>
+
+#include "sightline/core/geometry.h"
+#include "sightline/core/result.h"
+#include "sightline/io/point_cloud_io.h"
+
+namespace sightline::tools {
+
+struct ReplayScan {
+  std::filesystem::path file;
+  double time_s = 0.0;  ///< mission clock
+  /// Sensor position and heading at the start of the turn; from the CSV, or
+  /// filled from the file's VIEWPOINT when it is loaded.
+  core::Vec3 start_position = core::Vec3::Zero();
+  double start_yaw_rad = 0.0;
+  bool pose_known = false;
+};
+
+/// The scans of `dir` in replay order. Errors: no scans, an unreadable or
+/// malformed trajectory.csv (the message names the line), a listed file
+/// that does not exist.
+core::Result<std::vector<ReplayScan>> load_replay(const std::filesystem::path& dir);
+
+/// The finite points of `cloud` and their sensor origins (the cloud's own,
+/// or `fallback_origin` for a file without them).
+void finite_points(const io::LoadedCloud& cloud, const core::Vec3& fallback_origin,
+                   std::vector<core::Vec3f>& points, std::vector<core::Vec3f>& origins);
+
+}  // namespace sightline::tools
