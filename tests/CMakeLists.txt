@@ -88,3 +88,21 @@ add_executable(sightline_storage_tests
 target_link_libraries(sightline_storage_tests PRIVATE
   sightline::storage SQLite::SQLite3 GTest::gtest_main sightline_warnings)
 gtest_discover_tests(sightline_storage_tests DISCOVERY_TIMEOUT 60)
+
+# server: ingest in process (IngestServer) and the built sightline-server and
+# sightline-agent as child processes, each test on its own DDS domain and
+# partition over loopback (tests/api/dds_test_support.h).
+add_executable(sightline_server_tests
+  api/dds_test_support.cpp
+  server/agent_process_test.cpp
+  server/ingest_test.cpp
+  server/mission_folder_test.cpp
+  server/server_process_test.cpp
+)
+target_link_libraries(sightline_server_tests PRIVATE
+  sightline::server sightline::io GTest::gtest_main sightline_warnings)
+add_dependencies(sightline_server_tests sightline-server sightline-agent)
+target_compile_definitions(sightline_server_tests PRIVATE
+  SIGHTLINE_SERVER_BIN="$<TARGET_FILE:sightline-server>"
+  SIGHTLINE_AGENT_BIN="$<TARGET_FILE:sightline-agent>")
+gtest_discover_tests(sightline_server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)

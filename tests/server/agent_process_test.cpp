@@ -1,0 +1,155 @@
+// The built sightline-agent as a child process on a replay of scans written
+// here with io::save_scan_pcd (a walled corridor, the sensor moving along
+// it), ingested by an in-process IngestServer; commands sent over DDS are
+// executed and acknowledged.
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "../api/dds_test_support.h"
+#include "../api/expect_ok.h"
+#include "child_process.h"
+#include "sightline/api/publication.h"
+#include "sightline/api/subscription.h"
+#include "sightline/io/point_cloud_io.h"
+#include "sightline/server/ingest_server.h"
+
+namespace sightline::server {
+namespace {
+
+using api::testing::kWaitLimit;
+using api::testing::must;
+namespace fs = std::filesystem;
+
+// A corridor 2 m wide and 2.5 m high along +x, open at x = 12 (what the
+// sensor at `at` sees within 9 m), sampled every 0.1 m.
+void corridor_scan(const core::Vec3& at, std::vector<core::Vec3f>& points) {
+  points.clear();
+  auto add = [&](double x, double y, double z) {
+    if ((core::Vec3(x, y, z) - at).norm() <= 9.0) {
+      points.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z));
+    }
+  };
+  for (double x = -1.0; x <= 12.0; x += 0.1) {
+    for (double t = -1.0; t <= 1.0; t += 0.1) {
+      add(x, t, 0.0);  // floor
+      add(x, t, 2.5);  // ceiling
+    }
+    for (double z = 0.0; z <= 2.5; z += 0.1) {
+      add(x, -1.0, z);
+      add(x, 1.0, z);
+    }
+  }
+  for (double t = -1.0; t <= 1.0; t += 0.1) {
+    for (double z = 0.0; z <= 2.5; z += 0.1) add(-1.0, t, z);  // back wall
+  }
+}
+
+class AgentProcess : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::temp_directory_path() /
+           ("sightline_agentproc_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_ / "scans");
+    scope_ = api::testing::unique_scope();
+  }
+  void TearDown() override {
+    if (!HasFailure()) fs::remove_all(dir_);
+  }
+  std::string log() const {
+    std::ifstream in(dir_ / "agent.log");
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  }
+  fs::path dir_;
+  api::ParticipantOptions scope_;
+};
+
+TEST_F(AgentProcess, ReplaysScansPublishesStateAndAcknowledgesCommands) {
+  constexpr int kScans = 12;
+  std::vector<core::Vec3f> points;
+  for (int i = 0; i < kScans; ++i) {
+    const core::Vec3 at(0.5 * i, 0.0, 0.7);
+    corridor_scan(at, points);
+    const std::vector<core::Vec3f> origins(points.size(), at.cast<float>());
+    char name[32];
+    std::snprintf(name, sizeof(name), "scan_%06d.pcd", i);
+    SIGHTLINE_EXPECT_OK(io::save_scan_pcd(dir_ / "scans" / name, points, origins, at, 0.0));
+  }
+  IngestOptions o;
+  o.db_path = dir_ / "mission.db";
+  o.domain_id = scope_.domain_id;
+  o.partition = scope_.partition;
+  auto server = must(IngestServer::start(o));
+  api::Participant base = must(api::Participant::create(scope_));
+  auto commands = must(api::Publication<api::msg::Command>::create(base));
+  auto acks = must(api::Subscription<api::msg::CommandAck>::create(base));
+
+  test::ChildProcess agent(SIGHTLINE_AGENT_BIN,
+                           {"--scans", (dir_ / "scans").string(), "--id", "9", "--domain",
+                            std::to_string(scope_.domain_id), "--partition", scope_.partition,
+                            "--rate", "0", "--progress"},
+                           (dir_ / "agent.log").string());
+  ASSERT_TRUE(agent.started());
+  // The replay runs the full pipeline per scan: allow it more than one wait.
+  ASSERT_TRUE(agent.wait_for_line("done", api::deadline_in(6 * kWaitLimit)).has_value()) << log();
+
+  ASSERT_TRUE(server->wait_for(
+      [](const MissionState& s) {
+        const auto it = s.agents.find(9);
+        if (it == s.agents.end() || !it->second.status || !it->second.latest_pose) return false;
+        std::size_t nodes = 0;
+        for (const auto& [key, n] : s.topo_nodes) nodes += key.agent == 9 ? 1 : 0;
+        return it->second.status->stamp_s >= 1.1 && nodes >= 1;
+      },
+      api::deadline_in(kWaitLimit)))
+      << log();
+  const auto snap = server->snapshot();
+  EXPECT_EQ(snap->agents.at(9).kind, storage::AgentKind::kUgv);
+  EXPECT_TRUE(snap->agents.at(9).reachable);
+  for (const auto& [key, f] : snap->frontiers) EXPECT_EQ(key.owner, 9u);
+
+  // stop: accepted, then completed.
+  api::Command stop;
+  stop.command_id = 77;
+  stop.target = 9;
+  stop.kind = api::CommandKind::kStop;
+  SIGHTLINE_EXPECT_OK(commands.publish(stop));
+  bool completed = false;
+  for (const auto& u : api::testing::take_at_least(base, acks, 2)) {
+    if (u.value && u.value->command_id == 77 && u.value->state == api::AckState::kCompleted) {
+      completed = true;
+    }
+  }
+  EXPECT_TRUE(completed) << log();
+
+  // A frontier it does not have: rejected with a reason.
+  api::Command go;
+  go.command_id = 78;
+  go.target = 9;
+  go.kind = api::CommandKind::kGotoFrontier;
+  go.frontier = core::FrontierKey{9, 123456};
+  SIGHTLINE_EXPECT_OK(commands.publish(go));
+  auto got = api::testing::take_at_least(base, acks, 1);
+  ASSERT_FALSE(got.empty()) << log();
+  ASSERT_TRUE(got.back().value.has_value());
+  EXPECT_EQ(got.back().value->command_id, 78u);
+  EXPECT_EQ(got.back().value->state, api::AckState::kRejected);
+  EXPECT_EQ(got.back().value->reason, "unknown frontier");
+  // The server saw the acknowledgements too.
+  EXPECT_TRUE(server->wait_for(
+      [](const MissionState& s) {
+        return s.command_acks.count({9, 78}) == 1;
+      },
+      api::deadline_in(kWaitLimit)));
+
+  ASSERT_TRUE(agent.signal(SIGTERM));
+  EXPECT_EQ(agent.wait_exit(), 0) << log();
+}
+
+}  // namespace
+}  // namespace sightline::server

@@ -1,0 +1,111 @@
+// MissionFolder and the state's round trip through storage records, without
+// DDS or a database: the rules the ingest applies to every sample.
+
+#include <gtest/gtest.h>
+
+#include "../api/examples.h"
+#include "sightline/server/mission_state.h"
+
+namespace sightline::server {
+namespace {
+
+core::FrontierSummary frontier(std::uint64_t uid, std::uint32_t version) {
+  core::FrontierSummary f = api::testing::example_frontier(3, uid);
+  f.version = version;
+  return f;
+}
+
+TEST(MissionFolder, OnlyANewerFrontierVersionChangesTheStateAndTheBatch) {
+  MissionFolder folder;
+  storage::WriteBatch batch;
+  folder.on_frontier(frontier(1, 2), batch);
+  EXPECT_EQ(batch.size(), 1u);
+  folder.on_frontier(frontier(1, 2), batch);  // a resend
+  folder.on_frontier(frontier(1, 1), batch);  // a late sample
+  EXPECT_EQ(batch.size(), 1u);
+  EXPECT_EQ(folder.stats().stale_frontiers, 2u);
+  folder.on_frontier(frontier(1, 3), batch);
+  EXPECT_EQ(batch.size(), 2u);
+  EXPECT_EQ(folder.state().frontiers.at({3, 1}).version, 3u);
+  // Data before status makes a placeholder agent.
+  ASSERT_EQ(folder.state().agents.count(3), 1u);
+  EXPECT_EQ(folder.state().agents.at(3).kind, storage::AgentKind::kUnknown);
+  EXPECT_FALSE(folder.state().agents.at(3).status.has_value());
+}
+
+TEST(MissionFolder, RemovalErasesAndIsStored) {
+  MissionFolder folder;
+  storage::WriteBatch batch;
+  folder.on_frontier(frontier(1, 1), batch);
+  const auto revision = folder.state().revision;
+  folder.on_frontier_removed({3, 1}, 100.0, batch);
+  EXPECT_TRUE(folder.state().frontiers.empty());
+  EXPECT_EQ(batch.size(), 2u);
+  EXPECT_GT(folder.state().revision, revision);
+}
+
+TEST(MissionFolder, StatusMakesTheAgentReachableAndNoWritersMarksItUnreachable) {
+  MissionFolder folder;
+  storage::WriteBatch batch;
+  folder.on_status(api::testing::example_status(2), 50.0, batch);
+  const AgentState& a = folder.state().agents.at(2);
+  EXPECT_TRUE(a.reachable);
+  EXPECT_EQ(a.last_heard_s, 50.0);
+  folder.on_agent_unreachable(2, 60.0, batch);
+  EXPECT_FALSE(folder.state().agents.at(2).reachable);
+  EXPECT_TRUE(folder.state().agents.at(2).status.has_value());  // kept
+}
+
+TEST(MissionState, StatusJsonRoundTrips) {
+  api::AgentStatus s = api::testing::example_status(4);
+  s.goal = core::Vec3(1, 2, 3);
+  s.goal_frontier = core::FrontierKey{4, 99};
+  const auto back = decode_status_json(encode_status_json(s), 4);
+  ASSERT_TRUE(back.has_value());
+  EXPECT_EQ(back->kind, s.kind);
+  EXPECT_EQ(back->mode, s.mode);
+  EXPECT_EQ(back->sync_phase, s.sync_phase);
+  EXPECT_EQ(back->link, s.link);
+  EXPECT_TRUE(back->position.isApprox(s.position));
+  EXPECT_DOUBLE_EQ(back->yaw_rad, s.yaw_rad);
+  EXPECT_DOUBLE_EQ(back->distance_m, s.distance_m);
+  ASSERT_TRUE(back->goal.has_value());
+  EXPECT_TRUE(back->goal->isApprox(*s.goal));
+  ASSERT_TRUE(back->goal_frontier.has_value());
+  EXPECT_EQ(back->goal_frontier->uid, 99u);
+  EXPECT_FALSE(decode_status_json("{}", 4).has_value());  // a placeholder's
+  EXPECT_FALSE(decode_status_json("not json", 4).has_value());
+}
+
+TEST(MissionState, SnapshotRebuildsNodesEdgesAndLatestPose) {
+  storage::MissionSnapshot snap;
+  snap.agents.push_back({7, storage::AgentKind::kUav, "uav-7", "{}", std::nullopt});
+  storage::PoseRecord p;
+  p.agent = 7;
+  for (core::PoseId id : {1u, 2u, 3u}) {
+    p.id = id;
+    p.stamp_s = static_cast<double>(id);
+    p.position = core::Vec3(static_cast<double>(id), 0, 1);
+    snap.poses.push_back(p);
+  }
+  storage::TopoNodeRecord n;
+  n.agent = 7;
+  n.id = 0;
+  snap.topo_nodes.push_back(n);
+  n.id = 1;
+  n.position = core::Vec3(3, 4, 0);
+  snap.topo_nodes.push_back(n);
+  snap.topo_edges.push_back({{7, 0, 7, 1}, core::TopoEdgeKind::kDetected});
+  const MissionState st = state_from_snapshot(snap);
+  ASSERT_EQ(st.agents.count(7), 1u);
+  EXPECT_EQ(st.agents.at(7).kind, storage::AgentKind::kUav);
+  EXPECT_FALSE(st.agents.at(7).reachable);
+  ASSERT_TRUE(st.agents.at(7).latest_pose.has_value());
+  EXPECT_EQ(st.agents.at(7).latest_pose->id, 3u);
+  ASSERT_EQ(st.topo_edges.size(), 1u);
+  EXPECT_EQ(st.topo_edges.begin()->second.kind, api::TopoEdgeKind::kTraversable);
+  EXPECT_DOUBLE_EQ(st.topo_edges.begin()->second.length_m, 5.0);
+}
+
+}  // namespace
+}  // namespace sightline::server

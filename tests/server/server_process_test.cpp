@@ -1,0 +1,158 @@
+// The built sightline-server as a child process: clean shutdown on SIGTERM,
+// and SIGKILL in the middle of ingest followed by a restart. The test ends
+// only the children it started, by pid.
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "../api/dds_test_support.h"
+#include "../api/examples.h"
+#include "../api/expect_ok.h"
+#include "child_process.h"
+#include "sightline/api/publication.h"
+#include "sightline/storage/mission_store.h"
+
+namespace sightline::server {
+namespace {
+
+using api::testing::kWaitLimit;
+using api::testing::must;
+using test::ChildProcess;
+namespace fs = std::filesystem;
+
+class ServerProcess : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::temp_directory_path() /
+           ("sightline_server_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    scope_ = api::testing::unique_scope();
+  }
+  void TearDown() override {
+    if (!HasFailure()) fs::remove_all(dir_);
+  }
+
+  std::unique_ptr<ChildProcess> start_server(const std::string& log_name) {
+    auto child = std::make_unique<ChildProcess>(
+        SIGHTLINE_SERVER_BIN,
+        std::vector<std::string>{"--db", db().string(), "--domain",
+                                 std::to_string(scope_.domain_id), "--partition", scope_.partition,
+                                 "--progress"},
+        (dir_ / log_name).string());
+    EXPECT_TRUE(child->started());
+    EXPECT_TRUE(child->wait_for_line("ready", api::deadline_in(kWaitLimit)).has_value())
+        << test_log(log_name);
+    return child;
+  }
+  std::string test_log(const std::string& name) const {
+    std::ifstream in(dir_ / name);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  }
+  fs::path db() const { return dir_ / "mission.db"; }
+
+  // Reads "committed N" lines until N >= at_least; returns the last N seen.
+  static std::uint64_t wait_committed(ChildProcess& c, std::uint64_t at_least) {
+    std::uint64_t last = 0;
+    const auto deadline = api::deadline_in(kWaitLimit);
+    while (last < at_least) {
+      auto line = c.wait_for_line("committed ", deadline);
+      if (!line) break;
+      last = std::stoull(line->substr(10));
+    }
+    return last;
+  }
+
+  fs::path dir_;
+  api::ParticipantOptions scope_;
+};
+
+core::FrontierSummary frontier(std::uint64_t uid) {
+  core::FrontierSummary f = api::testing::example_frontier(8, uid);
+  f.version = 1;
+  f.gaussian.mean.y() += 0.01 * static_cast<double>(uid);
+  return f;
+}
+
+TEST_F(ServerProcess, IngestsAndStopsCleanlyOnSigterm) {
+  auto server = start_server("server.log");
+  api::Participant agent = must(api::Participant::create(scope_));
+  auto status = must(api::Publication<api::msg::AgentStatus>::create(agent));
+  auto pub = must(api::Publication<api::msg::FrontierSummary>::create(agent));
+  SIGHTLINE_EXPECT_OK(status.publish(api::testing::example_status(8)));
+  for (std::uint64_t uid = 1; uid <= 50; ++uid) SIGHTLINE_EXPECT_OK(pub.publish(frontier(uid)));
+  EXPECT_GE(wait_committed(*server, 51), 51u) << test_log("server.log");
+  ASSERT_TRUE(server->signal(SIGTERM));
+  EXPECT_EQ(server->wait_exit(), 0) << test_log("server.log");
+  SIGHTLINE_EXPECT_OK(storage::check_database_integrity(db()));
+  auto store = storage::open_mission_store(db(), {.create_if_missing = false});
+  ASSERT_TRUE(store.ok()) << store.error().message;
+  auto frontiers = (*store)->load_frontiers();
+  ASSERT_TRUE(frontiers.ok());
+  EXPECT_EQ(frontiers->size(), 50u);
+  auto agents = (*store)->load_agents();
+  ASSERT_TRUE(agents.ok());
+  ASSERT_EQ(agents->size(), 1u);
+  EXPECT_EQ((*agents)[0].kind, storage::AgentKind::kUav);  // example_status
+}
+
+TEST_F(ServerProcess, SigkillDuringIngestLosesNothingCommittedAndRestartCatchesUp) {
+  constexpr std::uint64_t kFrontiers = 3000;
+  api::Participant agent = must(api::Participant::create(scope_));
+  auto pub = must(api::Publication<api::msg::FrontierSummary>::create(agent));
+  std::uint64_t committed = 0;
+  std::uint64_t published = 0;
+  {
+    auto server = start_server("server1.log");
+    ASSERT_TRUE(must(pub.writer().wait_for_readers(1, api::deadline_in(kWaitLimit))));
+    // Publish until the server has committed some, then kill it while the
+    // rest is still arriving.
+    while (published < kFrontiers) {
+      SIGHTLINE_EXPECT_OK(pub.publish(frontier(++published)));
+      if (published % 100 == 0 && committed == 0 && published >= 500) {
+        committed = wait_committed(*server, 1);
+      }
+      if (committed > 0 && published >= 1000) break;
+    }
+    ASSERT_GT(committed, 0u) << test_log("server1.log");
+    ASSERT_TRUE(server->signal(SIGKILL));
+    EXPECT_EQ(server->wait_exit(), -SIGKILL);
+  }
+  // Every operation the server saw committed is in the file, which is sound.
+  SIGHTLINE_EXPECT_OK(storage::check_database_integrity(db()));
+  std::size_t after_kill = 0;
+  {
+    auto store = storage::open_mission_store(db(), {.create_if_missing = false});
+    ASSERT_TRUE(store.ok()) << store.error().message;
+    auto frontiers = (*store)->load_frontiers();
+    ASSERT_TRUE(frontiers.ok());
+    after_kill = frontiers->size();
+    EXPECT_GE(after_kill, committed);
+    SIGHTLINE_EXPECT_OK((*store)->close());
+  }
+  for (; published < kFrontiers;) SIGHTLINE_EXPECT_OK(pub.publish(frontier(++published)));
+
+  // Restarted, it reloads what was committed and gets the rest from the
+  // writer's transient-local history (the same versions are not stored twice).
+  auto server = start_server("server2.log");
+  EXPECT_GE(wait_committed(*server, kFrontiers - after_kill), kFrontiers - after_kill)
+      << test_log("server2.log");
+  ASSERT_TRUE(server->signal(SIGTERM));
+  EXPECT_EQ(server->wait_exit(), 0) << test_log("server2.log");
+  SIGHTLINE_EXPECT_OK(storage::check_database_integrity(db()));
+  auto store = storage::open_mission_store(db(), {.create_if_missing = false});
+  ASSERT_TRUE(store.ok());
+  auto frontiers = (*store)->load_frontiers();
+  ASSERT_TRUE(frontiers.ok());
+  EXPECT_EQ(frontiers->size(), kFrontiers);
+  auto history = (*store)->frontier_history(8, 1);
+  ASSERT_TRUE(history.ok());
+  EXPECT_EQ(history->size(), 1u);  // version 1 once, though delivered twice
+}
+
+}  // namespace
+}  // namespace sightline::server
