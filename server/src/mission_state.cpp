@@ -206,6 +206,14 @@ void MissionFolder::check(const storage::Status& s) {
 void MissionFolder::on_status(const api::AgentStatus& status, double now_s,
                               storage::WriteBatch& batch) {
   AgentState& a = agent(status.agent);
+  if (!a.reachable) {
+    storage::EventRecord e;
+    e.stamp_s = now_s;
+    e.severity = storage::Severity::kInfo;
+    e.source = "agent/" + std::to_string(status.agent);
+    e.message = a.status ? "agent reachable again" : "agent joined";
+    check(batch.append_event(std::move(e)));
+  }
   a.kind = storage_kind(status.kind);
   a.status = status;
   a.last_heard_s = now_s;
@@ -220,11 +228,17 @@ void MissionFolder::on_status(const api::AgentStatus& status, double now_s,
   changed();
 }
 
-void MissionFolder::on_agent_unreachable(core::AgentId id, double /*now_s*/,
-                                         storage::WriteBatch& /*batch*/) {
+void MissionFolder::on_agent_unreachable(core::AgentId id, double now_s,
+                                         storage::WriteBatch& batch) {
   AgentState& a = agent(id);
   if (!a.reachable) return;
   a.reachable = false;
+  storage::EventRecord e;
+  e.stamp_s = now_s;
+  e.severity = storage::Severity::kWarning;
+  e.source = "agent/" + std::to_string(id);
+  e.message = "agent unreachable (no DDS writer left: process gone or link down past the lease)";
+  check(batch.append_event(std::move(e)));
   changed();
 }
 

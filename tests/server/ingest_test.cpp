@@ -117,6 +117,11 @@ TEST_F(Ingest, AgentPublishesAndRowsAppearInTheDatabase) {
             api::testing::example_viewpoint(2, 5).mesh.triangles.size());
   EXPECT_EQ(m->topo_nodes.size(), 2u);
   EXPECT_EQ(m->topo_edges.size(), 1u);
+  auto events = store->list_events();
+  ASSERT_TRUE(events.ok());
+  ASSERT_EQ(events->events.size(), 1u);
+  EXPECT_EQ(events->events[0].source, "agent/2");
+  EXPECT_EQ(events->events[0].message, "agent joined");
   SIGHTLINE_EXPECT_OK(store->check_integrity());
 }
 

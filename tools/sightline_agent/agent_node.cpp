@@ -135,6 +135,8 @@ AgentNode::~AgentNode() = default;
 
 AgentNodeStats AgentNode::stats() const { return impl_->stats; }
 
+void AgentNode::explore() { impl_->agent.explore(); }
+
 void AgentNode::wake() {
   if (auto s = impl_->wake_guard->trigger(); !s) spdlog::error("wake: {}", s.error().message);
 }
@@ -253,23 +255,30 @@ void AgentNode::Impl::ack(std::uint64_t id, api::AckState state, std::string rea
 }
 
 void AgentNode::Impl::execute(const api::Command& c, double time_s) {
-  if (active) {
+  // A command in progress ends when another is accepted (not when one is
+  // rejected: the agent keeps doing what it was doing).
+  auto supersede = [&] {
+    if (!active) return;
     ack(active->id, api::AckState::kFailed, "superseded by command " + std::to_string(c.command_id),
         time_s);
     active.reset();
-  }
-  auto accept_and_watch = [&](const core::Vec3& target) {
+  };
+  auto accept = [&] {
+    supersede();
     ack(c.command_id, api::AckState::kAccepted, {}, time_s);
+  };
+  auto accept_and_watch = [&](const core::Vec3& target) {
+    accept();
     active = ActiveCommand{c.command_id, c.kind, target};
   };
   switch (c.kind) {
     case api::CommandKind::kExplore:
       agent.explore();
-      ack(c.command_id, api::AckState::kAccepted, {}, time_s);
+      accept();
       break;
     case api::CommandKind::kExploreSync:
       agent.explore_sync(c.duration_s);
-      ack(c.command_id, api::AckState::kAccepted, {}, time_s);
+      accept();
       break;
     case api::CommandKind::kGotoPoint:
       agent.go_to(c.target_point);
@@ -312,7 +321,7 @@ void AgentNode::Impl::execute(const api::Command& c, double time_s) {
     }
     case api::CommandKind::kStop:
       agent.stop();
-      ack(c.command_id, api::AckState::kAccepted, {}, time_s);
+      accept();
       ack(c.command_id, api::AckState::kCompleted, {}, time_s);
       break;
     case api::CommandKind::kReturnHome:

@@ -60,6 +60,8 @@ class AgentNode {
   void serve_commands(double time_s, std::chrono::steady_clock::time_point deadline);
   /// Publishes the status again (a heartbeat while replay is over).
   void publish_status(double time_s);
+  /// Starts exploring without a command (--start-mode explore).
+  void explore();
   /// Wakes serve_commands() from another thread (a signal watcher).
   void wake();
 

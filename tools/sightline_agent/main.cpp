@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   double rate_hz = 10.0;
   bool exit_when_done = false;
   bool progress = false;
+  std::string start_mode = "idle";
   std::vector<double> home;
   app.add_option("--scans", scans_dir, "Directory of scan_*.pcd files (and trajectory.csv)")
       ->required()
@@ -49,6 +50,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--exit-when-done", exit_when_done,
                "Exit after the last scan (default: keep serving commands until a signal)");
+  app.add_option("--start-mode", start_mode,
+                 "Mode before the first command: idle (wait for commands) or explore")
+      ->check(CLI::IsMember({"idle", "explore"}))
+      ->capture_default_str();
   app.add_flag("--progress", progress, "Print 'ready', 'scan <n>' and 'done' lines on stdout");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}))
@@ -97,6 +102,7 @@ int main(int argc, char** argv) {
     spdlog::error("{}", node.error().message);
     return 1;
   }
+  if (start_mode == "explore") (*node)->explore();
   std::atomic<bool> stop{false};
   std::thread watcher([&] {
     int sig = 0;

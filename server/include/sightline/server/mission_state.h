@@ -86,7 +86,9 @@ class MissionFolder {
  public:
   explicit MissionFolder(MissionState initial = {}) : state_(std::move(initial)) {}
 
+  /// An agent that joins or becomes reachable again is also an event.
   void on_status(const api::AgentStatus& status, double now_s, storage::WriteBatch& batch);
+  /// Keeps its data; logs an event the first time.
   void on_agent_unreachable(core::AgentId agent, double now_s, storage::WriteBatch& batch);
   void on_trajectory(const api::TrajectorySample& sample, storage::WriteBatch& batch);
   void on_pose_correction(const api::PoseCorrection& correction, storage::WriteBatch& batch);
