@@ -98,6 +98,7 @@ add_executable(sightline_server_tests
   server/ingest_test.cpp
   server/mission_folder_test.cpp
   server/server_process_test.cpp
+  $<$<BOOL:${SIGHTLINE_WITH_SIM}>:server/sim_run_test.cpp>
 )
 target_link_libraries(sightline_server_tests PRIVATE
   sightline::server sightline::io GTest::gtest_main sightline_warnings)
@@ -105,4 +106,9 @@ add_dependencies(sightline_server_tests sightline-server sightline-agent)
 target_compile_definitions(sightline_server_tests PRIVATE
   SIGHTLINE_SERVER_BIN="$<TARGET_FILE:sightline-server>"
   SIGHTLINE_AGENT_BIN="$<TARGET_FILE:sightline-agent>")
+if(SIGHTLINE_WITH_SIM)
+  add_dependencies(sightline_server_tests sightline-sim)
+  target_compile_definitions(sightline_server_tests PRIVATE
+    SIGHTLINE_SIM_BIN="$<TARGET_FILE:sightline-sim>")
+endif()
 gtest_discover_tests(sightline_server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)

@@ -60,7 +60,8 @@ struct ActiveCommand {
 
 struct AgentNode::Impl {
   AgentNodeOptions options;
-  agent::Agent agent;
+  agent::Agent& agent;
+  bool link = true;
   std::optional<api::Participant> participant;
   std::optional<api::Publication<api::msg::AgentStatus>> status;
   std::optional<api::Publication<api::msg::TrajectorySample>> trajectory;
@@ -83,7 +84,8 @@ struct AgentNode::Impl {
   bool have_position = false;
   AgentNodeStats stats;
 
-  Impl(const AgentNodeOptions& o) : options(o), agent(o.id, o.agent, o.home) {}
+  Impl(agent::Agent& a, const AgentNodeOptions& o) : options(o), agent(a) {}
+  core::AgentId id() const { return agent.id(); }
 
   void count(const core::Status& s, const char* what) {
     if (s) return;
@@ -92,14 +94,14 @@ struct AgentNode::Impl {
   }
 
   void publish_state(double time_s);
-  void ack(std::uint64_t id, api::AckState state, std::string reason, double time_s);
+  void ack(std::uint64_t command_id, api::AckState state, std::string reason, double time_s);
   void execute(const api::Command& c, double time_s);
   void watch_active(double time_s);
 };
 
-core::Result<std::unique_ptr<AgentNode>> AgentNode::create(const AgentNodeOptions& options) {
-  if (auto s = agent::validate(options.agent); !s) return s.error();
-  auto impl = std::make_unique<Impl>(options);
+core::Result<std::unique_ptr<AgentNode>> AgentNode::create(agent::Agent& agent,
+                                                           const AgentNodeOptions& options) {
+  auto impl = std::make_unique<Impl>(agent, options);
   auto p = api::Participant::create({options.domain_id, options.partition});
   if (!p) return p.error();
   impl->participant.emplace(std::move(*p));
@@ -135,44 +137,66 @@ AgentNode::~AgentNode() = default;
 
 AgentNodeStats AgentNode::stats() const { return impl_->stats; }
 
-void AgentNode::explore() { impl_->agent.explore(); }
+bool AgentNode::flush(std::chrono::steady_clock::time_point deadline) {
+  Impl& m = *impl_;
+  bool all = true;
+  auto one = [&](const auto& pub) {
+    auto r = pub->writer().wait_for_acks(deadline);
+    all = all && r && *r;
+  };
+  one(m.status);
+  one(m.frontiers);
+  one(m.topo_nodes);
+  one(m.topo_edges);
+  one(m.acks);
+  return all;
+}
 
 void AgentNode::wake() {
   if (auto s = impl_->wake_guard->trigger(); !s) spdlog::error("wake: {}", s.error().message);
 }
 
-void AgentNode::on_scan(double time_s, const std::vector<core::Vec3f>& points,
-                        const std::vector<core::Vec3f>& origins, const core::Vec3& sensor_position,
-                        double yaw_rad) {
+void AgentNode::after_scan(double time_s, const core::Vec3& sensor_position, double yaw_rad) {
   Impl& m = *impl_;
-  m.agent.set_link(time_s, true);  // a replay has no comms model: the link is up
-  m.agent.on_scan(time_s, points, origins, sensor_position, yaw_rad);
-  (void)m.agent.take_path();  // a replay's vehicle follows the recording, not the plan
   if (m.have_position) m.distance_m += (sensor_position - m.position).norm();
   m.position = sensor_position;
   m.yaw_rad = yaw_rad;
   m.have_position = true;
   ++m.stats.scans;
+  m.watch_active(time_s);
+  if (!m.link) return;  // the latest state goes out when the link is back
 
   // The agent numbers its poses from 1, one per scan.
   api::TrajectorySample sample;
-  sample.agent = m.options.id;
+  sample.agent = m.id();
   sample.pose.id = static_cast<core::PoseId>(m.stats.scans);
   sample.pose.time_s = time_s;
   sample.pose.pose = Eigen::Isometry3d::Identity();
   sample.pose.pose.linear() = Eigen::AngleAxisd(yaw_rad, core::Vec3::UnitZ()).toRotationMatrix();
   sample.pose.pose.translation() = sensor_position;
   m.count(m.trajectory->publish(sample), "trajectory");
-  m.watch_active(time_s);
   m.publish_state(time_s);
   publish_status(time_s);
 }
+
+void AgentNode::set_link(double time_s, bool up) {
+  Impl& m = *impl_;
+  m.agent.set_link(time_s, up);
+  const bool was = m.link;
+  m.link = up;
+  if (up && !was) {
+    m.publish_state(time_s);
+    publish_status(time_s);
+  }
+}
+
+bool AgentNode::link_up() const { return impl_->link; }
 
 void AgentNode::publish_status(double time_s) {
   Impl& m = *impl_;
   const agent::AgentSummary s = m.agent.summary(time_s);
   api::AgentStatus st;
-  st.agent = m.options.id;
+  st.agent = m.id();
   st.kind =
       m.agent.kind() == agent::VehicleKind::kUav ? api::VehicleKind::kUav : api::VehicleKind::kUgv;
   st.position = m.position;
@@ -181,7 +205,7 @@ void AgentNode::publish_status(double time_s) {
   st.sync_phase = wire_phase(m.agent.sync_phase());
   st.goal = s.goal;
   st.goal_frontier = s.goal_frontier;
-  st.link = api::LinkState::kUp;
+  st.link = m.link ? api::LinkState::kUp : api::LinkState::kDown;
   st.stamp_s = time_s;
   st.distance_m = m.distance_m;
   m.count(m.status->publish(st), "status");
@@ -204,7 +228,7 @@ void AgentNode::Impl::publish_state(double time_s) {
   }
   for (const auto& [uid, version] : published_versions) {
     if (live.count(uid) != 0) continue;
-    count(frontiers->dispose(core::FrontierKey{options.id, uid}), "frontier dispose");
+    count(frontiers->dispose(core::FrontierKey{id(), uid}), "frontier dispose");
     ++stats.frontiers_disposed;
   }
   published_versions = std::move(live);
@@ -214,7 +238,7 @@ void AgentNode::Impl::publish_state(double time_s) {
   for (std::size_t i = published_nodes.size(); i < s.trajectory.size(); ++i) {
     const agent::TrajectorySample& t = s.trajectory[i];
     api::TopoNode n;
-    n.agent = options.id;
+    n.agent = id();
     n.node_id = static_cast<std::uint32_t>(i);
     n.kind = core::TopoNodeKind::kTrajectory;
     n.position = t.position;
@@ -224,7 +248,7 @@ void AgentNode::Impl::publish_state(double time_s) {
     ++stats.topo_nodes_published;
     if (i > 0) {
       api::TopoEdge e;
-      e.agent = options.id;
+      e.agent = id();
       e.from = static_cast<std::uint32_t>(i - 1);
       e.to = static_cast<std::uint32_t>(i);
       e.kind = api::TopoEdgeKind::kTrajectory;
@@ -235,21 +259,21 @@ void AgentNode::Impl::publish_state(double time_s) {
   }
 }
 
-void AgentNode::Impl::ack(std::uint64_t id, api::AckState state, std::string reason,
+void AgentNode::Impl::ack(std::uint64_t command_id, api::AckState state, std::string reason,
                           double time_s) {
   api::CommandAck a;
-  a.command_id = id;
-  a.agent = options.id;
+  a.command_id = command_id;
+  a.agent = id();
   a.state = state;
   a.reason = std::move(reason);
   a.stamp_s = time_s;
   count(acks->publish(a), "ack");
-  spdlog::info("command {}: {}{}{}", id, api::to_string(state), a.reason.empty() ? "" : ": ",
-               a.reason);
-  if (ack_order.empty() || ack_order.back() != id) ack_order.push_back(id);
+  spdlog::info("command {}: {}{}{}", command_id, api::to_string(state),
+               a.reason.empty() ? "" : ": ", a.reason);
+  if (ack_order.empty() || ack_order.back() != command_id) ack_order.push_back(command_id);
   // Keep the writer's history bounded: readers that have an old ack keep it.
   while (ack_order.size() > options.acks_kept) {
-    count(acks->unregister(api::CommandAckKey{options.id, ack_order.front()}), "ack unregister");
+    count(acks->unregister(api::CommandAckKey{id(), ack_order.front()}), "ack unregister");
     ack_order.pop_front();
   }
 }
@@ -285,7 +309,7 @@ void AgentNode::Impl::execute(const api::Command& c, double time_s) {
       accept_and_watch(c.target_point);
       break;
     case api::CommandKind::kGotoFrontier: {
-      if (c.frontier.owner != options.id) {
+      if (c.frontier.owner != id()) {
         ack(c.command_id, api::AckState::kRejected, "frontier of another agent", time_s);
         ++stats.commands_rejected;
         break;
@@ -309,7 +333,7 @@ void AgentNode::Impl::execute(const api::Command& c, double time_s) {
       break;
     }
     case api::CommandKind::kGotoNode: {
-      if (c.node.agent != options.id || c.node.node_id >= published_nodes.size()) {
+      if (c.node.agent != id() || c.node.node_id >= published_nodes.size()) {
         ack(c.command_id, api::AckState::kRejected, "unknown topometric node", time_s);
         ++stats.commands_rejected;
         break;
@@ -347,6 +371,7 @@ void AgentNode::Impl::watch_active(double time_s) {
 
 void AgentNode::serve_commands(double time_s, std::chrono::steady_clock::time_point deadline) {
   Impl& m = *impl_;
+  if (!m.link) return;  // commands wait in the reader (keep-last-1 per agent)
   for (;;) {
     auto taken = m.commands->take();
     if (!taken) {
@@ -355,7 +380,7 @@ void AgentNode::serve_commands(double time_s, std::chrono::steady_clock::time_po
     }
     bool any = false;
     for (const auto& u : *taken) {
-      if (!u.value || u.value->target != m.options.id) continue;
+      if (!u.value || u.value->target != m.id()) continue;
       if (!m.handled_commands.insert(u.value->command_id).second) continue;  // seen before
       ++m.stats.commands_received;
       any = true;

@@ -1,10 +1,19 @@
 #pragma once
 
-// One robot's onboard process around agent::Agent: feeds it scans, publishes
-// what it knows over DDS (status, trajectory, frontier summaries with
-// disposes, topometric nodes and edges) and executes the commands addressed
-// to it, acknowledging each (docs/api.md "Commands"). DDS stays in
-// agent_node.cpp.
+// An agent's DDS side, around an agent::Agent its host owns and drives
+// (sightline-agent's replay, sightline-sim run's closed loop): after each
+// scan it publishes what the agent knows (status, trajectory, frontier
+// summaries with disposes, topometric nodes and edges) and executes the
+// commands addressed to it, acknowledging each (docs/api.md "Commands").
+// DDS stays in agent_node.cpp.
+//
+// Link gating: while set_link() says the link to the base station is down,
+// nothing is published and no command is taken (they wait in the reader,
+// keep-last-1 per agent). When it comes back up the node publishes the
+// latest state at once: the status, every frontier whose version the base
+// has not seen, disposes of those gone meanwhile, and the nodes it missed;
+// intermediate versions are never sent (what a reconnecting reader of a
+// keep-last-1 topic would get anyway).
 //
 // Viewpoints are not published: agent::Agent keeps its viewpoints inside its
 // FrontierTracker and does not expose them (yet).
@@ -21,8 +30,7 @@
 namespace sightline::tools {
 
 struct AgentNodeOptions {
-  core::AgentId id = 1;
-  agent::AgentOptions agent;
+  /// Home base (return-home's target), world, metres.
   core::Vec3 home = core::Vec3::Zero();
   std::uint32_t domain_id = 0;
   std::string partition;
@@ -45,23 +53,32 @@ struct AgentNodeStats {
 
 class AgentNode {
  public:
-  static core::Result<std::unique_ptr<AgentNode>> create(const AgentNodeOptions& options);
+  /// `agent` must outlive the node; the node calls its commands
+  /// (explore, go_to, ...) and reads its state, the host feeds it scans.
+  static core::Result<std::unique_ptr<AgentNode>> create(agent::Agent& agent,
+                                                         const AgentNodeOptions& options);
   ~AgentNode();
   AgentNode(const AgentNode&) = delete;
   AgentNode& operator=(const AgentNode&) = delete;
 
-  /// One LiDAR turn at `time_s` (see agent::Agent::on_scan); then publishes
-  /// the new state.
-  void on_scan(double time_s, const std::vector<core::Vec3f>& points,
-               const std::vector<core::Vec3f>& origins, const core::Vec3& sensor_position,
-               double yaw_rad);
+  /// After the host ran agent::Agent::on_scan for one LiDAR turn ending at
+  /// `time_s` with the sensor at `sensor_position`, heading `yaw_rad`:
+  /// watches the command in progress and publishes (when the link is up).
+  void after_scan(double time_s, const core::Vec3& sensor_position, double yaw_rad);
+  /// The link to the base station (forwarded to the agent too). Going up
+  /// publishes the latest state.
+  void set_link(double time_s, bool up);
+  bool link_up() const;
   /// Waits for commands until `deadline` (or wake()), executes and
   /// acknowledges those addressed to this agent. `time_s`: mission clock.
+  /// Returns at once while the link is down.
   void serve_commands(double time_s, std::chrono::steady_clock::time_point deadline);
   /// Publishes the status again (a heartbeat while replay is over).
   void publish_status(double time_s);
-  /// Starts exploring without a command (--start-mode explore).
-  void explore();
+  /// Waits until every matched reader acknowledged what the node's reliable
+  /// writers sent (before a host exits), or `deadline`; false on timeout.
+  /// Cyclone does not wait for a reader that has not answered a heartbeat yet.
+  bool flush(std::chrono::steady_clock::time_point deadline);
   /// Wakes serve_commands() from another thread (a signal watcher).
   void wake();
 

@@ -22,6 +22,8 @@ int main(int argc, char** argv) {
   namespace tools = sightline::tools;
   CLI::App app{"sightline-agent: one robot's onboard process on a replay of recorded scans"};
   tools::AgentNodeOptions options;
+  sightline::agent::AgentOptions agent_options;
+  sightline::core::AgentId id = 1;
   std::string scans_dir;
   std::string kind = "ugv";
   std::string log_level = "info";
@@ -33,9 +35,7 @@ int main(int argc, char** argv) {
   app.add_option("--scans", scans_dir, "Directory of scan_*.pcd files (and trajectory.csv)")
       ->required()
       ->check(CLI::ExistingDirectory);
-  app.add_option("--id", options.id, "Agent id")
-      ->check(CLI::Range(0u, 1000000u))
-      ->capture_default_str();
+  app.add_option("--id", id, "Agent id")->check(CLI::Range(0u, 1000000u))->capture_default_str();
   app.add_option("--kind", kind, "ugv or uav")
       ->check(CLI::IsMember({"ugv", "uav"}))
       ->capture_default_str();
@@ -71,7 +71,7 @@ int main(int argc, char** argv) {
     spdlog::error("{}", replay.error().message);
     return 1;
   }
-  options.agent.kind =
+  agent_options.kind =
       kind == "uav" ? sightline::agent::VehicleKind::kUav : sightline::agent::VehicleKind::kUgv;
   if (home.size() == 3) {
     options.home = {home[0], home[1], home[2]};
@@ -85,8 +85,8 @@ int main(int argc, char** argv) {
       }
     }
     options.home = first.start_position;
-    if (options.agent.kind == sightline::agent::VehicleKind::kUgv) {
-      options.home.z() -= options.agent.sensor_height_m;
+    if (agent_options.kind == sightline::agent::VehicleKind::kUgv) {
+      options.home.z() -= agent_options.sensor_height_m;
     }
   }
 
@@ -97,12 +97,13 @@ int main(int argc, char** argv) {
   sigaddset(&signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
-  auto node = tools::AgentNode::create(options);
+  sightline::agent::Agent agent(id, agent_options, options.home);
+  auto node = tools::AgentNode::create(agent, options);
   if (!node) {
     spdlog::error("{}", node.error().message);
     return 1;
   }
-  if (start_mode == "explore") (*node)->explore();
+  if (start_mode == "explore") agent.explore();
   std::atomic<bool> stop{false};
   std::thread watcher([&] {
     int sig = 0;
@@ -116,8 +117,7 @@ int main(int argc, char** argv) {
     std::fflush(stdout);
   };
   say("ready");
-  spdlog::info("agent {} ({}) replaying {} scans from {}", options.id, kind, replay->size(),
-               scans_dir);
+  spdlog::info("agent {} ({}) replaying {} scans from {}", id, kind, replay->size(), scans_dir);
 
   using clock = std::chrono::steady_clock;
   const auto start = clock::now();
@@ -142,7 +142,10 @@ int main(int argc, char** argv) {
     std::vector<sightline::core::Vec3f> points, origins;
     tools::finite_points(*cloud, scan.start_position, points, origins);
     mission_s = scan.time_s;
-    (*node)->on_scan(scan.time_s, points, origins, scan.start_position, scan.start_yaw_rad);
+    (*node)->set_link(scan.time_s, true);  // a replay has no comms model
+    agent.on_scan(scan.time_s, points, origins, scan.start_position, scan.start_yaw_rad);
+    (void)agent.take_path();  // the replay's vehicle follows the recording, not the plan
+    (*node)->after_scan(scan.time_s, scan.start_position, scan.start_yaw_rad);
     say("scan " + std::to_string(++n));
     // Commands between scans; the replay clock paces the scans.
     const auto next =

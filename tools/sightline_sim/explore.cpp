@@ -8,12 +8,15 @@
 #include <cstdio>
 #include <cstdlib>
 #include <map>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <numeric>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
+#include "agent_node.h"
 #include "sightline/agent/agent.h"
 #include "sightline/io/point_cloud_io.h"
 #include "sightline/sim/comms.h"
@@ -230,6 +233,21 @@ int run_explore(const ExploreArgs& a) {
   };
   for (Member& m : members) m.sensor_pose = sensor_of(m);
 
+  // run: one DDS node per agent (members is not resized from here on, so the
+  // references the nodes keep stay valid).
+  std::vector<std::unique_ptr<AgentNode>> nodes;
+  if (a.dds) {
+    for (Member& m : members) {
+      AgentNodeOptions o;
+      o.home = m.vehicle.pose().position;
+      o.domain_id = a.domain_id;
+      o.partition = a.partition;
+      auto node = AgentNode::create(m.agent, o);
+      if (!node) return fail(node.error().message);
+      nodes.push_back(std::move(*node));
+    }
+  }
+
   const double dt = sim::scan_period_s(*lidar);
   const auto steps = static_cast<std::size_t>(std::ceil(a.duration_s / dt));
   std::vector<double> update_ms;
@@ -240,6 +258,12 @@ int run_explore(const ExploreArgs& a) {
   std::vector<double> last_distance(members.size(), 0.0);
   for (std::size_t step = 0; step <= steps; ++step) {
     const double t = static_cast<double>(step) * dt;
+    if (a.dds && a.realtime > 0.0) {
+      // Pacing a simulated clock for live consumers (the server), not a
+      // wait for a condition.
+      std::this_thread::sleep_until(wall0 + std::chrono::duration_cast<Clock::duration>(
+                                                std::chrono::duration<double>(t / a.realtime)));
+    }
     for (std::size_t i = 0; i < members.size(); ++i) {
       Member& m = members[i];
       if (step == 0) {
@@ -284,6 +308,10 @@ int run_explore(const ExploreArgs& a) {
       }
       m.agent.on_motion(t, {status == sim::MotionStatus::kArrived,
                             status == sim::MotionStatus::kBlocked, m.vehicle.blocked_at()});
+      if (!nodes.empty()) {
+        nodes[i]->after_scan(t, m.sensor_pose.position, m.sensor_pose.yaw_rad);
+        nodes[i]->serve_commands(t, Clock::now());  // no wait: the loop keeps time
+      }
       if (auto path = m.agent.take_path()) {
         if (path->empty()) {
           m.vehicle.stop();
@@ -298,7 +326,13 @@ int run_explore(const ExploreArgs& a) {
       for (const Member& m : members) positions.push_back(m.sensor_pose.position);
       const std::vector<bool> up = comms.connected_to_base_all(positions);
       comms.record(t, positions);
-      for (std::size_t i = 0; i < members.size(); ++i) members[i].agent.set_link(t, up[i]);
+      for (std::size_t i = 0; i < members.size(); ++i) {
+        if (nodes.empty()) {
+          members[i].agent.set_link(t, up[i]);
+        } else {
+          nodes[i]->set_link(t, up[i]);  // gates publishing; forwards to the agent
+        }
+      }
       for (std::size_t i = 0; i < members.size(); ++i) {
         for (std::size_t j = 0; j < members.size(); ++j) {
           if (i == j) continue;
@@ -325,6 +359,7 @@ int run_explore(const ExploreArgs& a) {
     }
   }
   if (tty) std::fprintf(stderr, "\n");
+  for (auto& node : nodes) (void)node->flush(Clock::now() + std::chrono::seconds(5));
   const double wall_s = std::chrono::duration<double>(Clock::now() - wall0).count();
 
   Json doc;

@@ -3,6 +3,12 @@
 // sightline-sim explore: the closed loop. The simulator moves the vehicles
 // and casts their LiDARs; each agent plans only from what it has sensed; the
 // ground truth scores the run. Writes result.json.
+//
+// sightline-sim run is the same loop with every agent also on DDS
+// (ExploreArgs::dds): its own participant, publishing its state while the
+// comms model says its link to the base station is up and the latest state
+// when it comes back, executing the commands it receives then. Teammates
+// still exchange summaries in process, as in explore.
 
 #include <cstdint>
 #include <string>
@@ -34,6 +40,14 @@ struct ExploreArgs {
   std::string out;
   /// Print a progress bar on stderr when it is a terminal.
   bool progress = true;
+
+  // sightline-sim run: every agent also has its own DDS participant and
+  // publishes to the base station, gated by the comms model (AgentNode).
+  bool dds = false;
+  std::uint32_t domain_id = 0;
+  std::string partition;
+  /// Simulated seconds per wall-clock second; 0 runs as fast as possible.
+  double realtime = 1.0;
 };
 
 int run_explore(const ExploreArgs& args);

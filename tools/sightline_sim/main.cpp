@@ -1,9 +1,11 @@
 // sightline-sim: simulated worlds, LiDAR scans and scripted trajectories.
 // See README.md ("sightline-sim") for usage.
 #include <CLI/CLI.hpp>
+#include <cstdio>
 #include <string>
 
 #include "explore.h"
+#include "sightline/api/dds_config.h"
 #include "sim_tool.h"
 
 namespace {
@@ -63,32 +65,56 @@ int main(int argc, char** argv) {
   traj->add_option("--out", out_dir, "Directory for scan_NNNNNN.pcd and trajectory.csv")
       ->required();
 
+  auto add_explore_options = [&](CLI::App* cmd, tools::ExploreArgs& e, bool& quiet) {
+    add_world_options(cmd, e.world);
+    cmd->add_option("--agents", e.agents, "Team, e.g. ugv:1 or ugv:5,uav:2");
+    cmd->add_option("--start", e.start, "Start the team here X,Y,Z[,YAW_DEG] (ground below it)");
+    cmd->add_option("--duration", e.duration_s, "Simulated seconds");
+    cmd->add_option("--run-seed", e.seed, "Seed of the sensor noise");
+    cmd->add_option("--selector", e.selector, "paper, nearest or largest")
+        ->check(CLI::IsMember({"paper", "nearest", "largest"}));
+    cmd->add_option("--frontiers", e.frontiers,
+                    "visibility (the paper's) or octomap (the dense baseline)")
+        ->check(CLI::IsMember({"visibility", "octomap"}));
+    cmd->add_option("--behaviour", e.behaviour, "explore or explore-sync")
+        ->check(CLI::IsMember({"explore", "explore-sync"}));
+    cmd->add_option("--sync", e.sync_s, "Explore-sync: seconds of exploring between syncs");
+    cmd->add_option("--lidar", e.lidar, "vlp16 or vlp16-rotating (default)");
+    cmd->add_option("--comms-range", e.comms_range_m, "Link range to the base station, metres");
+    cmd->add_option("--out", e.out, "Write result.json here");
+    cmd->add_flag("--no-progress", quiet, "No progress bar");
+  };
   tools::ExploreArgs ex;
   bool no_progress = false;
   auto* explore = app.add_subcommand("explore", "Closed-loop exploration by a simulated team");
-  add_world_options(explore, ex.world);
-  explore->add_option("--agents", ex.agents, "Team, e.g. ugv:1 or ugv:5,uav:2");
-  explore->add_option("--start", ex.start, "Start the team here X,Y,Z[,YAW_DEG] (ground below it)");
-  explore->add_option("--duration", ex.duration_s, "Simulated seconds");
-  explore->add_option("--run-seed", ex.seed, "Seed of the sensor noise");
-  explore->add_option("--selector", ex.selector, "paper, nearest or largest")
-      ->check(CLI::IsMember({"paper", "nearest", "largest"}));
-  explore
-      ->add_option("--frontiers", ex.frontiers,
-                   "visibility (the paper's) or octomap (the dense baseline)")
-      ->check(CLI::IsMember({"visibility", "octomap"}));
-  explore->add_option("--behaviour", ex.behaviour, "explore or explore-sync")
-      ->check(CLI::IsMember({"explore", "explore-sync"}));
-  explore->add_option("--sync", ex.sync_s, "Explore-sync: seconds of exploring between syncs");
-  explore->add_option("--lidar", ex.lidar, "vlp16 or vlp16-rotating (default)");
-  explore->add_option("--comms-range", ex.comms_range_m, "Link range to the base station, metres");
-  explore->add_option("--out", ex.out, "Write result.json here");
-  explore->add_flag("--no-progress", no_progress, "No progress bar");
+  add_explore_options(explore, ex, no_progress);
+
+  tools::ExploreArgs run_args;
+  run_args.dds = true;
+  bool run_quiet = false;
+  auto* run = app.add_subcommand(
+      "run",
+      "explore with every agent on DDS, publishing to sightline-server through the comms model");
+  add_explore_options(run, run_args, run_quiet);
+  run->add_option("--domain", run_args.domain_id, "DDS domain id")->check(CLI::Range(0, 230));
+  run->add_option("--partition", run_args.partition, "DDS partition (default: the default one)");
+  run->add_option("--realtime", run_args.realtime,
+                  "Simulated seconds per wall second (default 1; 0: as fast as possible)")
+      ->check(CLI::Range(0.0, 1000.0));
 
   CLI11_PARSE(app, argc, argv);
   if (*explore) {
     ex.progress = !no_progress;
     return tools::run_explore(ex);
+  }
+  if (*run) {
+    // Before any participant or thread: loopback unless CYCLONEDDS_URI says otherwise.
+    if (auto uri = api::ensure_dds_config(); !uri) {
+      std::fprintf(stderr, "sightline-sim run: error: %s\n", uri.error().message.c_str());
+      return 1;
+    }
+    run_args.progress = !run_quiet;
+    return tools::run_explore(run_args);
   }
   if (*world) return tools::run_world(world_args, out, reachability);
   if (*scan) return tools::run_scan(scan_args, pose, lidar, noise_seed, scan_out);
