@@ -86,6 +86,7 @@ core::Result<std::unique_ptr<IngestServer>> IngestServer::start(IngestOptions op
   auto mission = impl->store->load_mission();
   if (!mission) return store_error("load_mission", mission.error());
   impl->folder = MissionFolder(state_from_snapshot(*mission));
+  impl->folder.remember_pose_stamps(mission->poses);
   spdlog::info(
       "mission {} ({}): reloaded {} agents, {} frontiers, {} viewpoints, {} nodes, {} edges",
       mission->meta.mission_name, mission->meta.mission_id, mission->agents.size(),

@@ -242,8 +242,13 @@ void MissionFolder::on_agent_unreachable(core::AgentId id, double now_s,
   changed();
 }
 
+void MissionFolder::remember_pose_stamps(const std::vector<storage::PoseRecord>& poses) {
+  for (const auto& p : poses) pose_stamps_[api::PoseKey{p.agent, p.id}] = p.stamp_s;
+}
+
 void MissionFolder::on_trajectory(const api::TrajectorySample& sample, storage::WriteBatch& batch) {
   AgentState& a = agent(sample.agent);
+  pose_stamps_[api::PoseKey{sample.agent, sample.pose.id}] = sample.pose.time_s;
   if (!a.latest_pose || a.latest_pose->id <= sample.pose.id) a.latest_pose = sample.pose;
   check(batch.upsert_pose(pose_record(sample.agent, sample.pose, false)));
   changed();
@@ -251,11 +256,13 @@ void MissionFolder::on_trajectory(const api::TrajectorySample& sample, storage::
 
 void MissionFolder::on_pose_correction(const api::PoseCorrection& c, storage::WriteBatch& batch) {
   AgentState& a = agent(c.agent);
-  core::TrajectoryPose tp{c.correction.id, c.stamp_s, c.correction.pose};
-  if (a.latest_pose && a.latest_pose->id == c.correction.id) {
-    tp.time_s = a.latest_pose->time_s;
-    a.latest_pose = tp;
-  }
+  // The pose keeps its own time; a correction of a pose never seen (its
+  // best-effort sample was lost) is stored at the correction's time.
+  const auto known = pose_stamps_.find(api::PoseKey{c.agent, c.correction.id});
+  const double stamp = known != pose_stamps_.end() ? known->second : c.stamp_s;
+  pose_stamps_[api::PoseKey{c.agent, c.correction.id}] = stamp;
+  const core::TrajectoryPose tp{c.correction.id, stamp, c.correction.pose};
+  if (a.latest_pose && a.latest_pose->id == c.correction.id) a.latest_pose = tp;
   check(batch.upsert_pose(pose_record(c.agent, tp, true)));
   changed();
 }

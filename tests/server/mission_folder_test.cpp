@@ -56,6 +56,27 @@ TEST(MissionFolder, StatusMakesTheAgentReachableAndNoWritersMarksItUnreachable) 
   EXPECT_TRUE(folder.state().agents.at(2).status.has_value());  // kept
 }
 
+TEST(MissionFolder, ACorrectionKeepsThePoseStampAndMarksItCorrected) {
+  MissionFolder folder;
+  storage::WriteBatch batch;
+  api::TrajectorySample sample;
+  sample.agent = 2;
+  sample.pose.id = 9;
+  sample.pose.time_s = 4.5;
+  folder.on_trajectory(sample, batch);
+  api::PoseCorrection c;
+  c.agent = 2;
+  c.correction.id = 9;
+  c.correction.pose.translation() = core::Vec3(1, 2, 3);
+  c.stamp_s = 60.0;
+  folder.on_pose_correction(c, batch);
+  const auto& latest = folder.state().agents.at(2).latest_pose;
+  ASSERT_TRUE(latest.has_value());
+  EXPECT_DOUBLE_EQ(latest->time_s, 4.5);
+  EXPECT_TRUE(latest->pose.translation().isApprox(core::Vec3(1, 2, 3)));
+  EXPECT_EQ(batch.size(), 2u);
+}
+
 TEST(MissionState, StatusJsonRoundTrips) {
   api::AgentStatus s = api::testing::example_status(4);
   s.goal = core::Vec3(1, 2, 3);

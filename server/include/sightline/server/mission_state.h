@@ -20,6 +20,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "sightline/api/types.h"
 #include "sightline/core/frontier_summary.h"
@@ -85,6 +86,9 @@ struct FoldStats {
 class MissionFolder {
  public:
   explicit MissionFolder(MissionState initial = {}) : state_(std::move(initial)) {}
+  /// Remembers the stamps of stored poses (after a restart), so that a
+  /// correction of one keeps the pose's own time.
+  void remember_pose_stamps(const std::vector<storage::PoseRecord>& poses);
 
   /// An agent that joins or becomes reachable again is also an event.
   void on_status(const api::AgentStatus& status, double now_s, storage::WriteBatch& batch);
@@ -117,6 +121,9 @@ class MissionFolder {
 
   MissionState state_;
   FoldStats stats_;
+  /// Mission-clock stamp of every pose seen (a correction carries none of
+  /// its own pose's); 16 bytes a pose, about 0.6 MB per agent and hour at 10 Hz.
+  std::map<api::PoseKey, double> pose_stamps_;
 };
 
 /// The command state an acknowledgement moves a command to.
