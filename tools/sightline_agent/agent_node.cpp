@@ -73,8 +73,18 @@ struct AgentNode::Impl {
   std::optional<api::GuardCondition> wake_guard;
   std::optional<api::WaitSet> waitset;
 
-  std::map<std::uint64_t, std::uint32_t> published_versions;  // own frontiers on the wire
-  std::vector<agent::TrajectorySample> published_nodes;       // node id = index
+  // Own frontiers as last sent. The wire version counts every change the
+  // base must see: the tracker's version (geometry) or a new observer or
+  // reward (recomputed at every update without a version bump).
+  struct OnWire {
+    std::uint32_t tracker_version = 0;
+    std::optional<core::Vec3> observer;
+    double reward = 0.0;
+    std::uint32_t wire_version = 0;
+    bool retry = false;  // the last publish failed
+  };
+  std::map<std::uint64_t, OnWire> on_wire;
+  std::vector<agent::TrajectorySample> published_nodes;  // node id = index
   std::set<std::uint64_t> handled_commands;
   std::deque<std::uint64_t> ack_order;  // registered ack instances, oldest first
   std::optional<ActiveCommand> active;
@@ -213,25 +223,40 @@ void AgentNode::publish_status(double time_s) {
 
 void AgentNode::Impl::publish_state(double time_s) {
   const agent::AgentSummary s = agent.summary(time_s);
-  // Frontiers: a new version is published, a frontier gone is disposed.
-  std::map<std::uint64_t, std::uint32_t> live;
+  // Frontiers: a change is published with the next wire version, a
+  // frontier gone is disposed.
+  std::map<std::uint64_t, OnWire> next;
   for (const core::FrontierSummary& f : s.frontiers) {
-    live[f.uid] = f.version;
-    auto it = published_versions.find(f.uid);
-    if (it != published_versions.end() && it->second == f.version) continue;
-    if (auto st = frontiers->publish(f); st) {
+    const auto it = on_wire.find(f.uid);
+    const bool known = it != on_wire.end();
+    if (known && !it->second.retry && it->second.tracker_version == f.version &&
+        it->second.observer.has_value() == f.observer.has_value() &&
+        (!f.observer || (*it->second.observer - *f.observer).norm() <= 1e-9) &&
+        std::abs(it->second.reward - f.reward) <= 1e-9) {
+      next.emplace(f.uid, it->second);
+      continue;
+    }
+    OnWire w{f.version, f.observer, f.reward, known ? it->second.wire_version + 1 : 1, false};
+    core::FrontierSummary out = f;
+    out.version = w.wire_version;
+    if (auto st = frontiers->publish(out); st) {
       ++stats.frontiers_published;
+      next.emplace(f.uid, w);
     } else {
       count(st, "frontier");
-      live.erase(f.uid);  // try again next time
+      if (known) {  // still on the wire as before: try again, never dispose it for this
+        OnWire old = it->second;
+        old.retry = true;
+        next.emplace(f.uid, old);
+      }
     }
   }
-  for (const auto& [uid, version] : published_versions) {
-    if (live.count(uid) != 0) continue;
+  for (const auto& [uid, w] : on_wire) {
+    if (next.count(uid) != 0) continue;
     count(frontiers->dispose(core::FrontierKey{id(), uid}), "frontier dispose");
     ++stats.frontiers_disposed;
   }
-  published_versions = std::move(live);
+  on_wire = std::move(next);
 
   // Topometric nodes: the agent's own trajectory nodes, appended in order;
   // consecutive ones are joined by trajectory edges.
