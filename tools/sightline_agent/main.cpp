@@ -163,6 +163,11 @@ int main(int argc, char** argv) {
     (*node)->serve_commands(mission_s, clock::now() + std::chrono::seconds(1));
     if (!stop) (*node)->publish_status(mission_s);
   }
+  // Transient-local state lives in this process: give matched readers the
+  // chance to acknowledge it before it goes.
+  if (!(*node)->flush(clock::now() + std::chrono::seconds(5))) {
+    spdlog::warn("exiting with samples not acknowledged by every reader");
+  }
   const tools::AgentNodeStats s = (*node)->stats();
   spdlog::info("{} scans, {} frontier versions published, {} disposed, {} commands ({} rejected)",
                s.scans, s.frontiers_published, s.frontiers_disposed, s.commands_received,
