@@ -14,6 +14,12 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
 endif()
 
+# Line tables only (-g1) in RelWithDebInfo: enough for perf, gdb backtraces and
+# sanitizer reports, and 1.4-2.6x faster to compile than full -g on these
+# Eigen/PCL/DDS-heavy sources (measured on mine.cpp and server main.cpp). A
+# later -g level on the command line wins, so this overrides CMake's -g.
+add_compile_options($<$<CONFIG:RelWithDebInfo>:-g1>)
+
 option(SIGHTLINE_WERROR "Treat compiler warnings as errors" ON)
 set(SIGHTLINE_SANITIZE "" CACHE STRING
     "Comma-separated sanitizers for every target, e.g. address,undefined")
@@ -43,7 +49,10 @@ if(SIGHTLINE_SANITIZE)
     endif()
   endforeach()
   set(_flag "-fsanitize=${SIGHTLINE_SANITIZE}")
-  add_compile_options(${_flag} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  # -O1 (after CMake's -O2, so it wins): the sanitizer build compiles 2.6x
+  # faster than at -O2 -g and its reports keep exact lines; tests run ~1.3x
+  # slower, far less than the compile time saved.
+  add_compile_options(${_flag} -O1 -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(${_flag})
   message(STATUS "sightline: sanitizers ${SIGHTLINE_SANITIZE}")
 endif()

@@ -144,12 +144,13 @@ TEST_F(SimTool, BadInputIsAClearError) {
 }
 
 // A short closed-loop run (issue 4): one UGV alone in the office floor, which
-// it has never seen, explores most of its reachable volume in four minutes.
+// it has never seen, explores most of its reachable volume in two minutes
+// (seed 1 reaches 94.7 %, the mean of seeds 1-4 is 86.8 %, docs/benchmarks.md).
 // A generous bound, distinct from the benchmarks' targets.
 TEST_F(SimTool, ClosedLoopUgvExploresMostOfTheOfficeFloor) {
   const fs::path out = dir_ / "result.json";
   const ToolRun r =
-      run("explore --world office --seed 1 --agents ugv:1 --duration 240 --no-progress --out " +
+      run("explore --world office --seed 1 --agents ugv:1 --duration 120 --no-progress --out " +
           out.string());
   ASSERT_EQ(r.code, 0) << r.err;
   const std::string json = slurp(out);
@@ -158,7 +159,7 @@ TEST_F(SimTool, ClosedLoopUgvExploresMostOfTheOfficeFloor) {
   const auto frac = json.find("\"fraction\":", at);
   ASSERT_NE(frac, std::string::npos);
   const double fraction = std::stod(json.substr(frac + 11));
-  EXPECT_GT(fraction, 0.7) << r.out;
+  EXPECT_GT(fraction, 0.8) << r.out;
   EXPECT_NE(json.find("\"timeline\""), std::string::npos);
   EXPECT_NE(json.find("\"update_compute_ms\""), std::string::npos);
 }
@@ -167,10 +168,11 @@ TEST_F(SimTool, ClosedLoopUgvExploresMostOfTheOfficeFloor) {
 // explores, turns back when the time is up, returns until the link is up,
 // stays to upload, then goes back to where it turned and explores again
 // (the paper's agents did not go back; it named that a flaw).
+// Seed 1 turns at 40 s, syncs at 53 s and resumes exploring at 70.5 s.
 TEST_F(SimTool, ExploreSyncReturnsToItsRegionAfterSyncing) {
   const fs::path out = dir_ / "sync.json";
   const ToolRun r =
-      run("explore --world office --seed 1 --agents ugv:1 --duration 150 --behaviour explore-sync "
+      run("explore --world office --seed 1 --agents ugv:1 --duration 85 --behaviour explore-sync "
           "--sync 40 --comms-range 5 --no-progress --out " +
           out.string());
   ASSERT_EQ(r.code, 0) << r.err;
