@@ -192,12 +192,26 @@ ALTER TABLE meta ADD COLUMN server_token_hash TEXT;
 UPDATE meta SET schema_version = 2;
 )sql";
 
+// Version 3: the frontier history becomes an append-only log without an
+// index. Version 2's unique index (owner, uid, version, state) cut write
+// throughput 3.7 times (55,000 against 204,000 upserts/s,
+// `sightline-bench-storage --frontiers 2000000`): its inserts land all over a
+// B-tree that outgrows the page cache. Duplicates cannot arise without it:
+// a history row is written only when the current row changed (a strictly
+// newer version, or alive -> removed). Reading one frontier's history scans
+// the log (rare: the operator inspecting one frontier; about 0.2 s per
+// million rows here).
+constexpr const char* kVersion3 = R"sql(
+DROP INDEX frontier_history_by_key;
+UPDATE meta SET schema_version = 3;
+)sql";
+
 struct Step {
   int version;  // the version the step produces
   const char* sql;
 };
 
-constexpr std::array<Step, 2> kSteps = {{{1, kVersion1}, {2, kVersion2}}};
+constexpr std::array<Step, 3> kSteps = {{{1, kVersion1}, {2, kVersion2}, {3, kVersion3}}};
 static_assert(kSteps.back().version == kSchemaVersion, "kSchemaVersion must be the last step");
 
 Status insert_meta(sqlite::Database& db, const NewMission& mission) {

@@ -95,14 +95,13 @@ Result<StoreWriter> StoreWriter::create(sqlite::Database& db) {
            "updated_s = excluded.updated_s, state = 'alive', removed_s = NULL "
            "WHERE excluded.version > frontiers.version"},
       {&w.insert_frontier_version_, "INSERT INTO frontier_history (" + frontier_columns +
-                                        ") VALUES (" + kFrontierValues +
-                                        ", 'alive', NULL) ON CONFLICT DO NOTHING"},
+                                        ") VALUES (" + kFrontierValues + ", 'alive', NULL)"},
       {&w.mark_frontier_removed_,
        "UPDATE frontiers SET state = 'removed', removed_s = ?3 "
        "WHERE owner = ?1 AND uid = ?2 AND state = 'alive'"},
-      {&w.insert_frontier_removal_,
-       "INSERT INTO frontier_history (" + frontier_columns + ") SELECT " + frontier_columns +
-           " FROM frontiers WHERE owner = ?1 AND uid = ?2 ON CONFLICT DO NOTHING"},
+      {&w.insert_frontier_removal_, "INSERT INTO frontier_history (" + frontier_columns +
+                                        ") SELECT " + frontier_columns +
+                                        " FROM frontiers WHERE owner = ?1 AND uid = ?2"},
       {&w.insert_event_,
        "INSERT INTO events (stamp_s, severity, source, message, detail_json) "
        "VALUES (?1, ?2, ?3, ?4, ?5)"},

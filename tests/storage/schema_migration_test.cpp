@@ -150,7 +150,7 @@ TEST_F(SchemaTest, Version1DatabaseIsMigratedWithItsData) {
   ASSERT_TRUE(store);
   auto mission = store->load_mission();
   SL_ASSERT_OK(mission);
-  EXPECT_EQ(mission->meta.schema_version, 2);
+  EXPECT_EQ(mission->meta.schema_version, kSchemaVersion);
   EXPECT_EQ(mission->meta.mission_id, "0123456789abcdef0123456789abcdef");
   EXPECT_EQ(mission->meta.mission_name, "old mission");
   EXPECT_EQ(mission->meta.created_unix_s, 1700000000.5);
@@ -227,9 +227,11 @@ TEST_F(SchemaTest, Version1DatabaseIsMigratedWithItsData) {
   SL_ASSERT_OK(store->check_integrity());
   SL_ASSERT_OK(store->close());
 
-  EXPECT_EQ(query("PRAGMA user_version"), 2);
-  EXPECT_EQ(query("SELECT schema_version FROM meta"), 2);
+  EXPECT_EQ(query("PRAGMA user_version"), 3);
+  EXPECT_EQ(query("SELECT schema_version FROM meta"), 3);
   EXPECT_EQ(query("SELECT count(*) FROM command_transitions"), 6);  // 3 + 2 migrated, 1 new
+  // v2 -> v3 dropped the history's index.
+  EXPECT_EQ(query("SELECT count(*) FROM sqlite_schema WHERE name = 'frontier_history_by_key'"), 0);
 }
 
 TEST_F(SchemaTest, NewDatabaseIsBuiltByTheMigrationSteps) {
@@ -254,14 +256,14 @@ TEST_F(SchemaTest, NewDatabaseIsBuiltByTheMigrationSteps) {
 
 TEST_F(SchemaTest, NewerSchemaIsRefusedAndLeftAlone) {
   make_version1();
-  exec("PRAGMA user_version = 3");
+  exec("PRAGMA user_version = 4");
   auto store = open_mission_store(db_path());
   ASSERT_FALSE(store.ok());
   EXPECT_EQ(store.error().code, ErrorCode::kSchemaTooNew);
-  EXPECT_NE(store.error().message.find("schema version 3"), std::string::npos)
+  EXPECT_NE(store.error().message.find("schema version 4"), std::string::npos)
       << store.error().message;
-  EXPECT_NE(store.error().message.find("up to 2"), std::string::npos);
-  EXPECT_EQ(query("PRAGMA user_version"), 3);
+  EXPECT_NE(store.error().message.find("up to 3"), std::string::npos);
+  EXPECT_EQ(query("PRAGMA user_version"), 4);
   EXPECT_EQ(query("SELECT count(*) FROM sqlite_schema WHERE name = 'frontier_history'"), 0);
 }
 

@@ -62,7 +62,7 @@ namespace sightline::storage {
 
 /// The schema version this build writes (PRAGMA user_version). Opening an
 /// older database migrates it; a newer one is refused with kSchemaTooNew.
-inline constexpr int kSchemaVersion = 2;
+inline constexpr int kSchemaVersion = 3;
 
 struct StoreOptions {
   /// Create the file when it does not exist; otherwise that is kNotFound.
