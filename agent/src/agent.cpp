@@ -762,4 +762,12 @@ AgentStats Agent::stats() const {
 
 std::vector<core::FrontierSummary> Agent::frontiers() const { return impl_->own_frontiers(); }
 
+std::vector<core::StoredViewpointInfo> Agent::viewpoints() const {
+  return impl_->tracker.viewpoints();
+}
+
+std::optional<core::TriangleMesh> Agent::viewpoint_mesh(std::uint64_t id) const {
+  return impl_->tracker.viewpoint_mesh(id);
+}
+
 }  // namespace sightline::agent

@@ -829,12 +829,51 @@ std::vector<StoredViewpointInfo> FrontierTracker::viewpoints_near(const Vec3& p,
       if ((viewpoint_origin(v) - p).norm() <= radius_m) ids.push_back(id);
     }
   }
-  for (const std::uint64_t id : ids) {
-    const Viewpoint& v = viewpoints_.at(id);
-    out.push_back({v.id, v.anchor, v.time_s, viewpoint_origin(v), v.mesh.triangle_count(),
-                   sizeof(Viewpoint) + v.mesh.memory_bytes()});
-  }
+  for (const std::uint64_t id : ids) out.push_back(info_of(viewpoints_.at(id)));
   return out;
+}
+
+StoredViewpointInfo FrontierTracker::info_of(const Viewpoint& v) const {
+  return {v.id,
+          v.anchor,
+          v.time_s,
+          viewpoint_origin(v),
+          v.mesh.triangle_count(),
+          sizeof(Viewpoint) + v.mesh.memory_bytes()};
+}
+
+std::vector<StoredViewpointInfo> FrontierTracker::viewpoints() const {
+  std::vector<StoredViewpointInfo> out;
+  out.reserve(viewpoints_.size());
+  for (const auto& [id, v] : viewpoints_) out.push_back(info_of(v));
+  return out;
+}
+
+std::optional<TriangleMesh> FrontierTracker::viewpoint_mesh(std::uint64_t id) const {
+  const auto it = viewpoints_.find(id);
+  if (it == viewpoints_.end()) return std::nullopt;
+  const Viewpoint& v = it->second;
+  const Eigen::Isometry3d to_world = anchor_pose(v.anchor);
+  const std::vector<Vec3f>& relative = v.mesh.relative_vertices();
+  // Only the vertices the kept triangles use, renumbered in first-use order.
+  constexpr std::int32_t kUnused = -1;
+  std::vector<std::int32_t> index(relative.size(), kUnused);
+  TriangleMesh mesh;
+  mesh.triangles.reserve(v.mesh.triangles().size());
+  for (const Triangle& t : v.mesh.triangles()) {
+    Triangle out{};
+    for (int k = 0; k < 3; ++k) {
+      std::int32_t& i = index[static_cast<std::size_t>(t[k])];
+      if (i == kUnused) {
+        i = static_cast<std::int32_t>(mesh.vertices.size());
+        mesh.vertices.push_back(
+            to_world * (v.mesh.origin() + relative[static_cast<std::size_t>(t[k])].cast<double>()));
+      }
+      out[k] = i;
+    }
+    mesh.triangles.push_back(out);
+  }
+  return mesh;
 }
 
 bool FrontierTracker::observed(const Vec3& p) const {

@@ -25,6 +25,8 @@ const char* to_string(ErrorCode code) {
       return "limit_exceeded";
     case ErrorCode::kTransport:
       return "transport_error";
+    case ErrorCode::kNotFound:
+      return "not_found";
   }
   return "unknown";
 }

@@ -358,6 +358,13 @@ TEST(FrontierTracker, LimitsEvictTheOldestViewpointAndTheSmallestFrontier) {
   ASSERT_EQ(vps.size(), 2u);
   EXPECT_EQ(vps[0].id, 1u);  // viewpoint 0 was evicted
   EXPECT_EQ(vps[1].id, 2u);
+  const std::vector<StoredViewpointInfo> all = rig.tracker.viewpoints();
+  ASSERT_EQ(all.size(), 2u);
+  EXPECT_EQ(all[0].id, 1u);
+  EXPECT_EQ(all[1].id, 2u);
+  EXPECT_FALSE(rig.tracker.viewpoint_mesh(0).has_value());
+  ASSERT_TRUE(rig.tracker.viewpoint_mesh(2).has_value());
+  EXPECT_EQ(rig.tracker.viewpoint_mesh(2)->triangles.size(), 12u);
   // The two largest frontiers overall (4 m^2 each, the newest dropped first
   // on a tie) survive.
   for (const TrackedFrontier& f : rig.tracker.frontiers()) EXPECT_NEAR(f.area_m2, 4.0, 1e-9);
@@ -645,6 +652,16 @@ TEST(FrontierTracker, APoseCorrectionMovesAnchoredFrontiersAndViewpointsExactly)
   const Vec3 inside_a = a + Vec3(1, 1, 1);  // observed from a
   ASSERT_TRUE(rig.tracker.observed(inside_a));
   ASSERT_EQ(rig.tracker.viewpoints_near(a, 0.1).size(), 1u);
+  // Its mesh, world frame: the box around a (8 corners, 12 triangles).
+  const std::uint64_t view_a = rig.tracker.viewpoints_near(a, 0.1)[0].id;
+  const std::optional<TriangleMesh> mesh_a = rig.tracker.viewpoint_mesh(view_a);
+  ASSERT_TRUE(mesh_a.has_value());
+  EXPECT_EQ(mesh_a->vertices.size(), 8u);
+  EXPECT_EQ(mesh_a->triangles.size(), 12u);
+  for (const Vec3& p : mesh_a->vertices) {
+    EXPECT_LT((p - a).cwiseAbs().maxCoeff(), 4.0 + 1e-5) << p.transpose();
+    EXPECT_GT((p - a).cwiseAbs().minCoeff(), 4.0 - 1e-5) << p.transpose();
+  }
 
   // Loop closure: pose a moves by 3 m and turns by 0.3 rad.
   const Eigen::Isometry3d corrected = pose(a + Vec3(1, 3, -0.5), 0.7, 0.02);
@@ -677,6 +694,13 @@ TEST(FrontierTracker, APoseCorrectionMovesAnchoredFrontiersAndViewpointsExactly)
     EXPECT_LT((near_new[0].origin - delta * a).norm(), 1e-9);
     EXPECT_TRUE(rig.tracker.viewpoints_near(a, 0.1).empty()) << when;
     EXPECT_TRUE(rig.tracker.observed(delta * inside_a)) << when;
+    const std::optional<TriangleMesh> moved_mesh = rig.tracker.viewpoint_mesh(view_a);
+    ASSERT_TRUE(moved_mesh.has_value()) << when;
+    ASSERT_EQ(moved_mesh->vertices.size(), mesh_a->vertices.size());
+    EXPECT_EQ(moved_mesh->triangles, mesh_a->triangles);
+    for (std::size_t i = 0; i < mesh_a->vertices.size(); ++i) {
+      EXPECT_LT((moved_mesh->vertices[i] - delta * mesh_a->vertices[i]).norm(), 1e-9) << when;
+    }
     const auto summaries = rig.tracker.summaries(7);
     ASSERT_EQ(summaries.size(), after.size());
     for (std::size_t k = 0; k < summaries.size(); ++k) {

@@ -104,7 +104,7 @@ TEST_F(AgentProcess, ReplaysScansPublishesStateAndAcknowledgesCommands) {
         if (it == s.agents.end() || !it->second.status || !it->second.latest_pose) return false;
         std::size_t nodes = 0;
         for (const auto& [key, n] : s.topo_nodes) nodes += key.agent == 9 ? 1 : 0;
-        return it->second.status->stamp_s >= 1.1 && nodes >= 1;
+        return it->second.status->stamp_s >= 1.1 && nodes >= 1 && !s.viewpoints.empty();
       },
       api::deadline_in(kWaitLimit)))
       << log();
@@ -112,6 +112,31 @@ TEST_F(AgentProcess, ReplaysScansPublishesStateAndAcknowledgesCommands) {
   EXPECT_EQ(snap->agents.at(9).kind, storage::AgentKind::kUgv);
   EXPECT_TRUE(snap->agents.at(9).reachable);
   for (const auto& [key, f] : snap->frontiers) EXPECT_EQ(key.owner, 9u);
+  // The viewpoints it kept: meshes in the world frame around the replayed
+  // path (x 0 .. 5.5 m along the corridor, sensor 0.7 m up).
+  for (const auto& [key, v] : snap->viewpoints) {
+    EXPECT_EQ(key.agent, 9u);
+    EXPECT_GE(v->position.x(), -0.01);
+    EXPECT_LE(v->position.x(), 5.51);
+    EXPECT_NEAR(v->position.y(), 0.0, 1e-6);
+    EXPECT_NEAR(v->position.z(), 0.7, 1e-6);
+    ASSERT_GT(v->mesh.triangles.size(), 100u);
+    for (const auto& t : v->mesh.triangles) {
+      for (const std::int32_t i : t) {
+        ASSERT_GE(i, 0);
+        ASSERT_LT(static_cast<std::size_t>(i), v->mesh.vertices.size());
+      }
+    }
+    // Inside the corridor: its walls stand at y = -1 and 1.
+    for (const auto& p : v->mesh.vertices) {
+      EXPECT_LE(std::abs(p.y()), 1.05) << p.transpose();
+    }
+  }
+  // And in the mission database.
+  SIGHTLINE_EXPECT_OK(server->store().flush());
+  auto stored = server->store().load_mission();
+  ASSERT_TRUE(stored.ok());
+  EXPECT_EQ(stored->viewpoints.size(), snap->viewpoints.size());
 
   // stop: accepted, then completed.
   api::Command stop;

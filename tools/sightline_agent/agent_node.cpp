@@ -66,6 +66,7 @@ struct AgentNode::Impl {
   std::optional<api::Publication<api::msg::AgentStatus>> status;
   std::optional<api::Publication<api::msg::TrajectorySample>> trajectory;
   std::optional<api::Publication<api::msg::FrontierSummary>> frontiers;
+  std::optional<api::Publication<api::msg::Viewpoint>> viewpoints;
   std::optional<api::Publication<api::msg::TopoNode>> topo_nodes;
   std::optional<api::Publication<api::msg::TopoEdge>> topo_edges;
   std::optional<api::Publication<api::msg::CommandAck>> acks;
@@ -84,6 +85,9 @@ struct AgentNode::Impl {
     bool retry = false;  // the last publish failed
   };
   std::map<std::uint64_t, OnWire> on_wire;
+  // Viewpoint ids on the wire (a kept viewpoint never changes; it is sent
+  // once and disposed when the agent evicts it).
+  std::set<std::uint64_t> viewpoints_on_wire;
   std::vector<agent::TrajectorySample> published_nodes;  // node id = index
   std::set<std::uint64_t> handled_commands;
   std::deque<std::uint64_t> ack_order;  // registered ack instances, oldest first
@@ -125,6 +129,7 @@ core::Result<std::unique_ptr<AgentNode>> AgentNode::create(agent::Agent& agent,
   SIGHTLINE_OPEN(status, Publication, AgentStatus);
   SIGHTLINE_OPEN(trajectory, Publication, TrajectorySample);
   SIGHTLINE_OPEN(frontiers, Publication, FrontierSummary);
+  SIGHTLINE_OPEN(viewpoints, Publication, Viewpoint);
   SIGHTLINE_OPEN(topo_nodes, Publication, TopoNode);
   SIGHTLINE_OPEN(topo_edges, Publication, TopoEdge);
   SIGHTLINE_OPEN(acks, Publication, CommandAck);
@@ -156,6 +161,7 @@ bool AgentNode::flush(std::chrono::steady_clock::time_point deadline) {
   };
   one(m.status);
   one(m.frontiers);
+  one(m.viewpoints);
   one(m.topo_nodes);
   one(m.topo_edges);
   one(m.acks);
@@ -257,6 +263,43 @@ void AgentNode::Impl::publish_state(double time_s) {
     ++stats.frontiers_disposed;
   }
   on_wire = std::move(next);
+
+  // Viewpoints: each kept one once; too large for the wire is reported once
+  // and never retried (the same mesh would fail again).
+  std::set<std::uint64_t> kept;
+  for (const core::StoredViewpointInfo& info : agent.viewpoints()) {
+    kept.insert(info.id);
+    if (viewpoints_on_wire.count(info.id) != 0) continue;
+    std::optional<core::TriangleMesh> mesh = agent.viewpoint_mesh(info.id);
+    if (!mesh) continue;
+    api::Viewpoint v;
+    v.agent = id();
+    v.viewpoint_id = info.id;
+    v.anchor = info.anchor;
+    v.stamp_s = info.time_s;
+    v.position = info.origin;
+    v.mesh = std::move(*mesh);
+    const core::Status st = viewpoints->publish(v);
+    if (st) {
+      ++stats.viewpoints_published;
+      viewpoints_on_wire.insert(info.id);
+    } else {
+      count(st, "viewpoint");
+      if (st.error().code == core::ErrorCode::kLimitExceeded) {
+        ++stats.viewpoints_too_large;
+        viewpoints_on_wire.insert(info.id);
+      }
+    }
+  }
+  for (auto it = viewpoints_on_wire.begin(); it != viewpoints_on_wire.end();) {
+    if (kept.count(*it) != 0) {
+      ++it;
+      continue;
+    }
+    count(viewpoints->dispose(api::ViewpointKey{id(), *it}), "viewpoint dispose");
+    ++stats.viewpoints_disposed;
+    it = viewpoints_on_wire.erase(it);
+  }
 
   // Topometric nodes: the agent's own trajectory nodes, appended in order;
   // consecutive ones are joined by trajectory edges.

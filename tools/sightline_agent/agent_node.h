@@ -3,7 +3,7 @@
 // An agent's DDS side, around an agent::Agent its host owns and drives
 // (sightline-agent's replay, sightline-sim run's closed loop): after each
 // scan it publishes what the agent knows (status, trajectory, frontier
-// summaries with disposes, topometric nodes and edges) and executes the
+// summaries with disposes, viewpoints, topometric nodes and edges) and executes the
 // commands addressed to it, acknowledging each (docs/api.md "Commands").
 // DDS stays in agent_node.cpp.
 //
@@ -14,9 +14,9 @@
 // has not seen, disposes of those gone meanwhile, and the nodes it missed;
 // intermediate versions are never sent (what a reconnecting reader of a
 // keep-last-1 topic would get anyway).
-//
-// Viewpoints are not published: agent::Agent keeps its viewpoints inside its
-// FrontierTracker and does not expose them (yet).
+// Viewpoints: every viewpoint the agent keeps is sent once (its mesh does
+// not change) and disposed when the agent evicts it; a mesh beyond the
+// wire's limits (api/limits.h) is counted and not sent.
 
 #include <chrono>
 #include <cstdint>
@@ -45,6 +45,9 @@ struct AgentNodeStats {
   std::size_t scans = 0;
   std::size_t frontiers_published = 0;
   std::size_t frontiers_disposed = 0;
+  std::size_t viewpoints_published = 0;
+  std::size_t viewpoints_disposed = 0;
+  std::size_t viewpoints_too_large = 0;
   std::size_t topo_nodes_published = 0;
   std::size_t commands_received = 0;
   std::size_t commands_rejected = 0;

@@ -169,6 +169,11 @@ class Agent {
   AgentStats stats() const;
   /// Own live frontiers with observers and rewards filled in.
   std::vector<core::FrontierSummary> frontiers() const;
+  /// The viewpoints the agent keeps (paper III-B), by id; their meshes are
+  /// what it shares with the base station. Empty with the OctoMap source.
+  std::vector<core::StoredViewpointInfo> viewpoints() const;
+  /// The world-frame visible mesh of kept viewpoint `id`, or nullopt.
+  std::optional<core::TriangleMesh> viewpoint_mesh(std::uint64_t id) const;
 
  private:
   struct Impl;

@@ -243,6 +243,12 @@ class FrontierTracker {
   std::size_t viewpoint_count() const { return viewpoints_.size(); }
   /// Bytes held by the stored viewpoints (meshes, indices, bookkeeping).
   std::size_t viewpoint_memory_bytes() const;
+  /// Every stored viewpoint, by id.
+  std::vector<StoredViewpointInfo> viewpoints() const;
+  /// The visible mesh of stored viewpoint `id` in world coordinates as of the
+  /// trajectory's current estimates (the triangles its index kept), or
+  /// nullopt when no such viewpoint is stored (never stored, or evicted).
+  std::optional<TriangleMesh> viewpoint_mesh(std::uint64_t id) const;
   /// Stored viewpoints whose origin lies within `radius_m` of `p` (world), by id.
   std::vector<StoredViewpointInfo> viewpoints_near(const Vec3& p, double radius_m) const;
   /// True when some stored viewpoint observes `p` (world): eta_vis and d_max.
@@ -286,6 +292,7 @@ class FrontierTracker {
   void refresh(Stored& f) const;
   TrackedFrontier to_tracked(const Stored& f) const;
   Vec3 viewpoint_origin(const Viewpoint& v) const;
+  StoredViewpointInfo info_of(const Viewpoint& v) const;
   std::vector<std::uint64_t> grid_query(const Vec3& center, double radius) const;
   void grid_insert(const Viewpoint& v);
   void grid_erase(const Viewpoint& v);

@@ -21,6 +21,7 @@ enum class ErrorCode {
   kIo,               ///< A file could not be read or written (io module only).
   kLimitExceeded,    ///< A size limit (points, voxels, file size) was exceeded.
   kTransport,        ///< The middleware (DDS, api module only) reported an error.
+  kNotFound,         ///< A named thing (agent, frontier, route) does not exist.
 };
 
 /// Short stable name of an error code, e.g. "degenerate_input".

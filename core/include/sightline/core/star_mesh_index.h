@@ -35,6 +35,10 @@ class StarMeshIndex {
 
   const Vec3& origin() const { return origin_; }
   std::size_t triangle_count() const { return tris_.size(); }
+  /// The indexed mesh: vertices relative to origin(), and the triangles kept
+  /// (degenerate ones and those through the origin are not).
+  const std::vector<Vec3f>& relative_vertices() const { return vertices_; }
+  const std::vector<Triangle>& triangles() const { return tris_; }
   /// Bytes held, for memory accounting.
   std::size_t memory_bytes() const;
 
