@@ -29,6 +29,9 @@ core::Result<api::Subscription<Msg>> subscribe(const api::Participant& p) {
   return api::Subscription<Msg>::create(p);
 }
 
+// Rounds taken at stop after the first: 1,024 x take_per_round per topic.
+constexpr int kMaxDrainRounds = 1024;
+
 // Rate limit for the rejection warning of one topic.
 struct RejectionLog {
   std::uint64_t logged = 0;
@@ -69,7 +72,8 @@ struct IngestServer::Impl {
   std::thread thread;
 
   void run();
-  void round(storage::WriteBatch& batch);
+  /// One pass over every subscription; returns the samples taken.
+  std::size_t round(storage::WriteBatch& batch);
   void publish_snapshot();
   void log_rejections(bool final_report);
   std::vector<TopicCounters> topic_counters() const;
@@ -224,15 +228,17 @@ void IngestServer::Impl::log_rejections(bool final_report) {
   }
 }
 
-void IngestServer::Impl::round(storage::WriteBatch& batch) {
+std::size_t IngestServer::Impl::round(storage::WriteBatch& batch) {
   const double now = unix_now_s();
   const std::size_t n = options.take_per_round;
-  auto drain = [n](auto& sub, auto&& on_value, auto&& on_gone) {
+  std::size_t count = 0;
+  auto drain = [n, &count](auto& sub, auto&& on_value, auto&& on_gone) {
     auto taken = sub->take(n);
     if (!taken) {
       spdlog::error("take: {}", taken.error().message);
       return;
     }
+    count += taken->size();
     for (auto& u : *taken) {
       if (u.value) on_value(*u.value);
       if (u.state != api::InstanceState::kAlive && u.info.sample_rank == 0) {
@@ -304,6 +310,7 @@ void IngestServer::Impl::round(storage::WriteBatch& batch) {
                     r.error().message);
     }
   }
+  return count;
 }
 
 void IngestServer::Impl::run() {
@@ -325,7 +332,12 @@ void IngestServer::Impl::run() {
     }
     bool stop_now = false;
     if (auto t = stop_guard->triggered(); t && *t) stop_now = true;
-    round(batch);  // also on the way out: take what has arrived
+    std::size_t taken = round(batch);
+    // On the way out, take what has arrived (a round takes at most
+    // take_per_round of each topic); bounded, for writers that never pause.
+    for (int extra = 0; stop_now && taken > 0 && extra < kMaxDrainRounds; ++extra) {
+      taken = round(batch);
+    }
     if (folder.state().revision != published_revision &&
         (stop_now || clock::now() - last_publish >= snapshot_period)) {
       publish_snapshot();
