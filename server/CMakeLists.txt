@@ -8,6 +8,7 @@ find_package(nlohmann_json 3.10 REQUIRED)
 add_library(sightline_server
   src/ingest_server.cpp
   src/mission_state.cpp
+  src/team_planner.cpp
 )
 add_library(sightline::server ALIAS sightline_server)
 target_include_directories(sightline_server PUBLIC

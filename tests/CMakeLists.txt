@@ -99,6 +99,7 @@ add_executable(sightline_server_tests
   server/ingest_test.cpp
   server/mission_folder_test.cpp
   server/server_process_test.cpp
+  server/team_planner_test.cpp
   $<$<BOOL:${SIGHTLINE_WITH_SIM}>:server/sim_run_test.cpp>
 )
 target_link_libraries(sightline_server_tests PRIVATE

@@ -1,0 +1,149 @@
+#pragma once
+
+// The base station's global planning (issue 6): the team's merged
+// topometric map, A* routes on it, and the frontier-to-agent assignment.
+//
+// A TeamPlanner is built from one MissionState snapshot and is immutable:
+// REST handlers and the assignment cycle build one per revision they need and
+// share it read-only between threads.
+//
+// Map: every agent's trajectory nodes as it reported them (joined in time
+// order, as the agent joins them), the traversable edges it detected, links
+// between trajectory nodes of different agents closer than
+// topometric.link_radius_m (places both drove through; core has no map to
+// check walls against, see core/topometric_map.h), and one node per alive
+// frontier at its observer (or, without one, its mean), hung from its owner's
+// trajectory node closest in time to its last update.
+//
+// Assignment: utility(agent a, frontier f) = r_f * D_a(f) / max(dist(a, f),
+// min_distance_m), where dist is the A* (here: Dijkstra from a, the same
+// metric) path length from a's latest position over the merged map, and
+// D_a(f) the eq. 14 discount at f's observer over L = every agent's
+// trajectory nodes plus the current goals of agents not being assigned (those
+// keep their own selection; the others' goals are what this assignment
+// chooses). The assignment maximises the total utility with each frontier
+// given to at most one agent and each agent at most one frontier (optimal,
+// Jonker-Volgenant on the agents x frontiers matrix), so that the team
+// spreads out where greedy choice sends two robots to the same place.
+
+#include <cstddef>
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <span>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "sightline/core/frontier_discount.h"
+#include "sightline/core/result.h"
+#include "sightline/core/topometric_map.h"
+#include "sightline/server/mission_state.h"
+
+namespace sightline::server {
+
+struct TeamPlannerOptions {
+  core::TopometricOptions topometric;
+  core::DiscountOptions discount;
+  /// Path lengths below this count as this, metres: a frontier at an agent's
+  /// feet gets a large utility, not an infinite one. Range (0, 1000].
+  double min_distance_m = 1.0;
+  /// Most frontiers considered by one assignment (the highest rewards first);
+  /// bounds the matrix at max_agents x max_frontiers. Range [1, 100000].
+  std::size_t max_frontiers = 20000;
+  /// Most agents assigned at once. Range [1, 1024].
+  std::size_t max_agents = 256;
+};
+
+core::Status validate(const TeamPlannerOptions& options);
+
+/// A place a route starts or ends at: an agent (its latest position), a
+/// point (world, metres) or a frontier (its observer).
+using RouteEnd = std::variant<core::AgentId, core::Vec3, core::FrontierKey>;
+
+struct Route {
+  /// Start position, then the map nodes' positions, then the end position.
+  std::vector<core::Vec3> waypoints;
+  double length_m = 0.0;
+};
+
+/// One agent's task.
+struct TeamTask {
+  core::AgentId agent = 0;
+  core::FrontierKey frontier;
+  core::Vec3 goal = core::Vec3::Zero();  ///< the frontier's observer
+  double reward = 0.0;                   ///< r_f as reported
+  double discount = 1.0;                 ///< D_a(f), eq. 14
+  double distance_m = 0.0;               ///< path length from the agent
+  double utility = 0.0;
+};
+
+struct AssignmentResult {
+  std::vector<TeamTask> tasks;  ///< by agent id; agents without a task are absent
+  double total_utility = 0.0;
+  std::size_t frontiers_considered = 0;
+  /// Agents that could not be placed on the map (no position or no node).
+  std::vector<core::AgentId> agents_not_on_map;
+};
+
+class TeamPlanner {
+ public:
+  /// Builds the merged map from `state`. Errors: options that fail validate().
+  /// Inconsistent reports (a pose reported twice, an edge to an unknown node)
+  /// are skipped and counted in skipped_reports().
+  static core::Result<TeamPlanner> build(const MissionState& state,
+                                         const TeamPlannerOptions& options = {});
+
+  /// The shortest route over the merged map: from the start to its nearest
+  /// trajectory node (the agent's own, for an agent), A*, then on to the end.
+  /// Errors: kInvalidArgument for a non-finite point; kNotFound for an
+  /// unknown agent or frontier, an empty map, or ends that are not connected
+  /// (the message says which).
+  core::Result<Route> route(const RouteEnd& from, const RouteEnd& to) const;
+
+  /// The team assignment for `agents` (duplicates ignored). Errors: more than
+  /// max_agents agents.
+  core::Result<AssignmentResult> assign(std::span<const core::AgentId> agents) const;
+
+  const core::TopometricMap& map() const { return map_; }
+  const TeamPlannerOptions& options() const { return options_; }
+  std::size_t skipped_reports() const { return skipped_; }
+  std::uint64_t revision() const { return revision_; }
+
+ private:
+  explicit TeamPlanner(const TeamPlannerOptions& options);
+
+  struct AgentPlace {
+    core::Vec3 position = core::Vec3::Zero();
+    std::optional<core::Vec3> goal;
+  };
+  struct FrontierEntry {
+    core::FrontierKey key;
+    core::Vec3 goal = core::Vec3::Zero();
+    bool has_observer = false;
+    double reward = 0.0;
+    double trajectory_discount = 1.0;  ///< eq. 14 over trajectory nodes only
+    core::TopoNodeId node = 0;
+  };
+  std::optional<core::TopoNodeId> start_node(core::AgentId agent, const core::Vec3& p) const;
+  void compress();
+  /// Dijkstra over the CSR copy: metres from `from` to every node.
+  std::vector<double> distances_from(core::TopoNodeId from) const;
+  core::Result<std::pair<core::Vec3, core::TopoNodeId>> resolve(const RouteEnd& end) const;
+
+  TeamPlannerOptions options_;
+  core::TopometricMap map_;
+  std::map<core::AgentId, AgentPlace> agents_;
+  std::vector<FrontierEntry> frontiers_;  ///< in key order
+  std::map<core::FrontierKey, std::size_t> frontier_index_;
+  // The map's adjacency as compressed rows with the edge lengths of this
+  // snapshot (an immutable planner needs no live lengths): Dijkstra from 20
+  // agents over it is 4x faster than over the map's own lists.
+  std::vector<std::uint32_t> row_start_;
+  std::vector<core::TopoNodeId> row_to_;
+  std::vector<double> row_length_;
+  std::size_t skipped_ = 0;
+  std::uint64_t revision_ = 0;
+};
+
+}  // namespace sightline::server

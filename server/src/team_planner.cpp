@@ -1,0 +1,316 @@
+#include "sightline/server/team_planner.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <set>
+#include <utility>
+
+#include "sightline/core/assignment.h"
+
+namespace sightline::server {
+namespace {
+
+core::Error not_found(std::string message) {
+  return core::Error{core::ErrorCode::kNotFound, std::move(message)};
+}
+
+std::string name_of(const core::FrontierKey& k) {
+  return "frontier " + std::to_string(k.owner) + "/" + std::to_string(k.uid);
+}
+
+}  // namespace
+
+core::Status validate(const TeamPlannerOptions& o) {
+  if (auto s = core::validate(o.topometric); !s) {
+    return core::Error{s.error().code, "topometric." + s.error().message};
+  }
+  if (auto s = core::validate(o.discount); !s) {
+    return core::Error{s.error().code, "discount." + s.error().message};
+  }
+  if (!(o.min_distance_m > 0.0 && o.min_distance_m <= 1000.0)) {
+    return core::Error{core::ErrorCode::kInvalidArgument, "min_distance_m must be in (0, 1000]"};
+  }
+  if (o.max_frontiers < 1 || o.max_frontiers > 100000) {
+    return core::Error{core::ErrorCode::kInvalidArgument, "max_frontiers must be in [1, 100000]"};
+  }
+  if (o.max_agents < 1 || o.max_agents > 1024) {
+    return core::Error{core::ErrorCode::kInvalidArgument, "max_agents must be in [1, 1024]"};
+  }
+  return core::Ok{};
+}
+
+TeamPlanner::TeamPlanner(const TeamPlannerOptions& options)
+    : options_(options), map_(options.topometric) {}
+
+core::Result<TeamPlanner> TeamPlanner::build(const MissionState& state,
+                                             const TeamPlannerOptions& options) {
+  if (auto s = validate(options); !s) return s.error();
+  TeamPlanner p(options);
+  p.revision_ = state.revision;
+
+  // Trajectory nodes per agent in time order (add_trajectory_node joins each
+  // to its neighbours in time, as the agent joined them).
+  std::vector<std::pair<const api::TopoNodeRef*, const api::TopoNode*>> nodes;
+  nodes.reserve(state.topo_nodes.size());
+  for (const auto& [ref, n] : state.topo_nodes) {
+    if (n.kind == core::TopoNodeKind::kTrajectory) nodes.emplace_back(&ref, &n);
+  }
+  std::sort(nodes.begin(), nodes.end(), [](const auto& a, const auto& b) {
+    if (a.first->agent != b.first->agent) return a.first->agent < b.first->agent;
+    if (a.second->stamp_s != b.second->stamp_s) return a.second->stamp_s < b.second->stamp_s;
+    return a.first->node_id < b.first->node_id;
+  });
+  std::map<api::TopoNodeRef, core::TopoNodeId> ids;
+  core::DiscountSet trajectory_points(options.discount);
+  for (const auto& [ref, n] : nodes) {
+    auto id = p.map_.add_trajectory_node(ref->agent, n->pose, n->stamp_s, n->position);
+    if (!id) {
+      ++p.skipped_;  // e.g. two nodes of one pose
+      continue;
+    }
+    ids.emplace(*ref, *id);
+    trajectory_points.add(core::DiscountPointKind::kTrajectory, ref->agent, n->position);
+  }
+  for (const auto& [key, e] : state.topo_edges) {
+    if (e.kind != api::TopoEdgeKind::kTraversable) continue;  // trajectory edges: implied
+    const auto a = ids.find({key.agent, key.from});
+    const auto b = ids.find({key.agent, key.to});
+    if (a == ids.end() || b == ids.end() || !p.map_.add_detected_edge(a->second, b->second)) {
+      ++p.skipped_;
+    }
+  }
+  p.map_.link_agents();
+
+  for (const auto& [id, a] : state.agents) {
+    AgentPlace place;
+    if (a.latest_pose) {
+      place.position = a.latest_pose->pose.translation();
+    } else if (a.status) {
+      place.position = a.status->position;
+    } else {
+      continue;
+    }
+    if (a.status) place.goal = a.status->goal;
+    p.agents_.emplace(id, place);
+  }
+
+  if (p.map_.node_count() == 0) {
+    p.compress();
+    return p;  // frontiers need a node to hang from
+  }
+  for (const auto& [key, f] : state.frontiers) {
+    FrontierEntry e;
+    e.key = key;
+    e.has_observer = f.observer.has_value();
+    e.goal = f.observer ? *f.observer : f.gaussian.mean;
+    e.reward = f.reward;
+    e.trajectory_discount = trajectory_points.factor(e.goal);
+    auto node = p.map_.set_frontier(key, e.goal, f.updated_s);
+    if (!node) {
+      ++p.skipped_;
+      continue;
+    }
+    e.node = *node;
+    p.frontier_index_.emplace(key, p.frontiers_.size());
+    p.frontiers_.push_back(e);
+  }
+  p.compress();
+  return p;
+}
+
+void TeamPlanner::compress() {
+  const std::size_t n = map_.node_count();
+  row_start_.assign(n + 1, 0);
+  row_to_.clear();
+  row_length_.clear();
+  row_to_.reserve(2 * map_.edge_count());
+  row_length_.reserve(2 * map_.edge_count());
+  for (core::TopoNodeId u = 0; u < n; ++u) {
+    row_start_[u] = static_cast<std::uint32_t>(row_to_.size());
+    for (const core::TopoEdge& e : map_.edges(u)) {
+      row_to_.push_back(e.to);
+      row_length_.push_back(map_.edge_length(u, e.to));
+    }
+  }
+  row_start_[n] = static_cast<std::uint32_t>(row_to_.size());
+}
+
+std::vector<double> TeamPlanner::distances_from(core::TopoNodeId from) const {
+  const std::size_t n = row_start_.empty() ? 0 : row_start_.size() - 1;
+  std::vector<double> d(n, std::numeric_limits<double>::infinity());
+  if (from >= n) return d;
+  using Item = std::pair<double, core::TopoNodeId>;
+  std::vector<Item> heap;
+  heap.reserve(n);
+  const auto later = [](const Item& a, const Item& b) { return a.first > b.first; };
+  d[from] = 0.0;
+  heap.emplace_back(0.0, from);
+  while (!heap.empty()) {
+    std::pop_heap(heap.begin(), heap.end(), later);
+    const auto [du, u] = heap.back();
+    heap.pop_back();
+    if (du > d[u]) continue;
+    for (std::uint32_t k = row_start_[u]; k < row_start_[u + 1]; ++k) {
+      const core::TopoNodeId v = row_to_[k];
+      const double nd = du + row_length_[k];
+      if (nd < d[v]) {
+        d[v] = nd;
+        heap.emplace_back(nd, v);
+        std::push_heap(heap.begin(), heap.end(), later);
+      }
+    }
+  }
+  return d;
+}
+
+std::optional<core::TopoNodeId> TeamPlanner::start_node(core::AgentId agent,
+                                                        const core::Vec3& p) const {
+  if (auto own = map_.nearest_node(p, agent)) return own;
+  return map_.nearest_node(p);
+}
+
+core::Result<std::pair<core::Vec3, core::TopoNodeId>> TeamPlanner::resolve(
+    const RouteEnd& end) const {
+  if (const auto* agent = std::get_if<core::AgentId>(&end)) {
+    const auto it = agents_.find(*agent);
+    if (it == agents_.end()) {
+      return not_found("agent " + std::to_string(*agent) + " has no known position");
+    }
+    const auto node = start_node(*agent, it->second.position);
+    if (!node) return not_found("the map has no node");
+    return std::make_pair(it->second.position, *node);
+  }
+  if (const auto* point = std::get_if<core::Vec3>(&end)) {
+    if (!point->allFinite()) {
+      return core::Error{core::ErrorCode::kInvalidArgument, "route point is not finite"};
+    }
+    const auto node = map_.nearest_node(*point);
+    if (!node) return not_found("the map has no node");
+    return std::make_pair(*point, *node);
+  }
+  const auto& key = std::get<core::FrontierKey>(end);
+  const auto it = frontier_index_.find(key);
+  if (it == frontier_index_.end()) return not_found(name_of(key) + " is not alive");
+  const FrontierEntry& f = frontiers_[it->second];
+  return std::make_pair(f.goal, f.node);
+}
+
+core::Result<Route> TeamPlanner::route(const RouteEnd& from, const RouteEnd& to) const {
+  auto a = resolve(from);
+  if (!a) return a.error();
+  auto b = resolve(to);
+  if (!b) return b.error();
+  const auto path = map_.shortest_path(a->second, b->second);
+  if (!path) return not_found("no route: the two ends are not connected on the map");
+  Route r;
+  r.waypoints.reserve(path->waypoints.size() + 2);
+  r.waypoints.push_back(a->first);
+  for (const core::Vec3& w : path->waypoints) r.waypoints.push_back(w);
+  r.waypoints.push_back(b->first);
+  // Consecutive duplicates (a start or end on its node) add nothing.
+  r.waypoints.erase(std::unique(r.waypoints.begin(), r.waypoints.end(),
+                                [](const core::Vec3& x, const core::Vec3& y) {
+                                  return (x - y).squaredNorm() < 1e-18;
+                                }),
+                    r.waypoints.end());
+  for (std::size_t i = 1; i < r.waypoints.size(); ++i) {
+    r.length_m += (r.waypoints[i] - r.waypoints[i - 1]).norm();
+  }
+  return r;
+}
+
+core::Result<AssignmentResult> TeamPlanner::assign(std::span<const core::AgentId> agents) const {
+  const std::set<core::AgentId> wanted(agents.begin(), agents.end());
+  if (wanted.size() > options_.max_agents) {
+    return core::Error{core::ErrorCode::kLimitExceeded, std::to_string(wanted.size()) +
+                                                            " agents exceed max_agents " +
+                                                            std::to_string(options_.max_agents)};
+  }
+  AssignmentResult out;
+  // Rows: agents on the map, with their distances to every node.
+  struct Row {
+    core::AgentId agent = 0;
+    std::vector<double> distance;  // per map node, metres from the agent
+  };
+  std::vector<Row> rows;
+  for (const core::AgentId a : wanted) {
+    const auto it = agents_.find(a);
+    const auto node = it == agents_.end() ? std::nullopt : start_node(a, it->second.position);
+    if (!node) {
+      out.agents_not_on_map.push_back(a);
+      continue;
+    }
+    Row r;
+    r.agent = a;
+    r.distance = distances_from(*node);
+    const double lead = (it->second.position - map_.node(*node).position).norm();
+    for (double& d : r.distance) d += lead;
+    rows.push_back(std::move(r));
+  }
+  // Columns: assignable frontiers (with an observer and a positive reward),
+  // the highest rewards first up to max_frontiers.
+  std::vector<const FrontierEntry*> cols;
+  for (const FrontierEntry& f : frontiers_) {
+    if (f.has_observer && f.reward > 0.0 && std::isfinite(f.reward)) cols.push_back(&f);
+  }
+  if (cols.size() > options_.max_frontiers) {
+    std::stable_sort(cols.begin(), cols.end(), [](const FrontierEntry* x, const FrontierEntry* y) {
+      return x->reward > y->reward;
+    });
+    cols.resize(options_.max_frontiers);
+  }
+  out.frontiers_considered = cols.size();
+  if (rows.empty() || cols.empty()) return out;
+
+  // Goals of the agents that keep their own selection discount too.
+  std::vector<core::Vec3> other_goals;
+  for (const auto& [id, place] : agents_) {
+    if (wanted.count(id) == 0 && place.goal && place.goal->allFinite()) {
+      other_goals.push_back(*place.goal);
+    }
+  }
+  std::vector<double> discount(cols.size());
+  for (std::size_t j = 0; j < cols.size(); ++j) {
+    double d = cols[j]->trajectory_discount;
+    for (const core::Vec3& g : other_goals) {
+      d *= core::discount_factor(options_.discount.rho, options_.discount.radius_m,
+                                 (cols[j]->goal - g).norm());
+    }
+    discount[j] = d;
+  }
+
+  const double inf = std::numeric_limits<double>::infinity();
+  core::CostMatrix costs(rows.size(), cols.size(), inf);
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    for (std::size_t j = 0; j < cols.size(); ++j) {
+      const double dist = rows[i].distance[cols[j]->node];
+      if (!std::isfinite(dist)) continue;  // not connected: forbidden
+      const double utility =
+          cols[j]->reward * discount[j] / std::max(dist, options_.min_distance_m);
+      if (utility > 0.0) costs.at(i, j) = -utility;
+    }
+  }
+  // Staying without a task costs 0, so every pair of positive utility is
+  // worth taking and forbidden pairs never are.
+  auto solved = core::solve_assignment(costs, 0.0);
+  if (!solved) return solved.error();
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const std::int32_t j = solved->row_to_col[i];
+    if (j < 0) continue;
+    const FrontierEntry& f = *cols[static_cast<std::size_t>(j)];
+    TeamTask t;
+    t.agent = rows[i].agent;
+    t.frontier = f.key;
+    t.goal = f.goal;
+    t.reward = f.reward;
+    t.discount = discount[static_cast<std::size_t>(j)];
+    t.distance_m = rows[i].distance[f.node];
+    t.utility = -costs.at(i, static_cast<std::size_t>(j));
+    out.total_utility += t.utility;
+    out.tasks.push_back(t);
+  }
+  return out;
+}
+
+}  // namespace sightline::server

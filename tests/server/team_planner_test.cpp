@@ -1,0 +1,336 @@
+// Global planning at the base station (issue 6): the merged map, routes and
+// the team assignment, on hand-built mission states.
+#include "sightline/server/team_planner.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <limits>
+#include <numeric>
+#include <random>
+#include <set>
+
+namespace sightline::server {
+namespace {
+
+using core::Vec3;
+
+// Agent `agent`'s trajectory nodes every `step` metres from `a` to `b`
+// (stamps continue the agent's clock, node ids its numbering).
+void drive(MissionState& s, core::AgentId agent, const Vec3& a, const Vec3& b, double step = 3.0) {
+  std::uint32_t next_id = 0;
+  double t = 0.0;
+  for (const auto& [ref, n] : s.topo_nodes) {
+    if (ref.agent != agent) continue;
+    next_id = std::max(next_id, ref.node_id + 1);
+    t = std::max(t, n.stamp_s + 1.0);
+  }
+  const double len = (b - a).norm();
+  const int steps = std::max(1, static_cast<int>(std::round(len / step)));
+  for (int i = 0; i <= steps; ++i) {
+    api::TopoNode n;
+    n.agent = agent;
+    n.node_id = next_id;
+    n.kind = core::TopoNodeKind::kTrajectory;
+    n.position = a + (b - a) * (static_cast<double>(i) / steps);
+    n.stamp_s = t;
+    n.pose = next_id + 1;
+    s.topo_nodes[{agent, next_id}] = n;
+    ++next_id;
+    t += 1.0;
+  }
+  AgentState& st = s.agents[agent];
+  st.id = agent;
+  core::TrajectoryPose pose;
+  pose.id = next_id;
+  pose.time_s = t;
+  pose.pose.translation() = b;
+  st.latest_pose = pose;
+}
+
+void put_agent(MissionState& s, core::AgentId agent, const Vec3& at) {
+  AgentState& st = s.agents[agent];
+  st.id = agent;
+  core::TrajectoryPose pose;
+  pose.pose.translation() = at;
+  st.latest_pose = pose;
+}
+
+core::FrontierKey frontier(MissionState& s, core::AgentId owner, std::uint64_t uid,
+                           const Vec3& observer, double reward, double updated_s = 0.0) {
+  core::FrontierSummary f;
+  f.owner = owner;
+  f.uid = uid;
+  f.version = 1;
+  f.gaussian.mean = observer + Vec3(0.5, 0, 0);
+  f.gaussian.covariance = core::Mat3::Identity() * 0.1;
+  f.area_m2 = 1.0;
+  f.observer = observer;
+  f.reward = reward;
+  f.updated_s = updated_s;
+  s.frontiers[core::key_of(f)] = f;
+  return core::key_of(f);
+}
+
+// No discount: utilities are reward / distance, easy to reason about.
+TeamPlannerOptions plain() {
+  TeamPlannerOptions o;
+  o.discount.rho = 1.0;
+  return o;
+}
+
+TeamPlanner must_build(const MissionState& s, const TeamPlannerOptions& o = plain()) {
+  auto p = TeamPlanner::build(s, o);
+  EXPECT_TRUE(p.ok()) << (p ? "" : p.error().message);
+  return std::move(*p);
+}
+
+TEST(TeamPlanner, OptionsValidate) {
+  EXPECT_TRUE(validate(TeamPlannerOptions{}).ok());
+  TeamPlannerOptions o;
+  o.min_distance_m = 0.0;
+  EXPECT_FALSE(validate(o).ok());
+  o = {};
+  o.max_frontiers = 0;
+  EXPECT_FALSE(validate(o).ok());
+  o = {};
+  o.discount.rho = 2.0;
+  const auto s = validate(o);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.error().message.find("discount."), std::string::npos) << s.error().message;
+  EXPECT_FALSE(TeamPlanner::build(MissionState{}, o).ok());
+}
+
+TEST(TeamPlanner, RoutesCrossFromOneAgentsMapToAnothers) {
+  MissionState s;
+  // Agent 1 drove east along y = 0, agent 2 came down from the north along
+  // x = 30 and stopped at the corridor: the two maps meet near (30, 0).
+  drive(s, 1, Vec3(0, 0, 0), Vec3(30, 0, 0));
+  drive(s, 2, Vec3(30, 30, 0), Vec3(30, 1, 0));
+  const auto f = frontier(s, 2, 7, Vec3(31, 29, 0), 3.0);
+  const TeamPlanner p = must_build(s);
+  EXPECT_GT(p.map().edge_count(), 0u);
+
+  auto r = p.route(core::AgentId{1}, f);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  // From (30, 0) [agent 1's position] up to (30, 30) and over to the observer.
+  EXPECT_NEAR(r->length_m, 1.0 + 29.0 + std::sqrt(2.0), 1e-6);
+  EXPECT_LT((r->waypoints.front() - Vec3(30, 0, 0)).norm(), 1e-9);
+  EXPECT_LT((r->waypoints.back() - Vec3(31, 29, 0)).norm(), 1e-9);
+  // Between points, and the reverse.
+  auto back = p.route(Vec3(31, 29, 0), Vec3(0.2, 0.1, 0));
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  // Back down agent 2's path, across the link, west along agent 1's.
+  EXPECT_NEAR(back->length_m, std::sqrt(2.0) + 29.0 + 1.0 + 30.0 + std::hypot(0.2, 0.1), 1e-6);
+
+  // Errors name the problem.
+  auto unknown = p.route(core::AgentId{1}, core::FrontierKey{2, 99});
+  ASSERT_FALSE(unknown.ok());
+  EXPECT_EQ(unknown.error().code, core::ErrorCode::kNotFound);
+  auto nan = p.route(Vec3(std::numeric_limits<double>::quiet_NaN(), 0, 0), f);
+  ASSERT_FALSE(nan.ok());
+  EXPECT_EQ(nan.error().code, core::ErrorCode::kInvalidArgument);
+  auto nobody = p.route(core::AgentId{5}, f);
+  ASSERT_FALSE(nobody.ok());
+  EXPECT_EQ(nobody.error().code, core::ErrorCode::kNotFound);
+}
+
+TEST(TeamPlanner, DisconnectedMapsGiveNoRouteAndNoTask) {
+  MissionState s;
+  drive(s, 1, Vec3(0, 0, 0), Vec3(10, 0, 0));
+  drive(s, 2, Vec3(0, 50, 0), Vec3(10, 50, 0));  // never met agent 1
+  const auto f = frontier(s, 2, 1, Vec3(12, 50, 0), 5.0);
+  const TeamPlanner p = must_build(s);
+  auto r = p.route(core::AgentId{1}, f);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, core::ErrorCode::kNotFound);
+  const std::vector<core::AgentId> team{1, 2};
+  auto a = p.assign(team);
+  ASSERT_TRUE(a.ok());
+  ASSERT_EQ(a->tasks.size(), 1u);
+  EXPECT_EQ(a->tasks[0].agent, 2u);  // only agent 2 can reach it
+}
+
+// Where each robot choosing greedily sends both to the same frontier, or the
+// first to choose takes what the second needed, the team assignment is
+// better.
+TEST(TeamPlanner, AssignmentBeatsGreedyChoiceOnAHandBuiltCorridor) {
+  MissionState s;
+  // One corridor x = -10 .. 30; agent 1 at x = 0, agent 2 at x = 20.
+  drive(s, 1, Vec3(-10, 0, 0), Vec3(30, 0, 0), 1.0);
+  put_agent(s, 1, Vec3(0, 0, 0));
+  put_agent(s, 2, Vec3(20, 0, 0));
+  // F1 at x = 9, reward 10: agent 1 sees 10/9 = 1.11, agent 2 10/11 = 0.91.
+  // F2 at x = -2, reward 2: agent 1 sees 2/2 = 1.0, agent 2 2/22 = 0.09.
+  // (Each hangs from the node at its own x: node stamps are x + 10.)
+  const auto f1 = frontier(s, 1, 1, Vec3(9, 0, 0), 10.0, 19.0);
+  const auto f2 = frontier(s, 1, 2, Vec3(-2, 0, 0), 2.0, 8.0);
+  const TeamPlanner p = must_build(s);
+  const std::vector<core::AgentId> team{1, 2};
+  auto a = p.assign(team);
+  ASSERT_TRUE(a.ok()) << a.error().message;
+  ASSERT_EQ(a->tasks.size(), 2u);
+  EXPECT_EQ(a->tasks[0].agent, 1u);
+  EXPECT_EQ(a->tasks[0].frontier, f2);
+  EXPECT_EQ(a->tasks[1].agent, 2u);
+  EXPECT_EQ(a->tasks[1].frontier, f1);
+  // Greedy: both want F1 (1.11 and 0.91); sequential greedy gives agent 1
+  // F1 and agent 2 F2: 1.11 + 0.09 = 1.20 < 1.0 + 0.91.
+  EXPECT_NEAR(a->total_utility, 2.0 / 2.0 + 10.0 / 11.0, 0.05);
+  EXPECT_GT(a->total_utility, 10.0 / 9.0 + 2.0 / 22.0 + 0.5);
+  EXPECT_NEAR(a->tasks[1].distance_m, 11.0, 0.2);
+}
+
+// Random small teams: the assignment is the best over every injective
+// choice (brute force), never gives a frontier to two agents, and is never
+// worse than sequential greedy choice.
+TEST(TeamPlanner, AssignmentIsOptimalOnRandomTeams) {
+  std::mt19937 rng(20261213);
+  std::uniform_real_distribution<double> coord(-20.0, 20.0);
+  std::uniform_real_distribution<double> reward(0.5, 10.0);
+  int strictly_better_than_greedy = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    MissionState s;
+    // A connected plus-shaped map driven by agent 1.
+    drive(s, 1, Vec3(-20, 0, 0), Vec3(20, 0, 0), 2.0);
+    drive(s, 1, Vec3(0, -20, 0), Vec3(0, 20, 0), 2.0);
+    const int n_agents = 2 + trial % 3;
+    const int n_frontiers = 2 + trial % 4;
+    std::vector<core::AgentId> team;
+    for (int i = 0; i < n_agents; ++i) {
+      const bool on_x = rng() % 2 == 0;
+      const double c = coord(rng);
+      put_agent(s, static_cast<core::AgentId>(i + 1), on_x ? Vec3(c, 0, 0) : Vec3(0, c, 0));
+      team.push_back(static_cast<core::AgentId>(i + 1));
+    }
+    for (int j = 0; j < n_frontiers; ++j) {
+      const bool on_x = rng() % 2 == 0;
+      const double c = coord(rng);
+      frontier(s, 1, static_cast<std::uint64_t>(j + 1), on_x ? Vec3(c, 0.5, 0) : Vec3(0.5, c, 0),
+               reward(rng));
+    }
+    const TeamPlanner p = must_build(s);
+    auto a = p.assign(team);
+    ASSERT_TRUE(a.ok());
+    // Utilities as the planner defines them, from its own routes.
+    std::vector<std::vector<double>> u(team.size(), std::vector<double>(n_frontiers, 0.0));
+    for (std::size_t i = 0; i < team.size(); ++i) {
+      for (int j = 0; j < n_frontiers; ++j) {
+        const core::FrontierKey k{1, static_cast<std::uint64_t>(j + 1)};
+        auto r = p.route(team[i], k);
+        ASSERT_TRUE(r.ok());
+        u[i][j] = s.frontiers.at(k).reward / std::max(r->length_m, 1.0);
+      }
+    }
+    // Brute force over assignments (each agent a frontier or none).
+    double best = 0.0;
+    std::vector<int> choice(team.size(), -1);
+    const auto search = [&](auto&& self, std::size_t i, std::vector<bool>& used, double total) {
+      if (i == team.size()) {
+        best = std::max(best, total);
+        return;
+      }
+      self(self, i + 1, used, total);
+      for (int j = 0; j < n_frontiers; ++j) {
+        if (used[j]) continue;
+        used[j] = true;
+        self(self, i + 1, used, total + u[i][j]);
+        used[j] = false;
+      }
+    };
+    std::vector<bool> used(n_frontiers, false);
+    search(search, 0, used, 0.0);
+    EXPECT_NEAR(a->total_utility, best, 1e-6 * std::max(1.0, best)) << "trial " << trial;
+    std::set<core::FrontierKey> given;
+    for (const TeamTask& t : a->tasks) EXPECT_TRUE(given.insert(t.frontier).second);
+    // Sequential greedy, agents in id order.
+    std::vector<bool> taken(n_frontiers, false);
+    double greedy = 0.0;
+    for (std::size_t i = 0; i < team.size(); ++i) {
+      int pick = -1;
+      for (int j = 0; j < n_frontiers; ++j) {
+        if (!taken[j] && (pick < 0 || u[i][j] > u[i][pick])) pick = j;
+      }
+      if (pick >= 0) {
+        taken[pick] = true;
+        greedy += u[i][pick];
+      }
+    }
+    EXPECT_GE(a->total_utility, greedy - 1e-9);
+    if (a->total_utility > greedy + 1e-6) ++strictly_better_than_greedy;
+  }
+  EXPECT_GT(strictly_better_than_greedy, 0);
+}
+
+// Eq. 14 at the server: trajectories discount, and so do the goals of agents
+// that keep their own selection; an agent is not discounted by being assigned.
+TEST(TeamPlanner, TrajectoriesAndOtherAgentsGoalsDiscount) {
+  MissionState s;
+  drive(s, 1, Vec3(0, 0, 0), Vec3(30, 0, 0), 1.0);
+  put_agent(s, 1, Vec3(0, 0, 0));
+  put_agent(s, 2, Vec3(30, 0, 0));
+  // 10 m off the corridor's nodes (eta_d = 6 m): only goals discount it.
+  const auto far = frontier(s, 1, 1, Vec3(15, 10, 0), 5.0, 15.0);
+  TeamPlannerOptions o;  // rho = 0.2, eta_d = 6 m
+  {
+    const TeamPlanner p = must_build(s, o);
+    const std::vector<core::AgentId> one{1};
+    auto a = p.assign(one);
+    ASSERT_TRUE(a.ok());
+    ASSERT_EQ(a->tasks.size(), 1u);
+    EXPECT_NEAR(a->tasks[0].discount, 1.0, 1e-12);
+  }
+  // Agent 2 keeps its own goal at the frontier's observer: agent 1's
+  // assignment sees it discounted once more.
+  api::AgentStatus st;
+  st.agent = 2;
+  st.goal = Vec3(15, 10, 0);
+  s.agents[2].status = st;
+  {
+    const TeamPlanner p = must_build(s, o);
+    const std::vector<core::AgentId> one{1};
+    auto a = p.assign(one);
+    ASSERT_TRUE(a.ok());
+    ASSERT_EQ(a->tasks.size(), 1u);
+    EXPECT_EQ(a->tasks[0].frontier, far);
+    EXPECT_NEAR(a->tasks[0].discount, 0.2, 1e-9);  // rho: a goal at the observer
+    // Assigning both: agent 2's goal is being replaced, so it does not count.
+    const std::vector<core::AgentId> both{1, 2};
+    auto b = p.assign(both);
+    ASSERT_TRUE(b.ok());
+    ASSERT_EQ(b->tasks.size(), 1u);
+    EXPECT_NEAR(b->tasks[0].discount, 1.0, 1e-12);
+  }
+}
+
+TEST(TeamPlanner, FrontiersWithoutObserverAreNotAssignedAndLimitsHold) {
+  MissionState s;
+  drive(s, 1, Vec3(0, 0, 0), Vec3(10, 0, 0));
+  const auto f = frontier(s, 1, 1, Vec3(5, 0, 0), 3.0);
+  s.frontiers.at(f).observer.reset();
+  const TeamPlanner p = must_build(s);
+  const std::vector<core::AgentId> team{1};
+  auto a = p.assign(team);
+  ASSERT_TRUE(a.ok());
+  EXPECT_TRUE(a->tasks.empty());
+  EXPECT_EQ(a->frontiers_considered, 0u);
+  // Routable all the same (to its mean).
+  EXPECT_TRUE(p.route(core::AgentId{1}, f).ok());
+
+  TeamPlannerOptions o = plain();
+  o.max_agents = 2;
+  const TeamPlanner q = must_build(s, o);
+  const std::vector<core::AgentId> three{1, 2, 3};
+  auto too_many = q.assign(three);
+  ASSERT_FALSE(too_many.ok());
+  EXPECT_EQ(too_many.error().code, core::ErrorCode::kLimitExceeded);
+  // An agent with no position is reported, not an error.
+  const std::vector<core::AgentId> ghost{1, 9};
+  auto g = q.assign(ghost);
+  ASSERT_TRUE(g.ok());
+  ASSERT_EQ(g->agents_not_on_map.size(), 1u);
+  EXPECT_EQ(g->agents_not_on_map[0], 9u);
+}
+
+}  // namespace
+}  // namespace sightline::server
