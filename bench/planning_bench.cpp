@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <thread>
 #include <vector>
 
 #include "sightline/core/assignment.h"
@@ -200,6 +201,17 @@ int main(int argc, char** argv) {
     if (!result) return 1;
     tasks = result->tasks.size();
   }
+  server::TeamPlannerOptions one_thread;
+  one_thread.threads = 1;
+  auto tp1 = server::TeamPlanner::build(team.state, one_thread);
+  if (!tp1) return 1;
+  std::vector<double> assign1_ms;
+  for (int r = 0; r < repeats; ++r) {
+    t0 = Clock::now();
+    auto result = tp1->assign(ids);
+    assign1_ms.push_back(ms_since(t0));
+    if (!result) return 1;
+  }
   // The solver alone on a dense random matrix of the same shape.
   core::CostMatrix costs(static_cast<std::size_t>(agents), static_cast<std::size_t>(frontiers));
   std::uniform_real_distribution<double> u(-10.0, -0.01);
@@ -212,13 +224,18 @@ int main(int argc, char** argv) {
     if (!s) return 1;
   }
   std::printf(
-      "team mission: %zu map nodes, %zu edges, %d agents, %d frontiers, planner built in %.0f "
-      "ms\n\n",
-      tp->map().node_count(), tp->map().edge_count(), agents, frontiers, team_build_ms);
+      "team mission: %zu map nodes (%zu after contracting corridors), %zu edges, %d agents, %d "
+      "frontiers, planner built in %.0f ms\n\n",
+      tp->map().node_count(), tp->junction_count(), tp->map().edge_count(), agents, frontiers,
+      team_build_ms);
   std::printf("| assignment, %d repetitions | median ms | max ms |\n|---|---|---|\n", repeats);
   std::printf(
-      "| TeamPlanner::assign (Dijkstra per agent + discount + solve), %zu tasks | %.2f | %.2f |\n",
-      tasks, percentile(assign_ms, 0.5), percentile(assign_ms, 1.0));
+      "| TeamPlanner::assign (Dijkstra per agent + discount + solve), %zu tasks, %u threads | %.2f "
+      "| %.2f |\n",
+      tasks, std::max(1U, std::thread::hardware_concurrency()), percentile(assign_ms, 0.5),
+      percentile(assign_ms, 1.0));
+  std::printf("| the same on 1 thread | %.2f | %.2f |\n", percentile(assign1_ms, 0.5),
+              percentile(assign1_ms, 1.0));
   std::printf("| solve_assignment alone, %d x %d dense | %.2f | %.2f |\n", agents, frontiers,
               percentile(solve_ms, 0.5), percentile(solve_ms, 1.0));
   return mismatches == 0 ? 0 : 1;

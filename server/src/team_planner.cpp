@@ -1,9 +1,14 @@
 #include "sightline/server/team_planner.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <cstring>
+#include <functional>
 #include <limits>
+#include <queue>
 #include <set>
+#include <thread>
 #include <utility>
 
 #include "sightline/core/assignment.h"
@@ -33,6 +38,9 @@ core::Status validate(const TeamPlannerOptions& o) {
   }
   if (o.max_frontiers < 1 || o.max_frontiers > 100000) {
     return core::Error{core::ErrorCode::kInvalidArgument, "max_frontiers must be in [1, 100000]"};
+  }
+  if (o.threads < 0 || o.threads > 64) {
+    return core::Error{core::ErrorCode::kInvalidArgument, "threads must be in [0, 64]"};
   }
   if (o.max_agents < 1 || o.max_agents > 1024) {
     return core::Error{core::ErrorCode::kInvalidArgument, "max_agents must be in [1, 1024]"};
@@ -121,43 +129,118 @@ core::Result<TeamPlanner> TeamPlanner::build(const MissionState& state,
 
 void TeamPlanner::compress() {
   const std::size_t n = map_.node_count();
-  row_start_.assign(n + 1, 0);
-  row_to_.clear();
-  row_length_.clear();
-  row_to_.reserve(2 * map_.edge_count());
-  row_length_.reserve(2 * map_.edge_count());
+  // Degree-2 nodes (the inside of a corridor) are contracted: a chain of them
+  // between two junctions becomes one edge of the chain's length, and each
+  // keeps its two ends and its distance along the chain to each. Junctions
+  // (degree other than 2) include every frontier node (a leaf), so distances
+  // to frontiers are exact.
+  junction_of_.assign(n, kNoJunction);
+  junctions_.clear();
   for (core::TopoNodeId u = 0; u < n; ++u) {
-    row_start_[u] = static_cast<std::uint32_t>(row_to_.size());
-    for (const core::TopoEdge& e : map_.edges(u)) {
-      row_to_.push_back(e.to);
-      row_length_.push_back(map_.edge_length(u, e.to));
+    if (map_.edges(u).size() != 2) {
+      junction_of_[u] = static_cast<std::uint32_t>(junctions_.size());
+      junctions_.push_back(u);
     }
   }
-  row_start_[n] = static_cast<std::uint32_t>(row_to_.size());
+  chain_.assign(n, ChainPlace{});
+  std::vector<std::vector<std::pair<std::uint32_t, double>>> adjacency(junctions_.size());
+  std::vector<core::TopoNodeId> inside;
+  for (std::uint32_t j = 0; j < junctions_.size(); ++j) {
+    const core::TopoNodeId a = junctions_[j];
+    for (const core::TopoEdge& first : map_.edges(a)) {
+      // Walk from a through degree-2 nodes to the next junction.
+      inside.clear();
+      std::vector<double> along;  // distance from a to each inside node
+      core::TopoNodeId prev = a;
+      core::TopoNodeId cur = first.to;
+      double length = map_.edge_length(a, cur);
+      while (junction_of_[cur] == kNoJunction) {
+        inside.push_back(cur);
+        along.push_back(length);
+        const auto& e = map_.edges(cur);
+        const core::TopoNodeId next = e[0].to == prev ? e[1].to : e[0].to;
+        length += map_.edge_length(cur, next);
+        prev = cur;
+        cur = next;
+        if (inside.size() > n) break;  // a ring without junctions: cannot happen from a junction
+      }
+      const std::uint32_t b = junction_of_[cur];
+      if (b == kNoJunction) continue;
+      // Each chain is walked from both ends; keep it once (from the lower
+      // junction, or from a for a loop back to itself).
+      if (b < j) continue;
+      if (b == j && !inside.empty() && inside.front() > inside.back()) continue;
+      if (b != j) {
+        adjacency[j].emplace_back(b, length);
+        adjacency[b].emplace_back(j, length);
+      }
+      for (std::size_t k = 0; k < inside.size(); ++k) {
+        chain_[inside[k]] = ChainPlace{j, b, along[k], length - along[k]};
+      }
+    }
+  }
+  row_start_.assign(junctions_.size() + 1, 0);
+  row_to_.clear();
+  row_length_.clear();
+  for (std::uint32_t j = 0; j < junctions_.size(); ++j) {
+    row_start_[j] = static_cast<std::uint32_t>(row_to_.size());
+    for (const auto& [b, len] : adjacency[j]) {
+      row_to_.push_back(b);
+      row_length_.push_back(len);
+    }
+  }
+  row_start_[junctions_.size()] = static_cast<std::uint32_t>(row_to_.size());
 }
 
-std::vector<double> TeamPlanner::distances_from(core::TopoNodeId from) const {
-  const std::size_t n = row_start_.empty() ? 0 : row_start_.size() - 1;
+namespace {
+
+// Heap entry: a non-negative float's bits order like the float, so
+// (float distance bits << 32 | junction) orders by distance in one 64-bit
+// compare, half the bytes of a (double, index) pair to move. The float is
+// only the order; distances accumulate in doubles, and a node improved after
+// it was popped (within float rounding) is pushed again, so results are exact.
+std::uint64_t heap_key(double d, std::uint32_t j) {
+  const auto f = static_cast<float>(d);
+  std::uint32_t bits = 0;
+  std::memcpy(&bits, &f, sizeof bits);
+  return (static_cast<std::uint64_t>(bits) << 32) | j;
+}
+
+}  // namespace
+
+std::vector<double> TeamPlanner::junction_distances_from(core::TopoNodeId from) const {
+  const std::size_t n = junctions_.size();
   std::vector<double> d(n, std::numeric_limits<double>::infinity());
-  if (from >= n) return d;
-  using Item = std::pair<double, core::TopoNodeId>;
-  std::vector<Item> heap;
-  heap.reserve(n);
-  const auto later = [](const Item& a, const Item& b) { return a.first > b.first; };
-  d[from] = 0.0;
-  heap.emplace_back(0.0, from);
+  std::vector<std::uint64_t> storage;
+  storage.reserve(n);
+  std::priority_queue<std::uint64_t, std::vector<std::uint64_t>, std::greater<>> heap(
+      std::greater<>{}, std::move(storage));
+  const auto seed = [&](std::uint32_t j, double dist) {
+    if (dist < d[j]) {
+      d[j] = dist;
+      heap.push(heap_key(dist, j));
+    }
+  };
+  if (from < junction_of_.size()) {
+    if (junction_of_[from] != kNoJunction) {
+      seed(junction_of_[from], 0.0);
+    } else if (chain_[from].a != kNoJunction) {
+      seed(chain_[from].a, chain_[from].to_a);
+      seed(chain_[from].b, chain_[from].to_b);
+    }
+  }
   while (!heap.empty()) {
-    std::pop_heap(heap.begin(), heap.end(), later);
-    const auto [du, u] = heap.back();
-    heap.pop_back();
-    if (du > d[u]) continue;
+    const std::uint64_t top = heap.top();
+    heap.pop();
+    const auto u = static_cast<std::uint32_t>(top & 0xFFFFFFFFU);
+    if (heap_key(d[u], u) != top) continue;  // superseded by a shorter one
+    const double du = d[u];
     for (std::uint32_t k = row_start_[u]; k < row_start_[u + 1]; ++k) {
-      const core::TopoNodeId v = row_to_[k];
+      const std::uint32_t v = row_to_[k];
       const double nd = du + row_length_[k];
       if (nd < d[v]) {
         d[v] = nd;
-        heap.emplace_back(nd, v);
-        std::push_heap(heap.begin(), heap.end(), later);
+        heap.push(heap_key(nd, v));
       }
     }
   }
@@ -228,10 +311,13 @@ core::Result<AssignmentResult> TeamPlanner::assign(std::span<const core::AgentId
                                                             std::to_string(options_.max_agents)};
   }
   AssignmentResult out;
-  // Rows: agents on the map, with their distances to every node.
+  // Rows: agents on the map, with their distances to every junction (every
+  // frontier node is one), searched on up to `threads` threads.
   struct Row {
     core::AgentId agent = 0;
-    std::vector<double> distance;  // per map node, metres from the agent
+    core::TopoNodeId start = 0;
+    double lead = 0.0;             // from the agent to its start node
+    std::vector<double> distance;  // per junction, metres from the agent
   };
   std::vector<Row> rows;
   for (const core::AgentId a : wanted) {
@@ -241,13 +327,27 @@ core::Result<AssignmentResult> TeamPlanner::assign(std::span<const core::AgentId
       out.agents_not_on_map.push_back(a);
       continue;
     }
-    Row r;
-    r.agent = a;
-    r.distance = distances_from(*node);
-    const double lead = (it->second.position - map_.node(*node).position).norm();
-    for (double& d : r.distance) d += lead;
-    rows.push_back(std::move(r));
+    rows.push_back(Row{a, *node, (it->second.position - map_.node(*node).position).norm(), {}});
   }
+  const std::size_t hardware = std::max(1U, std::thread::hardware_concurrency());
+  const std::size_t workers = std::min(
+      rows.size(), options_.threads == 0 ? hardware : static_cast<std::size_t>(options_.threads));
+  std::atomic<std::size_t> next{0};
+  const auto search = [&] {
+    for (std::size_t i = next++; i < rows.size(); i = next++) {
+      rows[i].distance = junction_distances_from(rows[i].start);
+      for (double& d : rows[i].distance) d += rows[i].lead;
+    }
+  };
+  {
+    std::vector<std::jthread> pool;
+    for (std::size_t w = 1; w < workers; ++w) pool.emplace_back(search);
+    search();
+  }
+  const auto distance = [&](const Row& r, core::TopoNodeId node) {
+    const std::uint32_t j = junction_of_[node];
+    return j == kNoJunction ? std::numeric_limits<double>::infinity() : r.distance[j];
+  };
   // Columns: assignable frontiers (with an observer and a positive reward),
   // the highest rewards first up to max_frontiers.
   std::vector<const FrontierEntry*> cols;
@@ -284,7 +384,7 @@ core::Result<AssignmentResult> TeamPlanner::assign(std::span<const core::AgentId
   core::CostMatrix costs(rows.size(), cols.size(), inf);
   for (std::size_t i = 0; i < rows.size(); ++i) {
     for (std::size_t j = 0; j < cols.size(); ++j) {
-      const double dist = rows[i].distance[cols[j]->node];
+      const double dist = distance(rows[i], cols[j]->node);
       if (!std::isfinite(dist)) continue;  // not connected: forbidden
       const double utility =
           cols[j]->reward * discount[j] / std::max(dist, options_.min_distance_m);
@@ -305,7 +405,7 @@ core::Result<AssignmentResult> TeamPlanner::assign(std::span<const core::AgentId
     t.goal = f.goal;
     t.reward = f.reward;
     t.discount = discount[static_cast<std::size_t>(j)];
-    t.distance_m = rows[i].distance[f.node];
+    t.distance_m = distance(rows[i], f.node);
     t.utility = -costs.at(i, static_cast<std::size_t>(j));
     out.total_utility += t.utility;
     out.tasks.push_back(t);

@@ -242,7 +242,13 @@ TEST(TeamPlanner, AssignmentIsOptimalOnRandomTeams) {
     search(search, 0, used, 0.0);
     EXPECT_NEAR(a->total_utility, best, 1e-6 * std::max(1.0, best)) << "trial " << trial;
     std::set<core::FrontierKey> given;
-    for (const TeamTask& t : a->tasks) EXPECT_TRUE(given.insert(t.frontier).second);
+    for (const TeamTask& t : a->tasks) {
+      EXPECT_TRUE(given.insert(t.frontier).second);
+      // The contracted search agrees with A* on the map.
+      auto r = p.route(t.agent, t.frontier);
+      ASSERT_TRUE(r.ok());
+      EXPECT_NEAR(t.distance_m, r->length_m, 1e-6) << "trial " << trial;
+    }
     // Sequential greedy, agents in id order.
     std::vector<bool> taken(n_frontiers, false);
     double greedy = 0.0;

@@ -53,6 +53,9 @@ struct TeamPlannerOptions {
   std::size_t max_frontiers = 20000;
   /// Most agents assigned at once. Range [1, 1024].
   std::size_t max_agents = 256;
+  /// Threads for the agents' path searches in assign(); 0: one per core.
+  /// Range [0, 64].
+  int threads = 0;
 };
 
 core::Status validate(const TeamPlannerOptions& options);
@@ -108,6 +111,8 @@ class TeamPlanner {
   const core::TopometricMap& map() const { return map_; }
   const TeamPlannerOptions& options() const { return options_; }
   std::size_t skipped_reports() const { return skipped_; }
+  /// Nodes of the contracted graph assign() searches (degree other than 2).
+  std::size_t junction_count() const { return junctions_.size(); }
   std::uint64_t revision() const { return revision_; }
 
  private:
@@ -126,21 +131,35 @@ class TeamPlanner {
     core::TopoNodeId node = 0;
   };
   std::optional<core::TopoNodeId> start_node(core::AgentId agent, const core::Vec3& p) const;
-  void compress();
-  /// Dijkstra over the CSR copy: metres from `from` to every node.
-  std::vector<double> distances_from(core::TopoNodeId from) const;
   core::Result<std::pair<core::Vec3, core::TopoNodeId>> resolve(const RouteEnd& end) const;
+  void compress();
+  /// Dijkstra over the contracted graph: metres from node `from` to every
+  /// junction (junctions_ order).
+  std::vector<double> junction_distances_from(core::TopoNodeId from) const;
 
+  // The map contracted for the many-source searches of assign(): nodes of
+  // degree 2 (the inside of corridors) are folded into one edge per chain
+  // between junctions (every other node: ends, branchings, and every
+  // frontier node, a leaf), with this snapshot's lengths (an immutable
+  // planner needs no live ones), as compressed rows (docs/benchmarks.md).
+  static constexpr std::uint32_t kNoJunction = 0xFFFFFFFFU;
+  struct ChainPlace {
+    std::uint32_t a = kNoJunction;  ///< the chain's ends (junction indices)
+    std::uint32_t b = kNoJunction;
+    double to_a = 0.0;  ///< metres along the chain to each end
+    double to_b = 0.0;
+  };
   TeamPlannerOptions options_;
   core::TopometricMap map_;
   std::map<core::AgentId, AgentPlace> agents_;
   std::vector<FrontierEntry> frontiers_;  ///< in key order
   std::map<core::FrontierKey, std::size_t> frontier_index_;
-  // The map's adjacency as compressed rows with the edge lengths of this
-  // snapshot (an immutable planner needs no live lengths): Dijkstra from 20
-  // agents over it is 4x faster than over the map's own lists.
+
+  std::vector<std::uint32_t> junction_of_;  ///< per map node, or kNoJunction
+  std::vector<core::TopoNodeId> junctions_;
+  std::vector<ChainPlace> chain_;  ///< per map node inside a chain
   std::vector<std::uint32_t> row_start_;
-  std::vector<core::TopoNodeId> row_to_;
+  std::vector<std::uint32_t> row_to_;
   std::vector<double> row_length_;
   std::size_t skipped_ = 0;
   std::uint64_t revision_ = 0;
