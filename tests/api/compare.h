@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "../common/frontier_compare.h"
 #include "sightline/api/types.h"
 
 namespace sightline::api::testing {
@@ -17,19 +18,7 @@ inline void expect_near(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b, 
 }
 
 inline void expect_equal(const core::FrontierSummary& a, const core::FrontierSummary& b) {
-  EXPECT_EQ(a.owner, b.owner);
-  EXPECT_EQ(a.uid, b.uid);
-  EXPECT_EQ(a.version, b.version);
-  EXPECT_EQ(a.gaussian.mean, b.gaussian.mean);
-  EXPECT_EQ(a.gaussian.covariance, b.gaussian.covariance);
-  EXPECT_EQ(a.area_m2, b.area_m2);
-  EXPECT_EQ(a.reward, b.reward);
-  ASSERT_EQ(a.observer.has_value(), b.observer.has_value());
-  if (a.observer) {
-    EXPECT_EQ(*a.observer, *b.observer);
-  }
-  EXPECT_EQ(a.anchor, b.anchor);
-  EXPECT_EQ(a.updated_s, b.updated_s);
+  sightline::testing::expect_same_frontier(a, b);
 }
 
 inline void expect_equal(const AgentStatus& a, const AgentStatus& b) {

@@ -12,6 +12,7 @@
 #include <ostream>
 #include <string>
 
+#include "../common/frontier_compare.h"
 #include "sightline/storage/mission_store.h"
 
 namespace sightline::storage {
@@ -114,19 +115,7 @@ inline EventRecord make_event(int i, Severity severity = Severity::kInfo) {
 // -- exact comparisons ------------------------------------------------------------
 
 inline void expect_same(const core::FrontierSummary& a, const core::FrontierSummary& b) {
-  EXPECT_EQ(a.owner, b.owner);
-  EXPECT_EQ(a.uid, b.uid);
-  EXPECT_EQ(a.version, b.version);
-  EXPECT_TRUE(a.gaussian.mean == b.gaussian.mean);
-  EXPECT_TRUE(a.gaussian.covariance == b.gaussian.covariance);
-  EXPECT_EQ(a.area_m2, b.area_m2);
-  EXPECT_EQ(a.reward, b.reward);
-  ASSERT_EQ(a.observer.has_value(), b.observer.has_value());
-  if (a.observer) {
-    EXPECT_TRUE(*a.observer == *b.observer);
-  }
-  EXPECT_EQ(a.anchor, b.anchor);
-  EXPECT_EQ(a.updated_s, b.updated_s);
+  sightline::testing::expect_same_frontier(a, b);
 }
 
 inline void expect_same(const FrontierRecord& a, const FrontierRecord& b) {
