@@ -1,21 +1,26 @@
 # sightline::server: the base station. Issue 5: ingest of every DDS topic
-# into one mission state and the mission database. REST (Boost.Beast)
-# arrives with issue 6.
+# into one mission state and the mission database. Issue 6: global planning
+# and the REST API over Boost.Beast (Beast only in http_server.cpp).
 find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
+find_package(Boost 1.74 REQUIRED)
+find_package(Threads REQUIRED)
 
 add_library(sightline_server
   src/ingest_server.cpp
   src/mission_state.cpp
   src/team_planner.cpp
+  src/rest_api.cpp
+  src/http_server.cpp
 )
 add_library(sightline::server ALIAS sightline_server)
 target_include_directories(sightline_server PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(sightline_server
   PUBLIC sightline::core sightline::api sightline::storage
-  PRIVATE spdlog::spdlog nlohmann_json::nlohmann_json sightline_warnings)
+  PRIVATE spdlog::spdlog nlohmann_json::nlohmann_json Boost::boost Threads::Threads
+          sightline_warnings)
 
 add_executable(sightline-server src/main.cpp)
 target_link_libraries(sightline-server PRIVATE

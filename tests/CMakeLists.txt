@@ -99,11 +99,15 @@ add_executable(sightline_server_tests
   server/ingest_test.cpp
   server/mission_folder_test.cpp
   server/server_process_test.cpp
+  server/rest_test.cpp
   server/team_planner_test.cpp
   $<$<BOOL:${SIGHTLINE_WITH_SIM}>:server/sim_run_test.cpp>
 )
+find_package(Boost 1.74 REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
 target_link_libraries(sightline_server_tests PRIVATE
-  sightline::server sightline::io GTest::gtest_main sightline_warnings)
+  sightline::server sightline::io Boost::boost nlohmann_json::nlohmann_json GTest::gtest_main
+  sightline_warnings)
 add_dependencies(sightline_server_tests sightline-server sightline-agent)
 target_compile_definitions(sightline_server_tests PRIVATE
   SIGHTLINE_SERVER_BIN="$<TARGET_FILE:sightline-server>"

@@ -1,17 +1,71 @@
-// sightline-server: the base station's ingest. Parses arguments, wires the
-// IngestServer, waits for SIGINT or SIGTERM, then stops cleanly (flushes
-// the mission database).
+// sightline-server: the base station. Parses arguments, wires the
+// IngestServer and the REST API over HTTP, waits for SIGINT or SIGTERM, then
+// stops cleanly (flushes the mission database).
 
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
+#include <atomic>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
+#include <random>
+#include <sstream>
 #include <string>
 
 #include "sightline/api/dds_config.h"
+#include "sightline/server/http_server.h"
 #include "sightline/server/ingest_server.h"
+#include "sightline/server/rest_api.h"
+
+namespace {
+
+std::string random_token() {
+  std::random_device device;
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string t;
+  for (int i = 0; i < 8; ++i) {
+    std::uint32_t w = device();
+    for (int k = 0; k < 8; ++k) {
+      t += kHex[w & 0xFU];
+      w >>= 4U;
+    }
+  }
+  return t;
+}
+
+std::string ingest_metrics(const sightline::server::IngestServer& ingest,
+                           const sightline::server::HttpServer* http) {
+  const auto st = ingest.stats();
+  std::ostringstream m;
+  m << "# HELP sightline_samples_total DDS samples by topic and outcome.\n"
+    << "# TYPE sightline_samples_total counter\n";
+  for (const auto& t : st.topics) {
+    m << "sightline_samples_total{topic=\"" << t.topic << "\",outcome=\"accepted\"} " << t.accepted
+      << "\n"
+      << "sightline_samples_total{topic=\"" << t.topic << "\",outcome=\"rejected\"} " << t.rejected
+      << "\n";
+  }
+  m << "# TYPE sightline_store_committed_ops_total counter\n"
+    << "sightline_store_committed_ops_total " << st.store.committed_ops << "\n"
+    << "# TYPE sightline_store_queue_ops gauge\nsightline_store_queue_ops " << st.store.queue_ops
+    << "\n"
+    << "# TYPE sightline_store_lost_ops_total counter\nsightline_store_lost_ops_total "
+    << st.store.lost_ops << "\n";
+  if (http) {
+    const auto h = http->stats();
+    m << "# TYPE sightline_http_requests_total counter\nsightline_http_requests_total "
+      << h.requests << "\n"
+      << "# TYPE sightline_http_connections_open gauge\nsightline_http_connections_open "
+      << h.connections_open << "\n"
+      << "# TYPE sightline_http_connections_refused_total counter\n"
+      << "sightline_http_connections_refused_total " << h.connections_refused << "\n";
+  }
+  return m.str();
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"sightline-server: ingests every Sightline DDS topic into the mission database"};
@@ -30,6 +84,19 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--progress", progress,
                "Print 'ready' and 'committed <ops>' lines on stdout (for scripts and tests)");
+  sightline::server::HttpServerOptions http_options;
+  bool no_http = false;
+  bool open_reads = false;
+  std::string token;
+  app.add_option("--http-address", http_options.address,
+                 "Address the REST API listens on (anything but loopback exposes the mission)")
+      ->capture_default_str();
+  app.add_option("--http-port", http_options.port, "REST API port (0: any free port)")
+      ->capture_default_str();
+  app.add_flag("--no-http", no_http, "Do not serve the REST API");
+  app.add_flag("--open-reads", open_reads, "Allow GET requests without the token");
+  app.add_option("--token", token,
+                 "Bearer token (default: $SIGHTLINE_TOKEN, else a new random one, printed once)");
   CLI11_PARSE(app, argc, argv);
   options.db_path = db;
 
@@ -64,6 +131,43 @@ int main(int argc, char** argv) {
   }
   spdlog::info("ingesting domain {} partition '{}' into {}", options.domain_id, options.partition,
                db);
+  std::unique_ptr<sightline::server::HttpServer> http;
+  std::atomic<sightline::server::HttpServer*> http_ptr{nullptr};  // for /metrics
+  std::unique_ptr<sightline::server::RestApi> rest;
+  if (!no_http) {
+    if (token.empty()) {
+      if (const char* env = std::getenv("SIGHTLINE_TOKEN"); env != nullptr && *env != 0) {
+        token = env;
+      } else {
+        token = random_token();
+        std::printf("token %s\n", token.c_str());
+        std::fflush(stdout);
+      }
+    }
+    sightline::server::RestOptions ro;
+    ro.token = token;
+    ro.open_reads = open_reads;
+    sightline::server::IngestServer* ingest = server->get();
+    rest = std::make_unique<sightline::server::RestApi>(
+        ro, sightline::server::RestBackend{
+                [ingest] { return ingest->snapshot(); },
+                [ingest, &http_ptr] { return ingest_metrics(*ingest, http_ptr.load()); }});
+    auto h = sightline::server::HttpServer::start(
+        http_options,
+        [&api = *rest](const sightline::server::HttpRequest& r) { return api.handle(r); });
+    if (!h) {
+      spdlog::error("{}", h.error().message);
+      return 1;
+    }
+    http = std::move(*h);
+    http_ptr = http.get();
+    spdlog::info("REST API on http://{}:{}/api/v1 (token required{})", http_options.address,
+                 http->port(), open_reads ? " for commands; reads open" : "");
+    if (progress) {
+      std::printf("http %u\n", static_cast<unsigned>(http->port()));
+      std::fflush(stdout);
+    }
+  }
   if (progress) {
     std::printf("ready\n");
     std::fflush(stdout);
@@ -71,6 +175,7 @@ int main(int argc, char** argv) {
   int sig = 0;
   sigwait(&signals, &sig);
   spdlog::info("signal {}: stopping", sig);
+  if (http) http->stop();
   const auto stats = (*server)->stats();
   auto closed = (*server)->stop();
   for (const auto& t : stats.topics) {

@@ -1,5 +1,6 @@
-// The built sightline-server as a child process: clean shutdown on SIGTERM,
-// and SIGKILL in the middle of ingest followed by a restart. The test ends
+// The built sightline-server as a child process: ingest seen over its REST
+// API, clean shutdown on SIGTERM, and SIGKILL in the middle of ingest
+// followed by a restart. The test ends
 // only the children it started, by pid.
 
 #include <gtest/gtest.h>
@@ -12,6 +13,7 @@
 #include "../api/examples.h"
 #include "../api/expect_ok.h"
 #include "child_process.h"
+#include "http_client.h"
 #include "sightline/api/publication.h"
 #include "sightline/storage/mission_store.h"
 
@@ -37,18 +39,24 @@ class ServerProcess : public ::testing::Test {
     if (!HasFailure()) fs::remove_all(dir_);
   }
 
+  // The REST API on a free port with the test token; the port it bound is
+  // in http_port_.
   std::unique_ptr<ChildProcess> start_server(const std::string& log_name) {
     auto child = std::make_unique<ChildProcess>(
         SIGHTLINE_SERVER_BIN,
         std::vector<std::string>{"--db", db().string(), "--domain",
                                  std::to_string(scope_.domain_id), "--partition", scope_.partition,
-                                 "--progress"},
+                                 "--progress", "--http-port", "0", "--token", test::kTestToken},
         (dir_ / log_name).string());
     EXPECT_TRUE(child->started());
+    const auto http = child->wait_for_line("http ", api::deadline_in(kWaitLimit));
+    EXPECT_TRUE(http.has_value()) << test_log(log_name);
+    if (http) http_port_ = static_cast<std::uint16_t>(std::stoul(http->substr(5)));
     EXPECT_TRUE(child->wait_for_line("ready", api::deadline_in(kWaitLimit)).has_value())
         << test_log(log_name);
     return child;
   }
+  std::uint16_t http_port_ = 0;
   std::string test_log(const std::string& name) const {
     std::ifstream in(dir_ / name);
     return std::string(std::istreambuf_iterator<char>(in), {});
@@ -86,6 +94,22 @@ TEST_F(ServerProcess, IngestsAndStopsCleanlyOnSigterm) {
   SIGHTLINE_EXPECT_OK(status.publish(api::testing::example_status(8)));
   for (std::uint64_t uid = 1; uid <= 50; ++uid) SIGHTLINE_EXPECT_OK(pub.publish(frontier(uid)));
   EXPECT_GE(wait_committed(*server, 51), 51u) << test_log("server.log");
+  // The same mission over REST, with the token only.
+  ASSERT_NE(http_port_, 0);
+  EXPECT_EQ(test::get(http_port_, "/healthz", std::nullopt).status, 200);
+  EXPECT_EQ(test::get(http_port_, "/api/v1/frontiers", std::nullopt).status, 401);
+  const auto deadline = api::deadline_in(kWaitLimit);
+  test::Reply listed;
+  do {  // the snapshot follows the commits within 50 ms
+    listed = test::get(http_port_, "/api/v1/frontiers?limit=10");
+  } while (listed.status == 200 && listed.doc().at("total") != 50 &&
+           std::chrono::steady_clock::now() < deadline);
+  ASSERT_EQ(listed.status, 200) << listed.body;
+  EXPECT_EQ(listed.doc().at("total"), 50);
+  EXPECT_EQ(listed.doc().at("items").size(), 10u);
+  const test::Reply metrics = test::get(http_port_, "/metrics");
+  EXPECT_NE(metrics.body.find("sightline_frontiers 50\n"), std::string::npos) << metrics.body;
+  EXPECT_NE(metrics.body.find("sightline_http_requests_total"), std::string::npos);
   ASSERT_TRUE(server->signal(SIGTERM));
   EXPECT_EQ(server->wait_exit(), 0) << test_log("server.log");
   SIGHTLINE_EXPECT_OK(storage::check_database_integrity(db()));

@@ -1,0 +1,89 @@
+#pragma once
+
+// The base station's REST API under /api/v1 (issue 6), as a pure function of
+// a request: no sockets here (http_server.h serves it over Boost.Beast), so
+// the contract is testable on its own and Beast stays out of this header.
+//
+// Reads work on one MissionState snapshot per request (consistent within a
+// response). Routes use a TeamPlanner built from the snapshot and cached per
+// state revision (at most one build per min_planner_rebuild_s while the
+// state changes). Errors are JSON {"error": {"code", "message"}}: 400 bad
+// parameters or body, 401 without the token, 404 unknown path or thing,
+// 405 wrong method, 413 body too large (http_server.h), 503 no state yet.
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "sightline/server/mission_state.h"
+#include "sightline/server/team_planner.h"
+
+namespace sightline::server {
+
+struct HttpRequest {
+  std::string method;         ///< "GET", "POST", ...
+  std::string target;         ///< path and query, e.g. "/api/v1/frontiers?limit=10"
+  std::string authorization;  ///< the Authorization header, if any
+  std::string body;
+};
+
+struct HttpResponse {
+  int status = 200;
+  std::string content_type = "application/json";
+  std::string body;
+};
+
+/// Builds the JSON error body.
+HttpResponse error_response(int status, const std::string& code, const std::string& message);
+
+struct RestOptions {
+  /// The bearer token; every request must carry "Authorization: Bearer
+  /// <token>" except /healthz, and reads when open_reads. Empty: refused
+  /// (the server always has one).
+  std::string token;
+  /// Reads (GET) without the token: only behind an explicit flag.
+  bool open_reads = false;
+  /// Largest page a list returns (`limit`), [1, 100000].
+  std::size_t max_page = 1000;
+  /// Page size when `limit` is absent.
+  std::size_t default_page = 100;
+  /// A route waits at most this long for a planner newer than its
+  /// snapshot's: the planner is rebuilt at most once per this period, s.
+  double min_planner_rebuild_s = 1.0;
+  TeamPlannerOptions planner;
+};
+
+/// What the API reads from.
+struct RestBackend {
+  /// The latest state (IngestServer::snapshot); null until the first one.
+  std::function<std::shared_ptr<const MissionState>()> snapshot;
+  /// Extra Prometheus lines for /metrics (ingest and store counters).
+  std::function<std::string()> metrics;
+};
+
+class RestApi {
+ public:
+  RestApi(RestOptions options, RestBackend backend);
+
+  /// Any thread, concurrently.
+  HttpResponse handle(const HttpRequest& request) const;
+
+  /// The OpenAPI 3 document served at /api/v1/openapi.json.
+  static const std::string& openapi_json();
+
+ private:
+  std::shared_ptr<const TeamPlanner> planner_for(
+      const std::shared_ptr<const MissionState>& state) const;
+
+  RestOptions options_;
+  RestBackend backend_;
+  mutable std::mutex planner_mutex_;
+  mutable std::shared_ptr<const TeamPlanner> planner_;
+  mutable double planner_built_at_s_ = -1e300;
+};
+
+}  // namespace sightline::server

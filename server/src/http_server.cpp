@@ -1,0 +1,248 @@
+#include "sightline/server/http_server.h"
+
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/strand.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/version.hpp>
+#include <chrono>
+#include <mutex>
+#include <optional>
+#include <thread>
+#include <vector>
+
+namespace sightline::server {
+namespace {
+
+namespace asio = boost::asio;
+namespace beast = boost::beast;
+namespace http = beast::http;
+using tcp = asio::ip::tcp;
+
+struct Shared {
+  HttpServerOptions options;
+  HttpServer::Handler handler;
+  std::atomic<std::size_t> open{0};
+  std::atomic<std::uint64_t> accepted{0};
+  std::atomic<std::uint64_t> refused{0};
+  std::atomic<std::uint64_t> requests{0};
+  std::atomic<std::uint64_t> r4xx{0};
+  std::atomic<std::uint64_t> r5xx{0};
+};
+
+class Session : public std::enable_shared_from_this<Session> {
+ public:
+  Session(tcp::socket socket, std::shared_ptr<Shared> shared, bool refuse)
+      : stream_(std::move(socket)), shared_(std::move(shared)), refuse_(refuse) {
+    ++shared_->open;
+  }
+  ~Session() { --shared_->open; }
+  Session(const Session&) = delete;
+  Session& operator=(const Session&) = delete;
+
+  void start() {
+    if (refuse_) {
+      send(error_response(503, "unavailable", "too many connections"), 11, false);
+      return;
+    }
+    read();
+  }
+
+ private:
+  void read() {
+    parser_.emplace();
+    parser_->body_limit(shared_->options.max_body_bytes);
+    parser_->header_limit(static_cast<std::uint32_t>(shared_->options.max_header_bytes));
+    stream_.expires_after(std::chrono::milliseconds(shared_->options.request_timeout_ms));
+    http::async_read(stream_, buffer_, *parser_,
+                     beast::bind_front_handler(&Session::on_read, shared_from_this()));
+  }
+
+  void on_read(beast::error_code ec, std::size_t) {
+    if (ec == http::error::end_of_stream) return close();
+    if (ec == http::error::body_limit) {
+      return send(error_response(413, "payload_too_large",
+                                 "the body exceeds " +
+                                     std::to_string(shared_->options.max_body_bytes) + " bytes"),
+                  11, false);
+    }
+    if (ec == http::error::header_limit) {
+      return send(error_response(431, "headers_too_large",
+                                 "the headers exceed " +
+                                     std::to_string(shared_->options.max_header_bytes) + " bytes"),
+                  11, false);
+    }
+    if (ec == beast::error::timeout) return close();
+    if (ec && ec.category() == http::make_error_code(http::error::bad_target).category()) {
+      return send(error_response(400, "bad_request", "malformed HTTP: " + ec.message()), 11, false);
+    }
+    if (ec) return close();
+    http::request<http::string_body> req = parser_->release();
+    ++shared_->requests;
+    HttpRequest r;
+    r.method = std::string(req.method_string());
+    r.target = std::string(req.target());
+    if (auto it = req.find(http::field::authorization); it != req.end()) {
+      r.authorization = std::string(it->value());
+    }
+    r.body = std::move(req.body());
+    HttpResponse out;
+    try {
+      out = shared_->handler(r);
+    } catch (const std::exception& e) {
+      spdlog::error("{} {}: {}", r.method, r.target, e.what());
+      out = error_response(500, "internal", "the request failed inside the server");
+    }
+    ++served_;
+    const bool keep = req.keep_alive() && served_ < shared_->options.max_requests_per_connection;
+    send(std::move(out), req.version(), keep);
+  }
+
+  void send(HttpResponse out, unsigned version, bool keep_alive) {
+    if (out.status >= 500) {
+      ++shared_->r5xx;
+    } else if (out.status >= 400) {
+      ++shared_->r4xx;
+    }
+    auto res = std::make_shared<http::response<http::string_body>>(
+        static_cast<http::status>(out.status), version);
+    res->set(http::field::server, "sightline");
+    res->set(http::field::content_type, out.content_type);
+    res->set(http::field::cache_control, "no-store");
+    if (out.status == 401) res->set(http::field::www_authenticate, "Bearer");
+    res->body() = std::move(out.body);
+    res->keep_alive(keep_alive);
+    res->prepare_payload();
+    stream_.expires_after(std::chrono::milliseconds(shared_->options.request_timeout_ms));
+    http::async_write(
+        stream_, *res,
+        [self = shared_from_this(), res, keep_alive](beast::error_code ec, std::size_t) {
+          if (ec || !keep_alive) return self->close();
+          self->read();
+        });
+  }
+
+  void close() {
+    beast::error_code ignored;
+    stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
+    stream_.close();
+  }
+
+  beast::tcp_stream stream_;
+  beast::flat_buffer buffer_;
+  std::optional<http::request_parser<http::string_body>> parser_;
+  std::shared_ptr<Shared> shared_;
+  bool refuse_ = false;
+  int served_ = 0;
+};
+
+}  // namespace
+
+struct HttpServer::Impl {
+  std::shared_ptr<Shared> shared;
+  asio::io_context ioc;
+  std::optional<tcp::acceptor> acceptor;
+  std::vector<std::thread> threads;
+  std::uint16_t port = 0;
+  std::mutex stop_mutex;
+  bool stopped = false;
+
+  explicit Impl(int n) : ioc(n) {}
+
+  void accept() {
+    acceptor->async_accept(asio::make_strand(ioc), [this](beast::error_code ec, tcp::socket s) {
+      if (ec == asio::error::operation_aborted) return;
+      if (!ec) {
+        const bool refuse = shared->open.load() >= shared->options.max_connections;
+        if (refuse) {
+          ++shared->refused;
+        } else {
+          ++shared->accepted;
+        }
+        std::make_shared<Session>(std::move(s), shared, refuse)->start();
+      } else {
+        spdlog::warn("http accept: {}", ec.message());
+      }
+      accept();
+    });
+  }
+};
+
+core::Result<std::unique_ptr<HttpServer>> HttpServer::start(const HttpServerOptions& o,
+                                                            Handler handler) {
+  auto bad = [](const std::string& m) {
+    return core::Error{core::ErrorCode::kInvalidArgument, "HttpServerOptions." + m};
+  };
+  if (o.threads < 1 || o.threads > 64) return bad("threads must be in [1, 64]");
+  if (o.max_body_bytes > (std::size_t{64} << 20)) return bad("max_body_bytes must be <= 64 MiB");
+  if (o.max_header_bytes < 1024 || o.max_header_bytes > (std::size_t{1} << 20)) {
+    return bad("max_header_bytes must be in [1 KiB, 1 MiB]");
+  }
+  if (o.max_connections < 1 || o.max_connections > 100000) {
+    return bad("max_connections must be in [1, 100000]");
+  }
+  if (o.request_timeout_ms < 10 || o.request_timeout_ms > 600000) {
+    return bad("request_timeout_ms must be in [10, 600000]");
+  }
+  if (o.max_requests_per_connection < 1) return bad("max_requests_per_connection must be >= 1");
+  if (!handler) return bad("a handler is required");
+
+  auto impl = std::make_unique<Impl>(o.threads);
+  impl->shared = std::make_shared<Shared>();
+  impl->shared->options = o;
+  impl->shared->handler = std::move(handler);
+  beast::error_code ec;
+  const auto address = asio::ip::make_address(o.address, ec);
+  if (ec) {
+    return core::Error{core::ErrorCode::kInvalidArgument,
+                       "HttpServerOptions.address '" + o.address + "': " + ec.message()};
+  }
+  const tcp::endpoint endpoint(address, o.port);
+  impl->acceptor.emplace(impl->ioc);
+  auto fail = [&](const char* what) {
+    return core::Error{core::ErrorCode::kIo, std::string("http ") + what + " " + o.address + ":" +
+                                                 std::to_string(o.port) + ": " + ec.message()};
+  };
+  impl->acceptor->open(endpoint.protocol(), ec);
+  if (ec) return fail("open");
+  impl->acceptor->set_option(asio::socket_base::reuse_address(true), ec);
+  if (ec) return fail("reuse_address");
+  impl->acceptor->bind(endpoint, ec);
+  if (ec) return fail("bind");
+  impl->acceptor->listen(asio::socket_base::max_listen_connections, ec);
+  if (ec) return fail("listen");
+  impl->port = impl->acceptor->local_endpoint().port();
+  impl->accept();
+  for (int i = 0; i < o.threads; ++i) {
+    impl->threads.emplace_back([raw = impl.get()] { raw->ioc.run(); });
+  }
+  return std::unique_ptr<HttpServer>(new HttpServer(std::move(impl)));
+}
+
+HttpServer::HttpServer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+HttpServer::~HttpServer() { stop(); }
+
+std::uint16_t HttpServer::port() const { return impl_->port; }
+
+HttpStats HttpServer::stats() const {
+  const Shared& s = *impl_->shared;
+  return {s.accepted.load(), s.refused.load(), s.requests.load(),
+          s.r4xx.load(),     s.r5xx.load(),    s.open.load()};
+}
+
+void HttpServer::stop() {
+  const std::lock_guard<std::mutex> lock(impl_->stop_mutex);
+  if (impl_->stopped) return;
+  impl_->stopped = true;
+  asio::post(impl_->ioc, [raw = impl_.get()] {
+    beast::error_code ignored;
+    raw->acceptor->close(ignored);
+  });
+  impl_->ioc.stop();
+  for (std::thread& t : impl_->threads) t.join();
+}
+
+}  // namespace sightline::server

@@ -1,0 +1,494 @@
+#include "sightline/server/rest_api.h"
+
+#include <algorithm>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
+#include <string_view>
+#include <vector>
+
+namespace sightline::server {
+namespace {
+
+using nlohmann::json;
+
+// -- request parsing --------------------------------------------------------
+
+struct BadRequest {
+  std::string message;
+};
+
+std::optional<std::string> percent_decode(std::string_view in) {
+  std::string out;
+  out.reserve(in.size());
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    const char c = in[i];
+    if (c == '+') {
+      out += ' ';
+    } else if (c == '%') {
+      if (i + 2 >= in.size()) return std::nullopt;
+      int v = 0;
+      const auto r = std::from_chars(in.data() + i + 1, in.data() + i + 3, v, 16);
+      if (r.ec != std::errc() || r.ptr != in.data() + i + 3) return std::nullopt;
+      out += static_cast<char>(v);
+      i += 2;
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+struct Target {
+  std::vector<std::string> segments;  ///< path split at '/', decoded
+  std::map<std::string, std::string> query;
+};
+
+std::optional<Target> parse_target(std::string_view target, std::string& why) {
+  Target t;
+  const std::size_t q = target.find('?');
+  const std::string_view path = target.substr(0, q);
+  if (path.empty() || path.front() != '/') {
+    why = "the request target must be an absolute path";
+    return std::nullopt;
+  }
+  std::size_t start = 1;
+  while (start <= path.size()) {
+    const std::size_t end = std::min(path.find('/', start), path.size());
+    if (end > start) {
+      auto seg = percent_decode(path.substr(start, end - start));
+      if (!seg) {
+        why = "bad percent-encoding in the path";
+        return std::nullopt;
+      }
+      t.segments.push_back(*seg);
+    }
+    start = end + 1;
+  }
+  if (q != std::string_view::npos) {
+    std::string_view rest = target.substr(q + 1);
+    while (!rest.empty()) {
+      const std::size_t amp = rest.find('&');
+      const std::string_view pair = rest.substr(0, amp);
+      rest = amp == std::string_view::npos ? std::string_view{} : rest.substr(amp + 1);
+      if (pair.empty()) continue;
+      const std::size_t eq = pair.find('=');
+      auto key = percent_decode(pair.substr(0, eq));
+      auto value =
+          percent_decode(eq == std::string_view::npos ? std::string_view{} : pair.substr(eq + 1));
+      if (!key || !value) {
+        why = "bad percent-encoding in the query";
+        return std::nullopt;
+      }
+      if (!t.query.emplace(*key, *value).second) {
+        why = "query parameter '" + *key + "' given twice";
+        return std::nullopt;
+      }
+    }
+  }
+  return t;
+}
+
+double parse_double(const std::string& name, const std::string& text) {
+  double v = 0.0;
+  const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (r.ec != std::errc() || r.ptr != text.data() + text.size() || !std::isfinite(v)) {
+    throw BadRequest{"'" + name + "' must be a finite number, got '" + text + "'"};
+  }
+  return v;
+}
+
+std::uint64_t parse_uint(const std::string& name, const std::string& text,
+                         std::uint64_t max = UINT64_MAX) {
+  std::uint64_t v = 0;
+  const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (r.ec != std::errc() || r.ptr != text.data() + text.size() || v > max) {
+    throw BadRequest{"'" + name + "' must be an integer in [0, " + std::to_string(max) +
+                     "], got '" + text + "'"};
+  }
+  return v;
+}
+
+std::vector<double> parse_list(const std::string& name, const std::string& text,
+                               std::size_t count) {
+  std::vector<double> out;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const std::size_t comma = std::min(text.find(',', start), text.size());
+    out.push_back(parse_double(name, text.substr(start, comma - start)));
+    start = comma + 1;
+  }
+  if (out.size() != count) {
+    throw BadRequest{"'" + name + "' must hold " + std::to_string(count) +
+                     " comma-separated numbers"};
+  }
+  return out;
+}
+
+core::FrontierKey parse_frontier_key(const std::string& name, const std::string& text) {
+  const std::size_t slash = text.find('/');
+  if (slash == std::string::npos) {
+    throw BadRequest{"'" + name + "' must be OWNER/UID, got '" + text + "'"};
+  }
+  return {static_cast<core::AgentId>(parse_uint(name, text.substr(0, slash), UINT32_MAX)),
+          parse_uint(name, text.substr(slash + 1))};
+}
+
+RouteEnd parse_route_end(const std::string& name, const std::string& text) {
+  const std::size_t colon = text.find(':');
+  const std::string kind = text.substr(0, colon);
+  const std::string value = colon == std::string::npos ? "" : text.substr(colon + 1);
+  if (kind == "agent") {
+    return static_cast<core::AgentId>(parse_uint(name, value, UINT32_MAX));
+  }
+  if (kind == "point") {
+    const auto p = parse_list(name, value, 3);
+    return core::Vec3(p[0], p[1], p[2]);
+  }
+  if (kind == "frontier") return parse_frontier_key(name, value);
+  throw BadRequest{"'" + name + "' must be agent:ID, point:X,Y,Z or frontier:OWNER/UID"};
+}
+
+void only(const Target& t, std::initializer_list<const char*> allowed) {
+  for (const auto& [k, v] : t.query) {
+    if (std::none_of(allowed.begin(), allowed.end(), [&](const char* a) { return k == a; })) {
+      throw BadRequest{"unknown query parameter '" + k + "'"};
+    }
+  }
+}
+
+// -- JSON -------------------------------------------------------------------
+
+json vec(const core::Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
+
+json frontier_json(const core::FrontierSummary& f) {
+  json c = json::array();
+  for (int r = 0; r < 3; ++r) {
+    for (int k = 0; k < 3; ++k) c.push_back(f.gaussian.covariance(r, k));
+  }
+  return {{"owner", f.owner},        {"uid", f.uid},
+          {"version", f.version},    {"mean", vec(f.gaussian.mean)},
+          {"covariance", c},         {"area_m2", f.area_m2},
+          {"reward", f.reward},      {"observer", f.observer ? vec(*f.observer) : json(nullptr)},
+          {"anchor_pose", f.anchor}, {"updated_s", f.updated_s}};
+}
+
+const char* kind_name(storage::AgentKind k) {
+  switch (k) {
+    case storage::AgentKind::kUgv:
+      return "ugv";
+    case storage::AgentKind::kUav:
+      return "uav";
+    case storage::AgentKind::kUnknown:
+      break;
+  }
+  return "unknown";
+}
+
+json agent_json(const AgentState& a) {
+  json j = {{"id", a.id},
+            {"kind", kind_name(a.kind)},
+            {"reachable", a.reachable},
+            {"last_heard_s", a.last_heard_s ? json(*a.last_heard_s) : json(nullptr)}};
+  if (a.status) {
+    const api::AgentStatus& s = *a.status;
+    j["position"] = vec(s.position);
+    j["yaw_rad"] = s.yaw_rad;
+    j["mode"] = api::to_string(s.mode);
+    j["sync_phase"] = api::to_string(s.sync_phase);
+    j["goal"] = s.goal ? vec(*s.goal) : json(nullptr);
+    j["goal_frontier"] =
+        s.goal_frontier ? json{{"owner", s.goal_frontier->owner}, {"uid", s.goal_frontier->uid}}
+                        : json(nullptr);
+    j["link"] = api::to_string(s.link);
+    j["stamp_s"] = s.stamp_s;
+    j["distance_m"] = s.distance_m;
+  } else {
+    j["position"] = a.latest_pose ? vec(a.latest_pose->pose.translation()) : json(nullptr);
+    j["mode"] = nullptr;
+  }
+  return j;
+}
+
+HttpResponse ok_json(const json& j) { return HttpResponse{200, "application/json", j.dump()}; }
+
+double now_s() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+}  // namespace
+
+HttpResponse error_response(int status, const std::string& code, const std::string& message) {
+  return HttpResponse{status, "application/json",
+                      json{{"error", {{"code", code}, {"message", message}}}}.dump()};
+}
+
+RestApi::RestApi(RestOptions options, RestBackend backend)
+    : options_(std::move(options)), backend_(std::move(backend)) {
+  options_.max_page = std::clamp<std::size_t>(options_.max_page, 1, 100000);
+  options_.default_page = std::clamp<std::size_t>(options_.default_page, 1, options_.max_page);
+}
+
+std::shared_ptr<const TeamPlanner> RestApi::planner_for(
+    const std::shared_ptr<const MissionState>& state) const {
+  const std::lock_guard<std::mutex> lock(planner_mutex_);
+  const double t = now_s();
+  if (planner_ && (planner_->revision() == state->revision ||
+                   t - planner_built_at_s_ < options_.min_planner_rebuild_s)) {
+    return planner_;
+  }
+  auto built = TeamPlanner::build(*state, options_.planner);
+  if (!built) return nullptr;
+  planner_ = std::make_shared<const TeamPlanner>(std::move(*built));
+  planner_built_at_s_ = t;
+  return planner_;
+}
+
+HttpResponse RestApi::handle(const HttpRequest& request) const {
+  std::string why;
+  const auto target = parse_target(request.target, why);
+  if (!target) return error_response(400, "bad_request", why);
+  const std::vector<std::string>& seg = target->segments;
+
+  if (seg.size() == 1 && seg[0] == "healthz") {
+    if (request.method != "GET") return error_response(405, "method_not_allowed", "use GET");
+    return ok_json({{"status", "ok"}});
+  }
+
+  // Authorisation: the bearer token, except reads behind open_reads.
+  const bool read = request.method == "GET";
+  const std::string expected = "Bearer " + options_.token;
+  if (!(read && options_.open_reads) &&
+      (options_.token.empty() || request.authorization != expected)) {
+    return error_response(401, "unauthorized",
+                          request.authorization.empty()
+                              ? "this request needs 'Authorization: Bearer <token>'"
+                              : "the token is not this server's");
+  }
+
+  const bool metrics = seg.size() == 1 && seg[0] == "metrics";
+  const bool api = seg.size() >= 2 && seg[0] == "api" && seg[1] == "v1";
+  if (!metrics && !api) return error_response(404, "not_found", "no such path");
+  if (!read) {
+    return error_response(405, "method_not_allowed",
+                          "this path takes GET (commands arrive in a later version)");
+  }
+  if (api && seg.size() == 3 && seg[2] == "openapi.json")
+    return ok_json(json::parse(openapi_json()));
+
+  const std::shared_ptr<const MissionState> state =
+      backend_.snapshot ? backend_.snapshot() : nullptr;
+  if (!state) return error_response(503, "unavailable", "no mission state yet");
+
+  try {
+    if (metrics) {
+      only(*target, {});
+      std::ostringstream m;
+      std::size_t reachable = 0;
+      for (const auto& [id, a] : state->agents) reachable += a.reachable ? 1 : 0;
+      m << "# HELP sightline_agents Agents the base station knows.\n"
+        << "# TYPE sightline_agents gauge\nsightline_agents " << state->agents.size() << "\n"
+        << "# HELP sightline_agents_reachable Agents with a live DDS writer.\n"
+        << "# TYPE sightline_agents_reachable gauge\nsightline_agents_reachable " << reachable
+        << "\n"
+        << "# HELP sightline_frontiers Alive frontiers.\n"
+        << "# TYPE sightline_frontiers gauge\nsightline_frontiers " << state->frontiers.size()
+        << "\n"
+        << "# HELP sightline_viewpoints Stored viewpoints.\n"
+        << "# TYPE sightline_viewpoints gauge\nsightline_viewpoints " << state->viewpoints.size()
+        << "\n"
+        << "# HELP sightline_topo_nodes Topometric nodes.\n"
+        << "# TYPE sightline_topo_nodes gauge\nsightline_topo_nodes " << state->topo_nodes.size()
+        << "\n"
+        << "# HELP sightline_state_revision Changes applied to the mission state.\n"
+        << "# TYPE sightline_state_revision counter\nsightline_state_revision " << state->revision
+        << "\n";
+      if (backend_.metrics) m << backend_.metrics();
+      return HttpResponse{200, "text/plain; version=0.0.4", m.str()};
+    }
+    const std::string& what = seg.size() >= 3 ? seg[2] : std::string();
+    if (what == "agents" && seg.size() == 3) {
+      only(*target, {});
+      json items = json::array();
+      for (const auto& [id, a] : state->agents) items.push_back(agent_json(a));
+      return ok_json({{"items", items}, {"total", items.size()}});
+    }
+    if (what == "agents" && seg.size() == 4) {
+      only(*target, {});
+      const auto id = static_cast<core::AgentId>(parse_uint("agent id", seg[3], UINT32_MAX));
+      const auto it = state->agents.find(id);
+      if (it == state->agents.end()) {
+        return error_response(404, "not_found", "no agent " + seg[3]);
+      }
+      return ok_json(agent_json(it->second));
+    }
+    if (what == "frontiers" && seg.size() == 3) {
+      only(*target, {"owner", "min_reward", "bbox", "state", "limit", "offset"});
+      const auto& q = target->query;
+      std::optional<core::AgentId> owner;
+      if (q.count("owner")) {
+        owner = static_cast<core::AgentId>(parse_uint("owner", q.at("owner"), UINT32_MAX));
+      }
+      const double min_reward =
+          q.count("min_reward") ? parse_double("min_reward", q.at("min_reward")) : -INFINITY;
+      std::optional<std::vector<double>> box;
+      if (q.count("bbox")) {
+        box = parse_list("bbox", q.at("bbox"), 6);
+        for (int k = 0; k < 3; ++k) {
+          if ((*box)[k] > (*box)[k + 3])
+            throw BadRequest{"'bbox' must be x0,y0,z0,x1,y1,z1 with lo <= hi"};
+        }
+      }
+      if (q.count("state") && q.at("state") != "alive") {
+        throw BadRequest{"'state' must be 'alive' (removed frontiers are in the history)"};
+      }
+      const std::size_t limit = q.count("limit")
+                                    ? parse_uint("limit", q.at("limit"), options_.max_page)
+                                    : options_.default_page;
+      if (limit == 0) throw BadRequest{"'limit' must be at least 1"};
+      const std::size_t offset = q.count("offset") ? parse_uint("offset", q.at("offset")) : 0;
+      json items = json::array();
+      std::size_t total = 0;
+      for (const auto& [key, f] : state->frontiers) {
+        if (owner && key.owner != *owner) continue;
+        if (!(f.reward >= min_reward)) continue;
+        if (box) {
+          const core::Vec3& m = f.gaussian.mean;
+          bool inside = true;
+          for (int k = 0; k < 3; ++k) inside = inside && m[k] >= (*box)[k] && m[k] <= (*box)[k + 3];
+          if (!inside) continue;
+        }
+        if (total >= offset && items.size() < limit) items.push_back(frontier_json(f));
+        ++total;
+      }
+      return ok_json({{"items", items}, {"total", total}, {"offset", offset}, {"limit", limit}});
+    }
+    if (what == "frontiers" && seg.size() == 5) {
+      only(*target, {});
+      const core::FrontierKey key{
+          static_cast<core::AgentId>(parse_uint("owner", seg[3], UINT32_MAX)),
+          parse_uint("uid", seg[4])};
+      const auto it = state->frontiers.find(key);
+      if (it == state->frontiers.end()) {
+        return error_response(404, "not_found", "no alive frontier " + seg[3] + "/" + seg[4]);
+      }
+      return ok_json(frontier_json(it->second));
+    }
+    if (what == "topometric" && seg.size() == 3) {
+      only(*target, {});
+      json nodes = json::array();
+      for (const auto& [ref, n] : state->topo_nodes) {
+        nodes.push_back(
+            {{"agent", ref.agent},
+             {"id", ref.node_id},
+             {"kind", n.kind == core::TopoNodeKind::kFrontier ? "frontier" : "trajectory"},
+             {"position", vec(n.position)},
+             {"stamp_s", n.stamp_s}});
+      }
+      json edges = json::array();
+      for (const auto& [key, e] : state->topo_edges) {
+        edges.push_back(
+            {{"agent", key.agent},
+             {"from", key.from},
+             {"to", key.to},
+             {"kind", e.kind == api::TopoEdgeKind::kTraversable ? "traversable" : "trajectory"},
+             {"length_m", e.length_m}});
+      }
+      return ok_json({{"nodes", nodes}, {"edges", edges}});
+    }
+    if (what == "route" && seg.size() == 3) {
+      only(*target, {"from", "to"});
+      const auto& q = target->query;
+      if (!q.count("from") || !q.count("to")) throw BadRequest{"'from' and 'to' are required"};
+      const RouteEnd from = parse_route_end("from", q.at("from"));
+      const RouteEnd to = parse_route_end("to", q.at("to"));
+      const auto planner = planner_for(state);
+      if (!planner) return error_response(500, "internal", "the planner could not be built");
+      auto r = planner->route(from, to);
+      if (!r) {
+        return r.error().code == core::ErrorCode::kNotFound
+                   ? error_response(404, "not_found", r.error().message)
+                   : error_response(400, "bad_request", r.error().message);
+      }
+      json w = json::array();
+      for (const core::Vec3& p : r->waypoints) w.push_back(vec(p));
+      return ok_json(
+          {{"length_m", r->length_m}, {"waypoints", w}, {"state_revision", planner->revision()}});
+    }
+    return error_response(404, "not_found", "no such path");
+  } catch (const BadRequest& e) {
+    return error_response(400, "bad_request", e.message);
+  }
+}
+
+const std::string& RestApi::openapi_json() {
+  static const std::string text = [] {
+    const json error_ref = {{"$ref", "#/components/schemas/Error"}};
+    auto get = [&](const char* summary, json params) {
+      return json{{"get",
+                   {{"summary", summary},
+                    {"parameters", std::move(params)},
+                    {"responses",
+                     {{"200", {{"description", "OK"}}},
+                      {"400",
+                       {{"description", "bad parameters"},
+                        {"content", {{"application/json", {{"schema", error_ref}}}}}}},
+                      {"401", {{"description", "no or wrong token"}}},
+                      {"404", {{"description", "not found"}}}}}}}};
+    };
+    auto q = [](const char* name, const char* type, const char* description) {
+      return json{{"name", name},
+                  {"in", "query"},
+                  {"required", false},
+                  {"description", description},
+                  {"schema", {{"type", type}}}};
+    };
+    auto p = [](const char* name, const char* type) {
+      return json{{"name", name}, {"in", "path"}, {"required", true}, {"schema", {{"type", type}}}};
+    };
+    json paths = {
+        {"/healthz", get("Liveness (no token needed)", json::array())},
+        {"/metrics", get("Prometheus text format", json::array())},
+        {"/api/v1/agents", get("Every agent", json::array())},
+        {"/api/v1/agents/{id}", get("One agent", json::array({p("id", "integer")}))},
+        {"/api/v1/frontiers",
+         get("Alive frontiers, by (owner, uid), paged",
+             json::array({q("owner", "integer", "only this owner's"),
+                          q("min_reward", "number", "reward at least this"),
+                          q("bbox", "string", "x0,y0,z0,x1,y1,z1: mean inside"),
+                          q("state", "string", "alive (the only state served)"),
+                          q("limit", "integer", "page size, 1 to the server's maximum"),
+                          q("offset", "integer", "items to skip")}))},
+        {"/api/v1/frontiers/{owner}/{uid}",
+         get("One alive frontier", json::array({p("owner", "integer"), p("uid", "integer")}))},
+        {"/api/v1/topometric", get("The topometric nodes and edges", json::array())},
+        {"/api/v1/route",
+         get("Shortest route on the merged map",
+             json::array({q("from", "string", "agent:ID, point:X,Y,Z or frontier:OWNER/UID"),
+                          q("to", "string", "agent:ID, point:X,Y,Z or frontier:OWNER/UID")}))},
+        {"/api/v1/openapi.json", get("This document", json::array())}};
+    json doc = {
+        {"openapi", "3.0.3"},
+        {"info", {{"title", "Sightline base station"}, {"version", "1"}}},
+        {"servers", json::array({{{"url", "/"}}})},
+        {"components",
+         {{"securitySchemes", {{"bearer", {{"type", "http"}, {"scheme", "bearer"}}}}},
+          {"schemas",
+           {{"Error",
+             {{"type", "object"},
+              {"properties",
+               {{"error",
+                 {{"type", "object"},
+                  {"properties",
+                   {{"code", {{"type", "string"}}}, {"message", {{"type", "string"}}}}}}}}}}}}}}},
+        {"security", json::array({{{"bearer", json::array()}}})},
+        {"paths", paths}};
+    return doc.dump(2);
+  }();
+  return text;
+}
+
+}  // namespace sightline::server

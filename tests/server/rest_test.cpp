@@ -1,0 +1,295 @@
+// REST contract (issue 6): every endpoint served so far and every error
+// code, over a real HTTP server on 127.0.0.1 (an ephemeral port) with a
+// Boost.Beast client, against a hand-built mission state.
+#include <gtest/gtest.h>
+
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+
+#include "http_client.h"
+
+#include "sightline/server/http_server.h"
+#include "sightline/server/rest_api.h"
+
+namespace sightline::server {
+namespace {
+
+namespace asio = boost::asio;
+namespace beast = boost::beast;
+namespace http = beast::http;
+using tcp = asio::ip::tcp;
+using nlohmann::json;
+using test::get;
+using test::Reply;
+using test::request;
+
+constexpr const char* kToken = test::kTestToken;
+
+core::FrontierSummary frontier(core::AgentId owner, std::uint64_t uid, const core::Vec3& mean,
+                               double reward, double updated_s) {
+  core::FrontierSummary f;
+  f.owner = owner;
+  f.uid = uid;
+  f.version = 2;
+  f.gaussian.mean = mean;
+  f.gaussian.covariance = core::Mat3::Identity() * 0.25;
+  f.area_m2 = 1.5;
+  f.reward = reward;
+  f.observer = mean - core::Vec3(1.0, 0, 0);
+  f.updated_s = updated_s;
+  return f;
+}
+
+// Agent 1 drove x = 0 .. 30 along y = 0 (nodes every 3 m, one per second);
+// agent 2 is known only by its status. Frontiers: three of agent 1, one of
+// agent 2.
+std::shared_ptr<const MissionState> mission() {
+  auto s = std::make_shared<MissionState>();
+  for (std::uint32_t i = 0; i <= 10; ++i) {
+    api::TopoNode n;
+    n.agent = 1;
+    n.node_id = i;
+    n.position = core::Vec3(3.0 * i, 0, 0);
+    n.stamp_s = i;
+    n.pose = i + 1;
+    s->topo_nodes[{1, i}] = n;
+    if (i > 0) s->topo_edges[{1, i - 1, i}] = api::TopoEdge{1, i - 1, i, {}, 3.0};
+  }
+  AgentState a1;
+  a1.id = 1;
+  a1.kind = storage::AgentKind::kUgv;
+  a1.reachable = true;
+  a1.last_heard_s = 100.0;
+  api::AgentStatus st;
+  st.agent = 1;
+  st.position = core::Vec3(30, 0, 0);
+  st.mode = api::AgentMode::kExplore;
+  st.link = api::LinkState::kUp;
+  st.stamp_s = 10.0;
+  a1.status = st;
+  core::TrajectoryPose pose;
+  pose.pose.translation() = core::Vec3(30, 0, 0);
+  a1.latest_pose = pose;
+  s->agents[1] = a1;
+  AgentState a2;
+  a2.id = 2;
+  a2.kind = storage::AgentKind::kUav;
+  s->agents[2] = a2;
+  for (const auto& f : {frontier(1, 1, core::Vec3(5, 1, 0), 2.0, 1.0),
+                        frontier(1, 2, core::Vec3(20, 1, 0), 6.0, 7.0),
+                        frontier(1, 3, core::Vec3(31, 0, 2), 0.5, 10.0),
+                        frontier(2, 1, core::Vec3(-50, 40, 0), 9.0, 0.0)}) {
+    s->frontiers[core::key_of(f)] = f;
+  }
+  s->revision = 42;
+  return s;
+}
+
+class Rest : public ::testing::Test {
+ protected:
+  void start(RestOptions ro = {}, HttpServerOptions ho = {}) {
+    if (ro.token.empty()) ro.token = kToken;
+    api_ = std::make_unique<RestApi>(
+        ro, RestBackend{[this] { return state_; }, [] { return std::string("extra_metric 1\n"); }});
+    ho.port = 0;
+    auto h = HttpServer::start(ho, [this](const HttpRequest& r) { return api_->handle(r); });
+    ASSERT_TRUE(h.ok()) << h.error().message;
+    http_ = std::move(*h);
+    port_ = http_->port();
+  }
+  std::shared_ptr<const MissionState> state_ = mission();
+  std::unique_ptr<RestApi> api_;
+  std::unique_ptr<HttpServer> http_;
+  std::uint16_t port_ = 0;
+};
+
+TEST_F(Rest, HealthNeedsNoTokenAndEverythingElseDoes) {
+  start();
+  const Reply h = get(port_, "/healthz", std::nullopt);
+  EXPECT_EQ(h.status, 200);
+  EXPECT_EQ(h.doc().at("status"), "ok");
+  const Reply none = get(port_, "/api/v1/agents", std::nullopt);
+  EXPECT_EQ(none.status, 401);
+  EXPECT_EQ(none.code(), "unauthorized");
+  const Reply wrong = get(port_, "/api/v1/agents", std::string("nope"));
+  EXPECT_EQ(wrong.status, 401);
+  EXPECT_EQ(get(port_, "/metrics", std::nullopt).status, 401);
+  EXPECT_EQ(get(port_, "/api/v1/agents").status, 200);
+}
+
+TEST_F(Rest, OpenReadsAllowGetsWithoutTheTokenButNotWrites) {
+  RestOptions ro;
+  ro.open_reads = true;
+  start(ro);
+  EXPECT_EQ(get(port_, "/api/v1/agents", std::nullopt).status, 200);
+  const Reply post = request(port_, http::verb::post, "/api/v1/agents", std::nullopt, "{}");
+  EXPECT_EQ(post.status, 401);
+}
+
+TEST_F(Rest, AgentsListAndOne) {
+  start();
+  const json list = get(port_, "/api/v1/agents").doc();
+  ASSERT_EQ(list.at("total"), 2);
+  const json& a1 = list.at("items").at(0);
+  EXPECT_EQ(a1.at("id"), 1);
+  EXPECT_EQ(a1.at("kind"), "ugv");
+  EXPECT_EQ(a1.at("mode"), "explore");
+  EXPECT_EQ(a1.at("link"), "up");
+  EXPECT_EQ(a1.at("position"), json::array({30.0, 0.0, 0.0}));
+  EXPECT_TRUE(a1.at("reachable").get<bool>());
+  const json a2 = get(port_, "/api/v1/agents/2").doc();
+  EXPECT_EQ(a2.at("kind"), "uav");
+  EXPECT_TRUE(a2.at("mode").is_null());
+  const Reply missing = get(port_, "/api/v1/agents/7");
+  EXPECT_EQ(missing.status, 404);
+  EXPECT_EQ(missing.code(), "not_found");
+  EXPECT_EQ(get(port_, "/api/v1/agents/x").status, 400);
+}
+
+TEST_F(Rest, FrontiersFilterAndPage) {
+  start();
+  const json all = get(port_, "/api/v1/frontiers").doc();
+  EXPECT_EQ(all.at("total"), 4);
+  ASSERT_EQ(all.at("items").size(), 4u);
+  const json& f = all.at("items").at(1);
+  EXPECT_EQ(f.at("owner"), 1);
+  EXPECT_EQ(f.at("uid"), 2);
+  EXPECT_EQ(f.at("version"), 2);
+  EXPECT_EQ(f.at("mean"), json::array({20.0, 1.0, 0.0}));
+  EXPECT_EQ(f.at("covariance").size(), 9u);
+  EXPECT_EQ(f.at("observer"), json::array({19.0, 1.0, 0.0}));
+  EXPECT_EQ(get(port_, "/api/v1/frontiers?owner=2").doc().at("total"), 1);
+  EXPECT_EQ(get(port_, "/api/v1/frontiers?min_reward=2").doc().at("total"), 3);
+  // Means inside x in [0, 25], any y, z in [-1, 1]: uids 1 and 2 of agent 1.
+  const json box = get(port_, "/api/v1/frontiers?bbox=0,-100,-1,25,100,1").doc();
+  ASSERT_EQ(box.at("total"), 2);
+  EXPECT_EQ(box.at("items").at(1).at("uid"), 2);
+  // Pages of 3 keep the order and the total.
+  const json p0 = get(port_, "/api/v1/frontiers?limit=3").doc();
+  const json p1 = get(port_, "/api/v1/frontiers?limit=3&offset=3").doc();
+  EXPECT_EQ(p0.at("items").size(), 3u);
+  ASSERT_EQ(p1.at("items").size(), 1u);
+  EXPECT_EQ(p1.at("total"), 4);
+  EXPECT_EQ(p1.at("items").at(0).at("owner"), 2);
+  EXPECT_EQ(get(port_, "/api/v1/frontiers?state=alive").status, 200);
+  // Bad parameters: 400 with a message naming the parameter.
+  for (const char* bad : {"limit=abc", "limit=0", "limit=1000000", "offset=-1", "owner=-2",
+                          "min_reward=nan", "bbox=1,2,3", "bbox=5,0,0,1,1,1", "state=removed",
+                          "colour=red", "limit=1&limit=2", "owner=%zz"}) {
+    const Reply r = get(port_, std::string("/api/v1/frontiers?") + bad);
+    EXPECT_EQ(r.status, 400) << bad;
+    EXPECT_EQ(r.code(), "bad_request") << bad;
+    EXPECT_FALSE(r.doc().at("error").at("message").get<std::string>().empty());
+  }
+}
+
+TEST_F(Rest, OneFrontierAndTheTopometricMap) {
+  start();
+  const json f = get(port_, "/api/v1/frontiers/1/3").doc();
+  EXPECT_EQ(f.at("reward"), 0.5);
+  EXPECT_EQ(get(port_, "/api/v1/frontiers/1/99").status, 404);
+  EXPECT_EQ(get(port_, "/api/v1/frontiers/1/x").status, 400);
+  const json topo = get(port_, "/api/v1/topometric").doc();
+  EXPECT_EQ(topo.at("nodes").size(), 11u);
+  EXPECT_EQ(topo.at("edges").size(), 10u);
+  EXPECT_EQ(topo.at("edges").at(0).at("length_m"), 3.0);
+}
+
+TEST_F(Rest, RoutesOnTheMergedMap) {
+  start();
+  // Agent 1 at x = 30 to frontier 1/2 (observer (19, 1, 0), hung from the
+  // node at t = 7 s, x = 21): 9 m along the trajectory, then sqrt(4 + 1).
+  const Reply r = get(port_, "/api/v1/route?from=agent:1&to=frontier:1/2");
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_NEAR(r.doc().at("length_m").get<double>(), 9.0 + std::sqrt(5.0), 1e-9);
+  EXPECT_EQ(r.doc().at("waypoints").front(), json::array({30.0, 0.0, 0.0}));
+  EXPECT_EQ(r.doc().at("state_revision"), 42);
+  const Reply pts = get(port_, "/api/v1/route?from=point:0,0.5,0&to=point:30,0.5,0");
+  ASSERT_EQ(pts.status, 200);
+  EXPECT_NEAR(pts.doc().at("length_m").get<double>(), 31.0, 1e-9);
+  EXPECT_EQ(get(port_, "/api/v1/route?from=agent:1&to=frontier:1/77").status, 404);
+  EXPECT_EQ(get(port_, "/api/v1/route?from=agent:9&to=frontier:1/1").status, 404);
+  EXPECT_EQ(get(port_, "/api/v1/route?from=agent:1").status, 400);
+  EXPECT_EQ(get(port_, "/api/v1/route?from=robot:1&to=frontier:1/1").status, 400);
+  EXPECT_EQ(get(port_, "/api/v1/route?from=point:1,2&to=frontier:1/1").status, 400);
+}
+
+TEST_F(Rest, MetricsAndOpenApi) {
+  start();
+  const Reply m = get(port_, "/metrics");
+  ASSERT_EQ(m.status, 200);
+  EXPECT_NE(m.content_type.find("text/plain"), std::string::npos);
+  EXPECT_NE(m.body.find("sightline_frontiers 4\n"), std::string::npos) << m.body;
+  EXPECT_NE(m.body.find("sightline_agents 2\n"), std::string::npos);
+  EXPECT_NE(m.body.find("sightline_state_revision 42\n"), std::string::npos);
+  EXPECT_NE(m.body.find("extra_metric 1\n"), std::string::npos);
+  const json doc = get(port_, "/api/v1/openapi.json").doc();
+  EXPECT_EQ(doc.at("openapi"), "3.0.3");
+  for (const char* path :
+       {"/healthz", "/metrics", "/api/v1/agents", "/api/v1/agents/{id}", "/api/v1/frontiers",
+        "/api/v1/frontiers/{owner}/{uid}", "/api/v1/topometric", "/api/v1/route"}) {
+    EXPECT_TRUE(doc.at("paths").contains(path)) << path;
+  }
+}
+
+TEST_F(Rest, ErrorsForPathsMethodsBodiesAndNoState) {
+  HttpServerOptions ho;
+  ho.max_body_bytes = 1024;
+  start({}, ho);
+  EXPECT_EQ(get(port_, "/api/v2/agents").status, 404);
+  EXPECT_EQ(get(port_, "/nothing").status, 404);
+  EXPECT_EQ(get(port_, "/api/v1/agents/1/extra/parts").status, 404);
+  const Reply post = request(port_, http::verb::post, "/api/v1/agents", kToken, "{}");
+  EXPECT_EQ(post.status, 405);
+  EXPECT_EQ(post.code(), "method_not_allowed");
+  const Reply big =
+      request(port_, http::verb::post, "/api/v1/agents", kToken, std::string(4096, 'x'));
+  EXPECT_EQ(big.status, 413);
+  EXPECT_EQ(big.code(), "payload_too_large");
+  state_ = nullptr;
+  const Reply none = get(port_, "/api/v1/agents");
+  EXPECT_EQ(none.status, 503);
+  EXPECT_EQ(get(port_, "/healthz", std::nullopt).status, 200);
+}
+
+TEST_F(Rest, ConnectionsBeyondTheLimitAreRefused) {
+  HttpServerOptions ho;
+  ho.max_connections = 1;
+  start({}, ho);
+  // One client holds its connection open (keep-alive, after one request).
+  asio::io_context ioc;
+  beast::tcp_stream held(ioc);
+  held.connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port_));
+  http::request<http::string_body> req(http::verb::get, "/healthz", 11);
+  req.set(http::field::host, "127.0.0.1");
+  http::write(held, req);
+  beast::flat_buffer buffer;
+  http::response<http::string_body> res;
+  http::read(held, buffer, res);
+  ASSERT_EQ(res.result_int(), 200u);
+  const Reply refused = get(port_, "/healthz", std::nullopt);
+  EXPECT_EQ(refused.status, 503);
+  EXPECT_EQ(http_->stats().connections_refused, 1u);
+  beast::error_code ignored;
+  held.socket().shutdown(tcp::socket::shutdown_both, ignored);
+}
+
+TEST(HttpServerOptions, OutOfRangeIsAnError) {
+  HttpServerOptions o;
+  o.threads = 0;
+  auto h = HttpServer::start(o, [](const HttpRequest&) { return HttpResponse{}; });
+  ASSERT_FALSE(h.ok());
+  EXPECT_EQ(h.error().code, core::ErrorCode::kInvalidArgument);
+  o = {};
+  o.address = "not an address";
+  h = HttpServer::start(o, [](const HttpRequest&) { return HttpResponse{}; });
+  ASSERT_FALSE(h.ok());
+  EXPECT_NE(h.error().message.find("address"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace sightline::server
