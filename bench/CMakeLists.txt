@@ -24,6 +24,10 @@ add_executable(sightline-bench-planning planning_bench.cpp)
 target_link_libraries(sightline-bench-planning PRIVATE
   sightline::server CLI11::CLI11 sightline_warnings)
 
+add_executable(sightline-bench-rest rest_bench.cpp)
+target_link_libraries(sightline-bench-rest PRIVATE
+  sightline::server CLI11::CLI11 sightline_warnings)
+
 # Keep the harness from rotting: a short run as a test (no timing is asserted).
 if(SIGHTLINE_BUILD_TESTS)
   add_test(NAME bench_storage_smoke

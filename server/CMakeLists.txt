@@ -5,6 +5,7 @@ find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(Boost 1.74 REQUIRED)
+find_package(fmt REQUIRED)
 find_package(Threads REQUIRED)
 
 add_library(sightline_server
@@ -19,7 +20,7 @@ target_include_directories(sightline_server PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(sightline_server
   PUBLIC sightline::core sightline::api sightline::storage
-  PRIVATE spdlog::spdlog nlohmann_json::nlohmann_json Boost::boost Threads::Threads
+  PRIVATE spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json Boost::boost Threads::Threads
           sightline_warnings)
 
 add_executable(sightline-server src/main.cpp)

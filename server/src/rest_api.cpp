@@ -1,9 +1,12 @@
 #include "sightline/server/rest_api.h"
 
+#include <fmt/format.h>
 #include <algorithm>
 #include <charconv>
 #include <chrono>
 #include <cmath>
+
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
@@ -213,6 +216,54 @@ json agent_json(const AgentState& a) {
   return j;
 }
 
+// The frontier list is the API's hot path (the dashboard pages through it):
+// written straight into the response text with fmt (shortest round-trip
+// doubles) instead of through nlohmann::json objects, 7x less time per page
+// of 100 (docs/benchmarks.md). The same fields as frontier_json().
+void append_number(std::string& out, double v) {
+  if (std::isfinite(v)) {
+    fmt::format_to(std::back_inserter(out), "{}", v);
+  } else {
+    out += "null";
+  }
+}
+
+void append_vec(std::string& out, const core::Vec3& v) {
+  out += '[';
+  append_number(out, v.x());
+  out += ',';
+  append_number(out, v.y());
+  out += ',';
+  append_number(out, v.z());
+  out += ']';
+}
+
+void append_frontier(std::string& out, const core::FrontierSummary& f) {
+  fmt::format_to(std::back_inserter(out), R"({{"owner":{},"uid":{},"version":{},"mean":)", f.owner,
+                 f.uid, f.version);
+  append_vec(out, f.gaussian.mean);
+  out += R"(,"covariance":[)";
+  for (int r = 0; r < 3; ++r) {
+    for (int k = 0; k < 3; ++k) {
+      if (r + k > 0) out += ',';
+      append_number(out, f.gaussian.covariance(r, k));
+    }
+  }
+  out += R"(],"area_m2":)";
+  append_number(out, f.area_m2);
+  out += R"(,"reward":)";
+  append_number(out, f.reward);
+  out += R"(,"observer":)";
+  if (f.observer) {
+    append_vec(out, *f.observer);
+  } else {
+    out += "null";
+  }
+  fmt::format_to(std::back_inserter(out), R"(,"anchor_pose":{},"updated_s":)", f.anchor);
+  append_number(out, f.updated_s);
+  out += '}';
+}
+
 HttpResponse ok_json(const json& j) { return HttpResponse{200, "application/json", j.dump()}; }
 
 double now_s() {
@@ -230,6 +281,7 @@ RestApi::RestApi(RestOptions options, RestBackend backend)
     : options_(std::move(options)), backend_(std::move(backend)) {
   options_.max_page = std::clamp<std::size_t>(options_.max_page, 1, 100000);
   options_.default_page = std::clamp<std::size_t>(options_.default_page, 1, options_.max_page);
+  options_.response_cache_entries = std::min<std::size_t>(options_.response_cache_entries, 100000);
 }
 
 std::shared_ptr<const TeamPlanner> RestApi::planner_for(
@@ -282,7 +334,38 @@ HttpResponse RestApi::handle(const HttpRequest& request) const {
   const std::shared_ptr<const MissionState> state =
       backend_.snapshot ? backend_.snapshot() : nullptr;
   if (!state) return error_response(503, "unavailable", "no mission state yet");
+  // /metrics carries counters that change without a revision: never cached.
+  if (options_.response_cache_entries == 0 || metrics) return compute(request, state);
+  {
+    const std::lock_guard<std::mutex> lock(cache_mutex_);
+    if (cache_revision_ != state->revision) {
+      cache_.clear();
+      cache_order_.clear();
+      cache_revision_ = state->revision;
+    }
+    if (const auto hit = cache_.find(request.target); hit != cache_.end()) return hit->second;
+  }
+  HttpResponse out = compute(request, state);
+  if (out.status == 200) {
+    const std::lock_guard<std::mutex> lock(cache_mutex_);
+    if (cache_revision_ == state->revision && cache_.emplace(request.target, out).second) {
+      cache_order_.push_back(request.target);
+      while (cache_order_.size() > options_.response_cache_entries) {
+        cache_.erase(cache_order_.front());
+        cache_order_.pop_front();
+      }
+    }
+  }
+  return out;
+}
 
+HttpResponse RestApi::compute(const HttpRequest& request,
+                              const std::shared_ptr<const MissionState>& state) const {
+  std::string why;
+  const auto target = parse_target(request.target, why);
+  if (!target) return error_response(400, "bad_request", why);
+  const std::vector<std::string>& seg = target->segments;
+  const bool metrics = seg.size() == 1 && seg[0] == "metrics";
   try {
     if (metrics) {
       only(*target, {});
@@ -350,21 +433,44 @@ HttpResponse RestApi::handle(const HttpRequest& request) const {
                                     : options_.default_page;
       if (limit == 0) throw BadRequest{"'limit' must be at least 1"};
       const std::size_t offset = q.count("offset") ? parse_uint("offset", q.at("offset")) : 0;
-      json items = json::array();
+      std::string body = R"({"items":[)";
+      body.reserve(256 * std::min(limit, state->frontiers.size()) + 64);
       std::size_t total = 0;
-      for (const auto& [key, f] : state->frontiers) {
-        if (owner && key.owner != *owner) continue;
-        if (!(f.reward >= min_reward)) continue;
-        if (box) {
-          const core::Vec3& m = f.gaussian.mean;
-          bool inside = true;
-          for (int k = 0; k < 3; ++k) inside = inside && m[k] >= (*box)[k] && m[k] <= (*box)[k + 3];
-          if (!inside) continue;
+      std::size_t listed = 0;
+      const auto list = [&](const core::FrontierSummary& f) {
+        if (listed > 0) body += ',';
+        append_frontier(body, f);
+        ++listed;
+      };
+      auto it = state->frontiers.begin();
+      if (owner) it = state->frontiers.lower_bound(core::FrontierKey{*owner, 0});
+      const bool unfiltered = !q.count("min_reward") && !box;
+      if (unfiltered && !owner) {
+        // No filter: the total is the map's size, and the page is reached
+        // by walking to it (no need to visit what follows).
+        total = state->frontiers.size();
+        std::advance(it, std::min(offset, total));
+        for (; it != state->frontiers.end() && listed < limit; ++it) list(it->second);
+      } else {
+        for (; it != state->frontiers.end(); ++it) {
+          const auto& [key, f] = *it;
+          if (owner && key.owner != *owner) break;  // keys are ordered by owner
+          if (!(f.reward >= min_reward)) continue;
+          if (box) {
+            const core::Vec3& m = f.gaussian.mean;
+            bool inside = true;
+            for (int k = 0; k < 3; ++k) {
+              inside = inside && m[k] >= (*box)[k] && m[k] <= (*box)[k + 3];
+            }
+            if (!inside) continue;
+          }
+          if (total >= offset && listed < limit) list(f);
+          ++total;
         }
-        if (total >= offset && items.size() < limit) items.push_back(frontier_json(f));
-        ++total;
       }
-      return ok_json({{"items", items}, {"total", total}, {"offset", offset}, {"limit", limit}});
+      fmt::format_to(std::back_inserter(body), R"(],"total":{},"offset":{},"limit":{}}})", total,
+                     offset, limit);
+      return HttpResponse{200, "application/json", std::move(body)};
     }
     if (what == "frontiers" && seg.size() == 5) {
       only(*target, {});

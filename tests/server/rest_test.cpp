@@ -187,6 +187,19 @@ TEST_F(Rest, FrontiersFilterAndPage) {
   }
 }
 
+TEST_F(Rest, ANewStateRevisionIsServedAtOnce) {
+  start();
+  EXPECT_EQ(get(port_, "/api/v1/frontiers?limit=2").doc().at("total"), 4);
+  EXPECT_EQ(get(port_, "/api/v1/frontiers?limit=2").doc().at("total"), 4);  // cached
+  auto next = std::make_shared<MissionState>(*state_);
+  const auto f = frontier(2, 9, core::Vec3(1, 2, 3), 1.0, 0.0);
+  next->frontiers[core::key_of(f)] = f;
+  next->revision = 43;
+  state_ = next;
+  EXPECT_EQ(get(port_, "/api/v1/frontiers?limit=2").doc().at("total"), 5);
+  EXPECT_EQ(get(port_, "/api/v1/frontiers/2/9").status, 200);
+}
+
 TEST_F(Rest, OneFrontierAndTheTopometricMap) {
   start();
   const json f = get(port_, "/api/v1/frontiers/1/3").doc();

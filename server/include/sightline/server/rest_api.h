@@ -13,6 +13,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <deque>
 #include <functional>
 #include <map>
 #include <memory>
@@ -54,6 +55,11 @@ struct RestOptions {
   /// A route waits at most this long for a planner newer than its
   /// snapshot's: the planner is rebuilt at most once per this period, s.
   double min_planner_rebuild_s = 1.0;
+  /// GET responses kept for the state revision they were computed from
+  /// (the dashboard polls the same pages; identical requests on the same
+  /// snapshot give identical bytes), evicted oldest first. 0 disables.
+  /// Range [0, 100000].
+  std::size_t response_cache_entries = 256;
   TeamPlannerOptions planner;
 };
 
@@ -79,8 +85,16 @@ class RestApi {
   std::shared_ptr<const TeamPlanner> planner_for(
       const std::shared_ptr<const MissionState>& state) const;
 
+  HttpResponse compute(const HttpRequest& request,
+                       const std::shared_ptr<const MissionState>& state) const;
+
   RestOptions options_;
   RestBackend backend_;
+  // (revision, target) -> response, for the current revision only.
+  mutable std::mutex cache_mutex_;
+  mutable std::uint64_t cache_revision_ = 0;
+  mutable std::map<std::string, HttpResponse> cache_;
+  mutable std::deque<std::string> cache_order_;
   mutable std::mutex planner_mutex_;
   mutable std::shared_ptr<const TeamPlanner> planner_;
   mutable double planner_built_at_s_ = -1e300;
