@@ -162,6 +162,12 @@ TEST_F(Rest, FrontiersFilterAndPage) {
   EXPECT_EQ(f.at("mean"), json::array({20.0, 1.0, 0.0}));
   EXPECT_EQ(f.at("covariance").size(), 9u);
   EXPECT_EQ(f.at("observer"), json::array({19.0, 1.0, 0.0}));
+  // The list (written with fmt) and the single frontier (nlohmann) agree.
+  for (const json& item : all.at("items")) {
+    const std::string one = "/api/v1/frontiers/" + std::to_string(item.at("owner").get<int>()) +
+                            "/" + std::to_string(item.at("uid").get<int>());
+    EXPECT_EQ(get(port_, one).doc(), item) << one;
+  }
   EXPECT_EQ(get(port_, "/api/v1/frontiers?owner=2").doc().at("total"), 1);
   EXPECT_EQ(get(port_, "/api/v1/frontiers?min_reward=2").doc().at("total"), 3);
   // Means inside x in [0, 25], any y, z in [-1, 1]: uids 1 and 2 of agent 1.
