@@ -180,16 +180,14 @@ void TeamPlanner::compress() {
     }
   }
   row_start_.assign(junctions_.size() + 1, 0);
-  row_to_.clear();
-  row_length_.clear();
+  arcs_.clear();
   for (std::uint32_t j = 0; j < junctions_.size(); ++j) {
-    row_start_[j] = static_cast<std::uint32_t>(row_to_.size());
+    row_start_[j] = static_cast<std::uint32_t>(arcs_.size());
     for (const auto& [b, len] : adjacency[j]) {
-      row_to_.push_back(b);
-      row_length_.push_back(len);
+      arcs_.push_back(Arc{b, len});
     }
   }
-  row_start_[junctions_.size()] = static_cast<std::uint32_t>(row_to_.size());
+  row_start_[junctions_.size()] = static_cast<std::uint32_t>(arcs_.size());
 }
 
 namespace {
@@ -236,8 +234,8 @@ std::vector<double> TeamPlanner::junction_distances_from(core::TopoNodeId from) 
     if (heap_key(d[u], u) != top) continue;  // superseded by a shorter one
     const double du = d[u];
     for (std::uint32_t k = row_start_[u]; k < row_start_[u + 1]; ++k) {
-      const std::uint32_t v = row_to_[k];
-      const double nd = du + row_length_[k];
+      const std::uint32_t v = arcs_[k].to;
+      const double nd = du + arcs_[k].length_m;
       if (nd < d[v]) {
         d[v] = nd;
         heap.push(heap_key(nd, v));

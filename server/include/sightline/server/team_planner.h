@@ -159,8 +159,11 @@ class TeamPlanner {
   std::vector<core::TopoNodeId> junctions_;
   std::vector<ChainPlace> chain_;  ///< per map node inside a chain
   std::vector<std::uint32_t> row_start_;
-  std::vector<std::uint32_t> row_to_;
-  std::vector<double> row_length_;
+  struct Arc {
+    std::uint32_t to = 0;  ///< junction index
+    double length_m = 0.0;
+  };
+  std::vector<Arc> arcs_;  ///< target and length together: one cache line per arc
   std::size_t skipped_ = 0;
   std::uint64_t revision_ = 0;
 };
