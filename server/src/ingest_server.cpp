@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <atomic>
 #include <condition_variable>
 #include <mutex>
@@ -11,7 +12,9 @@
 
 #include "sightline/api/dds.h"
 #include "sightline/api/messages.h"
+#include "sightline/api/publication.h"
 #include "sightline/api/subscription.h"
+#include "sightline/api/validate.h"
 
 namespace sightline::server {
 namespace {
@@ -52,10 +55,13 @@ struct IngestServer::Impl {
   std::optional<api::Subscription<api::msg::TopoNode>> topo_nodes;
   std::optional<api::Subscription<api::msg::TopoEdge>> topo_edges;
   std::optional<api::Subscription<api::msg::CommandAck>> acks;
+  std::optional<api::Publication<api::msg::Command>> commands;
+  std::mutex commands_mutex;  // Publication is one thread at a time
   std::optional<api::GuardCondition> stop_guard;
   std::optional<api::WaitSet> waitset;
 
-  MissionFolder folder;  // ingest thread only (after start)
+  MissionFolder folder;               // ingest thread only (after start)
+  double mission_start_unix_s = 0.0;  // the mission clock's zero (meta.created_unix_s)
   std::array<RejectionLog, 8> rejection_logs{};
   std::uint64_t last_committed = 0;
 
@@ -90,6 +96,7 @@ core::Result<std::unique_ptr<IngestServer>> IngestServer::start(IngestOptions op
   auto mission = impl->store->load_mission();
   if (!mission) return store_error("load_mission", mission.error());
   impl->folder = MissionFolder(state_from_snapshot(*mission));
+  impl->mission_start_unix_s = mission->meta.created_unix_s;
   impl->folder.remember_pose_stamps(mission->poses);
   spdlog::info(
       "mission {} ({}): reloaded {} agents, {} frontiers, {} viewpoints, {} nodes, {} edges",
@@ -116,6 +123,9 @@ core::Result<std::unique_ptr<IngestServer>> IngestServer::start(IngestOptions op
   SIGHTLINE_SUBSCRIBE(topo_edges, TopoEdge);
   SIGHTLINE_SUBSCRIBE(acks, CommandAck);
 #undef SIGHTLINE_SUBSCRIBE
+  auto commands = api::Publication<api::msg::Command>::create(part);
+  if (!commands) return commands.error();
+  impl->commands.emplace(std::move(*commands));
   auto guard = api::GuardCondition::create(part);
   if (!guard) return guard.error();
   impl->stop_guard.emplace(std::move(*guard));
@@ -183,6 +193,38 @@ IngestStats IngestServer::stats() const {
 }
 
 storage::MissionStore& IngestServer::store() { return *impl_->store; }
+
+core::Result<storage::CommandRecord> IngestServer::send_command(api::Command command,
+                                                                const std::string& params_json) {
+  const double now = unix_now_s();
+  // The wire's stamps are the mission clock: seconds since the mission began.
+  command.issued_s = std::max(0.0, now - impl_->mission_start_unix_s);
+  command.command_id = 1;  // checked with a placeholder id before anything is stored
+  if (auto s = api::validate(api::to_msg(command)); !s) return s.error();
+  storage::NewCommand nc;
+  nc.agent = command.target;
+  nc.kind = api::to_string(command.kind);
+  nc.params_json = params_json;
+  nc.stamp_s = now;
+  auto created = impl_->store->create_command(std::move(nc));
+  if (!created) return store_error("create_command", created.error());
+  command.command_id = static_cast<std::uint64_t>(created->id);
+  // 'sent' is recorded before the write: an agent may acknowledge within a
+  // millisecond, and its 'accepted' must find the command past 'created'.
+  auto sent = impl_->store->transition_command(created->id, storage::CommandState::kSent, now);
+  if (!sent) return store_error("command sent", sent.error());
+  core::Status written = core::Ok{};
+  {
+    const std::lock_guard<std::mutex> lock(impl_->commands_mutex);
+    written = impl_->commands->publish(command);
+  }
+  if (!written) {
+    (void)impl_->store->transition_command(created->id, storage::CommandState::kFailed,
+                                           unix_now_s(), "not sent: " + written.error().message);
+    return written.error();
+  }
+  return *sent;
+}
 
 void IngestServer::Impl::publish_snapshot() {
   auto next = std::make_shared<const MissionState>(folder.state());

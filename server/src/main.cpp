@@ -151,7 +151,11 @@ int main(int argc, char** argv) {
     rest = std::make_unique<sightline::server::RestApi>(
         ro, sightline::server::RestBackend{
                 [ingest] { return ingest->snapshot(); },
-                [ingest, &http_ptr] { return ingest_metrics(*ingest, http_ptr.load()); }});
+                [ingest, &http_ptr] { return ingest_metrics(*ingest, http_ptr.load()); },
+                [ingest](const sightline::api::Command& c, const std::string& params) {
+                  return ingest->send_command(c, params);
+                },
+                &ingest->store()});
     auto h = sightline::server::HttpServer::start(
         http_options,
         [&api = *rest](const sightline::server::HttpRequest& r) { return api.handle(r); });

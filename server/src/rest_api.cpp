@@ -165,6 +165,10 @@ void only(const Target& t, std::initializer_list<const char*> allowed) {
 
 // -- JSON -------------------------------------------------------------------
 
+std::string name_of(const core::FrontierKey& k) {
+  return std::to_string(k.owner) + "/" + std::to_string(k.uid);
+}
+
 json vec(const core::Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
 
 json frontier_json(const core::FrontierSummary& f) {
@@ -266,6 +270,42 @@ void append_frontier(std::string& out, const core::FrontierSummary& f) {
 
 HttpResponse ok_json(const json& j) { return HttpResponse{200, "application/json", j.dump()}; }
 
+json optional_number(const std::optional<double>& v) { return v ? json(*v) : json(nullptr); }
+
+json command_json(const storage::CommandRecord& c) {
+  json params = json::parse(c.params_json, nullptr, false);
+  if (params.is_discarded()) params = c.params_json;  // the table checks json_valid
+  return {{"id", c.id},
+          {"agent", c.agent},
+          {"kind", c.kind},
+          {"params", params},
+          {"state", storage::to_string(c.state)},
+          {"reason", c.reason},
+          {"created_s", c.created_s},
+          {"sent_s", optional_number(c.sent_s)},
+          {"accepted_s", optional_number(c.accepted_s)},
+          {"rejected_s", optional_number(c.rejected_s)},
+          {"completed_s", optional_number(c.completed_s)},
+          {"failed_s", optional_number(c.failed_s)},
+          {"updated_s", c.updated_s}};
+}
+
+core::Vec3 json_point(const json& j, const char* name) {
+  if (!j.is_array() || j.size() != 3)
+    throw BadRequest{std::string("'") + name + "' must be [x, y, z]"};
+  core::Vec3 p;
+  for (int k = 0; k < 3; ++k) {
+    if (!j[static_cast<std::size_t>(k)].is_number()) {
+      throw BadRequest{std::string("'") + name + "' must hold numbers"};
+    }
+    p[k] = j[static_cast<std::size_t>(k)].get<double>();
+  }
+  if (!p.allFinite() || p.cwiseAbs().maxCoeff() > 1e6) {
+    throw BadRequest{std::string("'") + name + "' must be finite and within 1e6 m"};
+  }
+  return p;
+}
+
 double now_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
@@ -324,9 +364,10 @@ HttpResponse RestApi::handle(const HttpRequest& request) const {
   const bool metrics = seg.size() == 1 && seg[0] == "metrics";
   const bool api = seg.size() >= 2 && seg[0] == "api" && seg[1] == "v1";
   if (!metrics && !api) return error_response(404, "not_found", "no such path");
-  if (!read) {
+  const bool command_post = api && seg.size() == 5 && seg[2] == "agents" && seg[4] == "commands";
+  if (command_post != (request.method == "POST")) {
     return error_response(405, "method_not_allowed",
-                          "this path takes GET (commands arrive in a later version)");
+                          command_post ? "this path takes POST" : "this path takes GET");
   }
   if (api && seg.size() == 3 && seg[2] == "openapi.json")
     return ok_json(json::parse(openapi_json()));
@@ -334,8 +375,13 @@ HttpResponse RestApi::handle(const HttpRequest& request) const {
   const std::shared_ptr<const MissionState> state =
       backend_.snapshot ? backend_.snapshot() : nullptr;
   if (!state) return error_response(503, "unavailable", "no mission state yet");
-  // /metrics carries counters that change without a revision: never cached.
-  if (options_.response_cache_entries == 0 || metrics) return compute(request, state);
+  // /metrics carries counters and commands move in the database without a
+  // state revision: never cached, nor anything but GET.
+  const bool commands = api && seg.size() >= 3 && seg[2] == "commands";
+  if (options_.response_cache_entries == 0 || metrics || commands || !read ||
+      (api && seg.size() >= 5 && seg[2] == "agents" && seg[4] == "commands")) {
+    return compute(request, state);
+  }
   {
     const std::lock_guard<std::mutex> lock(cache_mutex_);
     if (cache_revision_ != state->revision) {
@@ -483,6 +529,63 @@ HttpResponse RestApi::compute(const HttpRequest& request,
       }
       return ok_json(frontier_json(it->second));
     }
+    if (what == "agents" && seg.size() == 5 && seg[4] == "commands") {
+      only(*target, {});
+      const auto id = static_cast<core::AgentId>(parse_uint("agent id", seg[3], UINT32_MAX));
+      return post_command(id, request.body, *state);
+    }
+    if (what == "commands" && seg.size() <= 4) {
+      if (backend_.store == nullptr) {
+        return error_response(503, "unavailable", "no mission database");
+      }
+      if (seg.size() == 4) {
+        only(*target, {});
+        const auto id =
+            static_cast<storage::CommandId>(parse_uint("command id", seg[3], INT64_MAX));
+        auto c = backend_.store->get_command(id);
+        if (!c) {
+          return c.error().code == storage::ErrorCode::kNotFound
+                     ? error_response(404, "not_found", "no command " + seg[3])
+                     : error_response(500, "internal", c.error().message);
+        }
+        json j = command_json(*c);
+        json history = json::array();
+        if (auto h = backend_.store->command_history(id)) {
+          for (const auto& t : *h) {
+            history.push_back({{"from", t.from ? json(storage::to_string(*t.from)) : json(nullptr)},
+                               {"to", storage::to_string(t.to)},
+                               {"stamp_s", t.stamp_s},
+                               {"reason", t.reason}});
+          }
+        }
+        j["transitions"] = history;
+        return ok_json(j);
+      }
+      only(*target, {"agent", "active", "after", "limit"});
+      const auto& q = target->query;
+      storage::CommandQuery cq;
+      if (q.count("agent")) {
+        cq.agent = static_cast<core::AgentId>(parse_uint("agent", q.at("agent"), UINT32_MAX));
+      }
+      if (q.count("active")) {
+        if (q.at("active") != "true" && q.at("active") != "false") {
+          throw BadRequest{"'active' must be true or false"};
+        }
+        cq.active_only = q.at("active") == "true";
+      }
+      if (q.count("after")) {
+        cq.after_id =
+            static_cast<storage::CommandId>(parse_uint("after", q.at("after"), INT64_MAX));
+      }
+      cq.limit =
+          q.count("limit") ? parse_uint("limit", q.at("limit"), 10000) : options_.default_page;
+      if (cq.limit == 0) throw BadRequest{"'limit' must be at least 1"};
+      auto list = backend_.store->list_commands(cq);
+      if (!list) return error_response(500, "internal", list.error().message);
+      json items = json::array();
+      for (const auto& c : *list) items.push_back(command_json(c));
+      return ok_json({{"items", items}});
+    }
     if (what == "topometric" && seg.size() == 3) {
       only(*target, {});
       json nodes = json::array();
@@ -530,6 +633,109 @@ HttpResponse RestApi::compute(const HttpRequest& request,
   }
 }
 
+HttpResponse RestApi::post_command(core::AgentId agent, const std::string& body,
+                                   const MissionState& state) const {
+  if (!backend_.send_command) return error_response(503, "unavailable", "commands are not served");
+  const json j = json::parse(body, nullptr, false);
+  if (j.is_discarded() || !j.is_object()) {
+    throw BadRequest{"the body must be a JSON object, e.g. {\"kind\": \"explore\"}"};
+  }
+  for (const auto& [k, v] : j.items()) {
+    if (k != "kind" && k != "duration_s" && k != "point" && k != "frontier") {
+      throw BadRequest{"unknown field '" + k + "'"};
+    }
+  }
+  if (!j.contains("kind") || !j.at("kind").is_string()) throw BadRequest{"'kind' is required"};
+  const std::string kind = j.at("kind");
+  const auto a = state.agents.find(agent);
+  if (a == state.agents.end())
+    return error_response(404, "not_found", "no agent " + std::to_string(agent));
+  api::Command c;
+  c.target = agent;
+  json params = json::object();
+  auto no_extra = [&](std::initializer_list<const char*> allowed) {
+    for (const auto& [k, v] : j.items()) {
+      if (k == "kind") continue;
+      if (std::none_of(allowed.begin(), allowed.end(), [&](const char* x) { return k == x; })) {
+        throw BadRequest{"'" + k + "' does not apply to '" + kind + "'"};
+      }
+    }
+  };
+  if (kind == "explore") {
+    no_extra({});
+    c.kind = api::CommandKind::kExplore;
+  } else if (kind == "explore_sync") {
+    no_extra({"duration_s"});
+    if (!j.contains("duration_s") || !j.at("duration_s").is_number()) {
+      throw BadRequest{"'explore_sync' needs 'duration_s' (seconds)"};
+    }
+    c.duration_s = j.at("duration_s").get<double>();
+    if (!(c.duration_s > 0.0 && c.duration_s <= 86400.0)) {
+      throw BadRequest{"'duration_s' must be in (0, 86400]"};
+    }
+    c.kind = api::CommandKind::kExploreSync;
+    params["duration_s"] = c.duration_s;
+  } else if (kind == "goto") {
+    no_extra({"point", "frontier"});
+    if (j.contains("point") == j.contains("frontier")) {
+      throw BadRequest{"'goto' needs exactly one of 'point' and 'frontier'"};
+    }
+    if (j.contains("point")) {
+      c.kind = api::CommandKind::kGotoPoint;
+      c.target_point = json_point(j.at("point"), "point");
+      params["point"] = vec(c.target_point);
+    } else {
+      const json& f = j.at("frontier");
+      if (!f.is_object() || !f.contains("owner") || !f.contains("uid") ||
+          !f.at("owner").is_number_unsigned() || !f.at("uid").is_number_unsigned()) {
+        throw BadRequest{"'frontier' must be {\"owner\": N, \"uid\": N}"};
+      }
+      const core::FrontierKey key{f.at("owner").get<core::AgentId>(),
+                                  f.at("uid").get<std::uint64_t>()};
+      const auto it = state.frontiers.find(key);
+      if (it == state.frontiers.end()) {
+        return error_response(404, "not_found", "no alive frontier " + name_of(key));
+      }
+      if (!it->second.observer) {
+        return error_response(409, "conflict", name_of(key) + " has no observer to go to");
+      }
+      params["frontier"] = {{"owner", key.owner}, {"uid", key.uid}};
+      if (key.owner == agent) {
+        c.kind = api::CommandKind::kGotoFrontier;
+        c.frontier = key;
+      } else {
+        // Agents know only their own frontiers: a teammate's is a point.
+        c.kind = api::CommandKind::kGotoPoint;
+        c.target_point = *it->second.observer;
+        params["point"] = vec(c.target_point);
+      }
+    }
+  } else if (kind == "stop") {
+    no_extra({});
+    c.kind = api::CommandKind::kStop;
+  } else if (kind == "return_home") {
+    no_extra({});
+    c.kind = api::CommandKind::kReturnHome;
+  } else {
+    throw BadRequest{"'kind' must be explore, explore_sync, goto, stop or return_home"};
+  }
+  if (!a->second.reachable) {
+    return error_response(
+        409, "conflict",
+        "agent " + std::to_string(agent) +
+            " is not reachable (no live DDS writer): it cannot take a command now");
+  }
+  auto sent = backend_.send_command(c, params.dump());
+  if (!sent) {
+    return sent.error().code == core::ErrorCode::kInvalidArgument
+               ? error_response(400, "bad_request", sent.error().message)
+               : error_response(500, "internal", sent.error().message);
+  }
+  HttpResponse r = ok_json(command_json(*sent));
+  r.status = 201;
+  return r;
+}
+
 const std::string& RestApi::openapi_json() {
   static const std::string text = [] {
     const json error_ref = {{"$ref", "#/components/schemas/Error"}};
@@ -575,6 +781,29 @@ const std::string& RestApi::openapi_json() {
          get("Shortest route on the merged map",
              json::array({q("from", "string", "agent:ID, point:X,Y,Z or frontier:OWNER/UID"),
                           q("to", "string", "agent:ID, point:X,Y,Z or frontier:OWNER/UID")}))},
+        {"/api/v1/commands", get("Commands, by id (keyset paging)",
+                                 json::array({q("agent", "integer", "only this agent's"),
+                                              q("active", "boolean", "only those not finished"),
+                                              q("after", "integer", "ids after this"),
+                                              q("limit", "integer", "page size")}))},
+        {"/api/v1/commands/{id}",
+         get("One command with its transitions", json::array({p("id", "integer")}))},
+        {"/api/v1/agents/{id}/commands",
+         {{"post",
+           {{"summary",
+             "Issue a command: {kind: explore | explore_sync (duration_s) | goto (point [x,y,z] "
+             "or frontier {owner, uid}) | stop | return_home}"},
+            {"parameters", json::array({p("id", "integer")})},
+            {"requestBody",
+             {{"required", true},
+              {"content", {{"application/json", {{"schema", {{"type", "object"}}}}}}}}},
+            {"responses",
+             {{"201", {{"description", "created and sent; the command record"}}},
+              {"400", {{"description", "bad body"}}},
+              {"401", {{"description", "no or wrong token"}}},
+              {"404", {{"description", "unknown agent or frontier"}}},
+              {"409", {{"description", "the agent cannot take it now (unreachable)"}}},
+              {"413", {{"description", "body too large"}}}}}}}}},
         {"/api/v1/openapi.json", get("This document", json::array())}};
     json doc = {
         {"openapi", "3.0.3"},

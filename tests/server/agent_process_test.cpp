@@ -1,7 +1,7 @@
 // The built sightline-agent as a child process on a replay of scans written
 // here with io::save_scan_pcd (a walled corridor, the sensor moving along
-// it), ingested by an in-process IngestServer; commands sent over DDS are
-// executed and acknowledged.
+// it), ingested by an in-process IngestServer; commands sent over DDS, and
+// over REST through the server, are executed and acknowledged.
 
 #include <gtest/gtest.h>
 
@@ -12,10 +12,13 @@
 #include "../api/dds_test_support.h"
 #include "../api/expect_ok.h"
 #include "child_process.h"
+#include "http_client.h"
 #include "sightline/api/publication.h"
 #include "sightline/api/subscription.h"
 #include "sightline/io/point_cloud_io.h"
+#include "sightline/server/http_server.h"
 #include "sightline/server/ingest_server.h"
+#include "sightline/server/rest_api.h"
 
 namespace sightline::server {
 namespace {
@@ -65,21 +68,24 @@ class AgentProcess : public ::testing::Test {
     std::ifstream in(dir_ / "agent.log");
     return std::string(std::istreambuf_iterator<char>(in), {});
   }
+  // `n` scans 0.5 m apart along the corridor, sensor 0.7 m up.
+  void write_scans(int n) {
+    std::vector<core::Vec3f> points;
+    for (int i = 0; i < n; ++i) {
+      const core::Vec3 at(0.5 * i, 0.0, 0.7);
+      corridor_scan(at, points);
+      const std::vector<core::Vec3f> origins(points.size(), at.cast<float>());
+      char name[32];
+      std::snprintf(name, sizeof(name), "scan_%06d.pcd", i);
+      SIGHTLINE_EXPECT_OK(io::save_scan_pcd(dir_ / "scans" / name, points, origins, at, 0.0));
+    }
+  }
   fs::path dir_;
   api::ParticipantOptions scope_;
 };
 
 TEST_F(AgentProcess, ReplaysScansPublishesStateAndAcknowledgesCommands) {
-  constexpr int kScans = 12;
-  std::vector<core::Vec3f> points;
-  for (int i = 0; i < kScans; ++i) {
-    const core::Vec3 at(0.5 * i, 0.0, 0.7);
-    corridor_scan(at, points);
-    const std::vector<core::Vec3f> origins(points.size(), at.cast<float>());
-    char name[32];
-    std::snprintf(name, sizeof(name), "scan_%06d.pcd", i);
-    SIGHTLINE_EXPECT_OK(io::save_scan_pcd(dir_ / "scans" / name, points, origins, at, 0.0));
-  }
+  write_scans(12);
   IngestOptions o;
   o.db_path = dir_ / "mission.db";
   o.domain_id = scope_.domain_id;
@@ -171,6 +177,87 @@ TEST_F(AgentProcess, ReplaysScansPublishesStateAndAcknowledgesCommands) {
         return s.command_acks.count({9, 78}) == 1;
       },
       api::deadline_in(kWaitLimit)));
+
+  ASSERT_TRUE(agent.signal(SIGTERM));
+  EXPECT_EQ(agent.wait_exit(), 0) << log();
+}
+
+}  // namespace
+}  // namespace sightline::server
+
+namespace sightline::server {
+namespace {
+
+// Issue 6's round trip: a command created over REST is stored, sent over
+// DDS, executed and acknowledged by the agent process, and REST shows it
+// completed with its whole lifecycle.
+TEST_F(AgentProcess, CommandRoundTripFromRestToTheAgentAndBack) {
+  write_scans(6);
+  IngestOptions o;
+  o.db_path = dir_ / "mission.db";
+  o.domain_id = scope_.domain_id;
+  o.partition = scope_.partition;
+  auto server = must(IngestServer::start(o));
+  RestOptions ro;
+  ro.token = test::kTestToken;
+  RestBackend backend;
+  backend.snapshot = [&server] { return server->snapshot(); };
+  backend.send_command = [&server](const api::Command& c, const std::string& p) {
+    return server->send_command(c, p);
+  };
+  backend.store = &server->store();
+  RestApi rest(ro, std::move(backend));
+  HttpServerOptions ho;
+  ho.port = 0;
+  auto http = must(HttpServer::start(ho, [&rest](const HttpRequest& r) { return rest.handle(r); }));
+
+  test::ChildProcess agent(SIGHTLINE_AGENT_BIN,
+                           {"--scans", (dir_ / "scans").string(), "--id", "4", "--domain",
+                            std::to_string(scope_.domain_id), "--partition", scope_.partition,
+                            "--rate", "0", "--progress"},
+                           (dir_ / "agent.log").string());
+  ASSERT_TRUE(agent.started());
+  ASSERT_TRUE(agent.wait_for_line("done", api::deadline_in(6 * kWaitLimit)).has_value()) << log();
+  ASSERT_TRUE(server->wait_for(
+      [](const MissionState& s) {
+        const auto it = s.agents.find(4);
+        return it != s.agents.end() && it->second.reachable;
+      },
+      api::deadline_in(kWaitLimit)));
+
+  const test::Reply created =
+      test::request(http->port(), boost::beast::http::verb::post, "/api/v1/agents/4/commands",
+                    test::kTestToken, R"({"kind": "stop"})");
+  ASSERT_EQ(created.status, 201) << created.body;
+  const auto id = created.doc().at("id").get<std::uint64_t>();
+  const std::string one = "/api/v1/commands/" + std::to_string(id);
+  test::Reply shown;
+  const auto deadline = api::deadline_in(kWaitLimit);
+  do {  // the acknowledgements arrive over DDS
+    shown = test::get(http->port(), one);
+  } while (shown.status == 200 && shown.doc().at("state") != "completed" &&
+           std::chrono::steady_clock::now() < deadline);
+  ASSERT_EQ(shown.status, 200);
+  const auto doc = shown.doc();
+  EXPECT_EQ(doc.at("state"), "completed") << shown.body << log();
+  std::vector<std::string> states;
+  for (const auto& t : doc.at("transitions")) states.push_back(t.at("to"));
+  // Acknowledgements are keep-last-1 per command: a stop is accepted and
+  // completed at once, and the server may see only the completion.
+  if (states.size() == 4) {
+    EXPECT_EQ(states, (std::vector<std::string>{"created", "sent", "accepted", "completed"}));
+  } else {
+    EXPECT_EQ(states, (std::vector<std::string>{"created", "sent", "completed"}));
+  }
+  EXPECT_FALSE(doc.at("completed_s").is_null());
+
+  // One the agent refuses: a goto to a point is accepted, a frontier it does
+  // not have is refused by the server before anything is sent.
+  EXPECT_EQ(test::request(http->port(), boost::beast::http::verb::post, "/api/v1/agents/4/commands",
+                          test::kTestToken,
+                          R"({"kind": "goto", "frontier": {"owner": 4, "uid": 123456}})")
+                .status,
+            404);
 
   ASSERT_TRUE(agent.signal(SIGTERM));
   EXPECT_EQ(agent.wait_exit(), 0) << log();

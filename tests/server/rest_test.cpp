@@ -6,14 +6,17 @@
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "http_client.h"
 
 #include "sightline/server/http_server.h"
 #include "sightline/server/rest_api.h"
+#include "sightline/storage/mission_store.h"
 
 namespace sightline::server {
 namespace {
@@ -91,10 +94,58 @@ std::shared_ptr<const MissionState> mission() {
 
 class Rest : public ::testing::Test {
  protected:
+  void TearDown() override {
+    http_.reset();
+    if (store_) (void)store_->close();
+    if (!dir_.empty()) std::filesystem::remove_all(dir_);
+  }
+  // Commands go to a real mission database; "sending" records them as sent
+  // and remembers them (no DDS here: the round trip is in agent_process_test).
+  void open_store() {
+    dir_ = std::filesystem::temp_directory_path() /
+           ("sightline_rest_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
+            std::to_string(::getpid()));
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+    auto s = storage::open_mission_store(dir_ / "mission.db");
+    ASSERT_TRUE(s.ok()) << s.error().message;
+    store_ = std::move(*s);
+    storage::WriteBatch agents;  // the mission's agents, as the ingest stores them
+    for (core::AgentId a : {1U, 2U}) {
+      storage::AgentRecord r;
+      r.id = a;
+      ASSERT_TRUE(agents.upsert_agent(r).ok());
+    }
+    ASSERT_TRUE(store_->write(std::move(agents)).ok());
+    ASSERT_TRUE(store_->flush().ok());
+  }
+  core::Result<storage::CommandRecord> send(const api::Command& c, const std::string& params) {
+    storage::NewCommand nc;
+    nc.agent = c.target;
+    nc.kind = api::to_string(c.kind);
+    nc.params_json = params;
+    nc.stamp_s = 5.0;
+    auto created = store_->create_command(nc);
+    if (!created) return core::Error{core::ErrorCode::kIo, created.error().message};
+    sent_.push_back(c);
+    sent_.back().command_id = static_cast<std::uint64_t>(created->id);
+    auto r = store_->transition_command(created->id, storage::CommandState::kSent, 5.5);
+    if (!r) return core::Error{core::ErrorCode::kIo, r.error().message};
+    return *r;
+  }
   void start(RestOptions ro = {}, HttpServerOptions ho = {}) {
     if (ro.token.empty()) ro.token = kToken;
-    api_ = std::make_unique<RestApi>(
-        ro, RestBackend{[this] { return state_; }, [] { return std::string("extra_metric 1\n"); }});
+    RestBackend backend;
+    backend.snapshot = [this] { return state_; };
+    backend.metrics = [] { return std::string("extra_metric 1\n"); };
+    if (store_) {
+      backend.send_command = [this](const api::Command& c, const std::string& p) {
+        return send(c, p);
+      };
+      backend.store = store_.get();
+    }
+    api_ = std::make_unique<RestApi>(ro, std::move(backend));
     ho.port = 0;
     auto h = HttpServer::start(ho, [this](const HttpRequest& r) { return api_->handle(r); });
     ASSERT_TRUE(h.ok()) << h.error().message;
@@ -102,6 +153,9 @@ class Rest : public ::testing::Test {
     port_ = http_->port();
   }
   std::shared_ptr<const MissionState> state_ = mission();
+  std::filesystem::path dir_;
+  std::unique_ptr<storage::MissionStore> store_;
+  std::vector<api::Command> sent_;
   std::unique_ptr<RestApi> api_;
   std::unique_ptr<HttpServer> http_;
   std::uint16_t port_ = 0;
@@ -295,6 +349,104 @@ TEST_F(Rest, ConnectionsBeyondTheLimitAreRefused) {
   EXPECT_EQ(http_->stats().connections_refused, 1u);
   beast::error_code ignored;
   held.socket().shutdown(tcp::socket::shutdown_both, ignored);
+}
+
+Reply post(std::uint16_t port, const std::string& target, const std::string& body,
+           std::optional<std::string> token = kToken) {
+  return request(port, http::verb::post, target, std::move(token), body);
+}
+
+TEST_F(Rest, CommandsAreCreatedSentAndListedWithTheirLifecycle) {
+  open_store();
+  start();
+  const Reply r =
+      post(port_, "/api/v1/agents/1/commands", R"({"kind": "explore_sync", "duration_s": 600})");
+  ASSERT_EQ(r.status, 201) << r.body;
+  const json c = r.doc();
+  EXPECT_EQ(c.at("agent"), 1);
+  EXPECT_EQ(c.at("kind"), "explore_sync");
+  EXPECT_EQ(c.at("state"), "sent");
+  EXPECT_EQ(c.at("params").at("duration_s"), 600.0);
+  ASSERT_EQ(sent_.size(), 1u);
+  EXPECT_EQ(sent_[0].kind, api::CommandKind::kExploreSync);
+  EXPECT_EQ(sent_[0].duration_s, 600.0);
+  EXPECT_EQ(sent_[0].command_id, c.at("id").get<std::uint64_t>());
+
+  // Its lifecycle as the acknowledgements move it (here: by hand).
+  const auto id = c.at("id").get<storage::CommandId>();
+  ASSERT_TRUE(store_->transition_command(id, storage::CommandState::kAccepted, 6.0).ok());
+  const json one = get(port_, "/api/v1/commands/" + std::to_string(id)).doc();
+  EXPECT_EQ(one.at("state"), "accepted");
+  EXPECT_EQ(one.at("accepted_s"), 6.0);
+  ASSERT_EQ(one.at("transitions").size(), 3u);
+  EXPECT_EQ(one.at("transitions").at(2).at("from"), "sent");
+  EXPECT_EQ(one.at("transitions").at(2).at("to"), "accepted");
+
+  // goto: a point as given; the agent's own frontier as a frontier; a
+  // teammate's frontier as the point of its observer.
+  ASSERT_EQ(post(port_, "/api/v1/agents/1/commands", R"({"kind":"goto","point":[1,2,0.5]})").status,
+            201);
+  EXPECT_EQ(sent_.back().kind, api::CommandKind::kGotoPoint);
+  EXPECT_EQ(sent_.back().target_point, core::Vec3(1, 2, 0.5));
+  ASSERT_EQ(
+      post(port_, "/api/v1/agents/1/commands", R"({"kind":"goto","frontier":{"owner":1,"uid":2}})")
+          .status,
+      201);
+  EXPECT_EQ(sent_.back().kind, api::CommandKind::kGotoFrontier);
+  EXPECT_EQ(sent_.back().frontier, (core::FrontierKey{1, 2}));
+  const Reply team =
+      post(port_, "/api/v1/agents/1/commands", R"({"kind":"goto","frontier":{"owner":2,"uid":1}})");
+  ASSERT_EQ(team.status, 201) << team.body;
+  EXPECT_EQ(sent_.back().kind, api::CommandKind::kGotoPoint);
+  EXPECT_EQ(sent_.back().target_point, core::Vec3(-51, 40, 0));
+  EXPECT_EQ(team.doc().at("params").at("frontier").at("owner"), 2);
+  for (const char* k : {"explore", "stop", "return_home"}) {
+    const std::string body = std::string(R"({"kind":")") + k + R"("})";
+    EXPECT_EQ(post(port_, "/api/v1/agents/1/commands", body).status, 201) << k;
+  }
+  const json list = get(port_, "/api/v1/commands?agent=1").doc();
+  EXPECT_EQ(list.at("items").size(), 7u);
+  EXPECT_EQ(
+      get(port_, "/api/v1/commands?agent=1&after=" + std::to_string(id)).doc().at("items").size(),
+      6u);
+  EXPECT_EQ(get(port_, "/api/v1/commands?agent=2").doc().at("items").size(), 0u);
+  EXPECT_EQ(get(port_, "/api/v1/commands/999").status, 404);
+  EXPECT_EQ(get(port_, "/api/v1/commands?active=maybe").status, 400);
+}
+
+TEST_F(Rest, BadCommandsAreRefusedAndNothingIsSent) {
+  open_store();
+  start();
+  const std::string path = "/api/v1/agents/1/commands";
+  for (const char* bad :
+       {"not json", "[1,2]", "{}", R"({"kind": 3})", R"({"kind":"dance"})",
+        R"({"kind":"explore","colour":"red"})", R"({"kind":"explore","duration_s":5})",
+        R"({"kind":"explore_sync"})", R"({"kind":"explore_sync","duration_s":-1})",
+        R"({"kind":"explore_sync","duration_s":1e9})", R"({"kind":"goto"})",
+        R"({"kind":"goto","point":[1,2]})", R"({"kind":"goto","point":[1,2,"x"]})",
+        R"({"kind":"goto","point":[1,2,1e300]})",
+        R"({"kind":"goto","point":[1,2,3],"frontier":{"owner":1,"uid":1}})",
+        R"({"kind":"goto","frontier":{"owner":-1,"uid":1}})"}) {
+    const Reply r = post(port_, path, bad);
+    EXPECT_EQ(r.status, 400) << bad << ": " << r.body;
+    EXPECT_EQ(r.code(), "bad_request") << bad;
+  }
+  EXPECT_EQ(post(port_, "/api/v1/agents/9/commands", R"({"kind":"stop"})").status, 404);
+  EXPECT_EQ(post(port_, path, R"({"kind":"goto","frontier":{"owner":1,"uid":99}})").status, 404);
+  // Agent 2 has no live writer: it cannot take a command now.
+  const Reply conflict = post(port_, "/api/v1/agents/2/commands", R"({"kind":"stop"})");
+  EXPECT_EQ(conflict.status, 409);
+  EXPECT_EQ(conflict.code(), "conflict");
+  EXPECT_EQ(post(port_, path, R"({"kind":"stop"})", std::nullopt).status, 401);
+  EXPECT_EQ(get(port_, path).status, 405);
+  EXPECT_TRUE(sent_.empty());
+  EXPECT_EQ(get(port_, "/api/v1/commands").doc().at("items").size(), 0u);
+}
+
+TEST_F(Rest, WithoutAStoreCommandsAreUnavailable) {
+  start();
+  EXPECT_EQ(post(port_, "/api/v1/agents/1/commands", R"({"kind":"stop"})").status, 503);
+  EXPECT_EQ(get(port_, "/api/v1/commands").status, 503);
 }
 
 TEST(HttpServerOptions, OutOfRangeIsAnError) {

@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "sightline/api/types.h"
 #include "sightline/core/result.h"
 #include "sightline/server/mission_state.h"
 #include "sightline/storage/mission_store.h"
@@ -83,6 +84,17 @@ class IngestServer {
   /// passes; returns whether it held. Any thread.
   bool wait_for(const std::function<bool(const MissionState&)>& done,
                 std::chrono::steady_clock::time_point deadline) const;
+
+  /// Issues a command (issue 6): creates it in the mission database
+  /// (durable; the database's id becomes its command_id), writes it to its
+  /// target agent over DDS and records it as sent (durable). `params_json`
+  /// is what the command table keeps as its parameters; issued_s is set to
+  /// the mission clock (seconds since the mission database was created).
+  /// Any thread. Errors:
+  /// kIo (the database), kTransport (DDS), kInvalidArgument (a command the
+  /// wire refuses; nothing is stored then).
+  core::Result<storage::CommandRecord> send_command(api::Command command,
+                                                    const std::string& params_json);
 
   IngestStats stats() const;
   /// The store, for reads (REST, tests). Writes belong to the ingest thread.

@@ -7,9 +7,13 @@
 // Reads work on one MissionState snapshot per request (consistent within a
 // response). Routes use a TeamPlanner built from the snapshot and cached per
 // state revision (at most one build per min_planner_rebuild_s while the
-// state changes). Errors are JSON {"error": {"code", "message"}}: 400 bad
-// parameters or body, 401 without the token, 404 unknown path or thing,
-// 405 wrong method, 413 body too large (http_server.h), 503 no state yet.
+// state changes). Commands: POST /api/v1/agents/{id}/commands creates one
+// (durable), sends it over DDS and answers 201 with its record; GET
+// /api/v1/commands[/{id}] shows their lifecycle from the mission database.
+// Errors are JSON {"error": {"code", "message"}}: 400 bad parameters or
+// body, 401 without the token, 404 unknown path or thing, 405 wrong method,
+// 409 a command the agent cannot take now, 413 body too large
+// (http_server.h), 503 no state yet.
 
 #include <cstddef>
 #include <cstdint>
@@ -22,6 +26,7 @@
 
 #include "sightline/server/mission_state.h"
 #include "sightline/server/team_planner.h"
+#include "sightline/storage/mission_store.h"
 
 namespace sightline::server {
 
@@ -69,6 +74,12 @@ struct RestBackend {
   std::function<std::shared_ptr<const MissionState>()> snapshot;
   /// Extra Prometheus lines for /metrics (ingest and store counters).
   std::function<std::string()> metrics;
+  /// Issues a command (IngestServer::send_command). Absent: commands are
+  /// refused with 503.
+  std::function<core::Result<storage::CommandRecord>(const api::Command&, const std::string&)>
+      send_command;
+  /// The mission database, for reading commands. Null: 503 for those reads.
+  storage::MissionStore* store = nullptr;
 };
 
 class RestApi {
@@ -87,6 +98,8 @@ class RestApi {
 
   HttpResponse compute(const HttpRequest& request,
                        const std::shared_ptr<const MissionState>& state) const;
+  HttpResponse post_command(core::AgentId agent, const std::string& body,
+                            const MissionState& state) const;
 
   RestOptions options_;
   RestBackend backend_;
