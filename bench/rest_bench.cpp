@@ -94,7 +94,9 @@ int main(int argc, char** argv) {
   server::RestOptions ro;
   ro.token = token;
   if (no_cache) ro.response_cache_entries = 0;
-  server::RestApi api(ro, {[&state] { return state; }, {}});
+  server::RestBackend backend;
+  backend.snapshot = [&state] { return state; };
+  server::RestApi api(ro, std::move(backend));
   server::HttpServerOptions ho;
   ho.port = 0;
   ho.threads = threads;

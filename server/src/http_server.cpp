@@ -2,8 +2,13 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+#include <array>
 #include <atomic>
+#include <boost/asio/dispatch.hpp>
 #include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/asio/steady_timer.hpp>
 #include <boost/asio/strand.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
@@ -22,8 +27,13 @@ namespace beast = boost::beast;
 namespace http = beast::http;
 using tcp = asio::ip::tcp;
 
+class Session;
+
 struct Shared {
   HttpServerOptions options;
+  // Every live session, for stop() to close them (pruned at each accept).
+  std::mutex sessions_mutex;
+  std::vector<std::weak_ptr<Session>> sessions;
   HttpServer::Handler handler;
   std::atomic<std::size_t> open{0};
   std::atomic<std::uint64_t> accepted{0};
@@ -43,7 +53,19 @@ class Session : public std::enable_shared_from_this<Session> {
   Session(const Session&) = delete;
   Session& operator=(const Session&) = delete;
 
+  // On the session's strand: all of a stream's I/O stays on it.
   void start() {
+    asio::dispatch(stream_.get_executor(),
+                   beast::bind_front_handler(&Session::begin, shared_from_this()));
+  }
+
+  // Closes the connection from another thread (stop()).
+  void shut() {
+    asio::post(stream_.get_executor(), [self = shared_from_this()] { self->hard_close(); });
+  }
+
+ private:
+  void begin() {
     if (refuse_) {
       send(error_response(503, "unavailable", "too many connections"), 11, false);
       return;
@@ -51,7 +73,6 @@ class Session : public std::enable_shared_from_this<Session> {
     read();
   }
 
- private:
   void read() {
     parser_.emplace();
     parser_->body_limit(shared_->options.max_body_bytes);
@@ -113,6 +134,7 @@ class Session : public std::enable_shared_from_this<Session> {
     res->set(http::field::content_type, out.content_type);
     res->set(http::field::cache_control, "no-store");
     if (out.status == 401) res->set(http::field::www_authenticate, "Bearer");
+    if (!out.allow.empty()) res->set(http::field::allow, out.allow);
     res->body() = std::move(out.body);
     res->keep_alive(keep_alive);
     res->prepare_payload();
@@ -125,10 +147,27 @@ class Session : public std::enable_shared_from_this<Session> {
         });
   }
 
+  // Graceful: stop sending, then read and discard what the client still
+  // sends (an unread body) until it closes or a second passes, so that the
+  // response just written is not lost to a connection reset.
   void close() {
     beast::error_code ignored;
     stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
-    stream_.close();
+    stream_.expires_after(std::chrono::seconds(1));
+    drain();
+  }
+
+  void drain() {
+    stream_.async_read_some(asio::buffer(discard_),
+                            [self = shared_from_this()](beast::error_code ec, std::size_t) {
+                              if (ec) return self->hard_close();
+                              self->drain();
+                            });
+  }
+
+  void hard_close() {
+    beast::error_code ignored;
+    stream_.socket().close(ignored);
   }
 
   beast::tcp_stream stream_;
@@ -137,6 +176,7 @@ class Session : public std::enable_shared_from_this<Session> {
   std::shared_ptr<Shared> shared_;
   bool refuse_ = false;
   int served_ = 0;
+  std::array<char, 4096> discard_{};
 };
 
 }  // namespace
@@ -150,22 +190,38 @@ struct HttpServer::Impl {
   std::mutex stop_mutex;
   bool stopped = false;
 
-  explicit Impl(int n) : ioc(n) {}
+  asio::steady_timer retry;
+
+  explicit Impl(int n) : ioc(n), retry(ioc) {}
 
   void accept() {
     acceptor->async_accept(asio::make_strand(ioc), [this](beast::error_code ec, tcp::socket s) {
       if (ec == asio::error::operation_aborted) return;
-      if (!ec) {
-        const bool refuse = shared->open.load() >= shared->options.max_connections;
-        if (refuse) {
-          ++shared->refused;
-        } else {
-          ++shared->accepted;
-        }
-        std::make_shared<Session>(std::move(s), shared, refuse)->start();
-      } else {
-        spdlog::warn("http accept: {}", ec.message());
+      if (ec) {
+        // E.g. out of file descriptors: back off instead of spinning.
+        spdlog::warn("http accept: {} (retrying in 50 ms)", ec.message());
+        retry.expires_after(std::chrono::milliseconds(50));
+        retry.async_wait([this](beast::error_code wait_ec) {
+          if (!wait_ec) accept();
+        });
+        return;
       }
+      const bool refuse = shared->open.load() >= shared->options.max_connections;
+      if (refuse) {
+        ++shared->refused;
+      } else {
+        ++shared->accepted;
+      }
+      auto session = std::make_shared<Session>(std::move(s), shared, refuse);
+      {
+        const std::lock_guard<std::mutex> lock(shared->sessions_mutex);
+        auto& all = shared->sessions;
+        all.erase(std::remove_if(all.begin(), all.end(),
+                                 [](const std::weak_ptr<Session>& w) { return w.expired(); }),
+                  all.end());
+        all.push_back(session);
+      }
+      session->start();
       accept();
     });
   }
@@ -237,10 +293,23 @@ void HttpServer::stop() {
   const std::lock_guard<std::mutex> lock(impl_->stop_mutex);
   if (impl_->stopped) return;
   impl_->stopped = true;
+  // Close the listener and every connection on their own executors, give
+  // the sessions up to two seconds to finish, then stop whatever is left.
   asio::post(impl_->ioc, [raw = impl_.get()] {
     beast::error_code ignored;
     raw->acceptor->close(ignored);
+    raw->retry.cancel();
   });
+  {
+    const std::lock_guard<std::mutex> sessions_lock(impl_->shared->sessions_mutex);
+    for (const auto& w : impl_->shared->sessions) {
+      if (auto session = w.lock()) session->shut();
+    }
+  }
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+  while (impl_->shared->open.load() > 0 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
   impl_->ioc.stop();
   for (std::thread& t : impl_->threads) t.join();
 }

@@ -201,6 +201,10 @@ core::Result<storage::CommandRecord> IngestServer::send_command(api::Command com
   command.issued_s = std::max(0.0, now - impl_->mission_start_unix_s);
   command.command_id = 1;  // checked with a placeholder id before anything is stored
   if (auto s = api::validate(api::to_msg(command)); !s) return s.error();
+  // One command at a time from creation to the DDS write: the topic keeps
+  // the latest sample per agent, so ids must reach it in order (else an
+  // older command would replace a newer one).
+  const std::lock_guard<std::mutex> lock(impl_->commands_mutex);
   storage::NewCommand nc;
   nc.agent = command.target;
   nc.kind = api::to_string(command.kind);
@@ -213,11 +217,7 @@ core::Result<storage::CommandRecord> IngestServer::send_command(api::Command com
   // millisecond, and its 'accepted' must find the command past 'created'.
   auto sent = impl_->store->transition_command(created->id, storage::CommandState::kSent, now);
   if (!sent) return store_error("command sent", sent.error());
-  core::Status written = core::Ok{};
-  {
-    const std::lock_guard<std::mutex> lock(impl_->commands_mutex);
-    written = impl_->commands->publish(command);
-  }
+  const core::Status written = impl_->commands->publish(command);
   if (!written) {
     (void)impl_->store->transition_command(created->id, storage::CommandState::kFailed,
                                            unix_now_s(), "not sent: " + written.error().message);

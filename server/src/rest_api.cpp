@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <chrono>
 #include <cmath>
@@ -33,7 +34,11 @@ std::optional<std::string> percent_decode(std::string_view in) {
       out += ' ';
     } else if (c == '%') {
       if (i + 2 >= in.size()) return std::nullopt;
-      int v = 0;
+      if (!std::isxdigit(static_cast<unsigned char>(in[i + 1])) ||
+          !std::isxdigit(static_cast<unsigned char>(in[i + 2]))) {
+        return std::nullopt;
+      }
+      unsigned v = 0;
       const auto r = std::from_chars(in.data() + i + 1, in.data() + i + 3, v, 16);
       if (r.ec != std::errc() || r.ptr != in.data() + i + 3) return std::nullopt;
       out += static_cast<char>(v);
@@ -268,7 +273,19 @@ void append_frontier(std::string& out, const core::FrontierSummary& f) {
   out += '}';
 }
 
-HttpResponse ok_json(const json& j) { return HttpResponse{200, "application/json", j.dump()}; }
+// Text from the client (a decoded path segment, a query value) may be any
+// bytes: invalid UTF-8 is replaced rather than thrown on.
+HttpResponse respond(int status, const char* content_type, std::string body) {
+  HttpResponse r;
+  r.status = status;
+  r.content_type = content_type;
+  r.body = std::move(body);
+  return r;
+}
+
+std::string dump(const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
+
+HttpResponse ok_json(const json& j) { return respond(200, "application/json", dump(j)); }
 
 json optional_number(const std::optional<double>& v) { return v ? json(*v) : json(nullptr); }
 
@@ -313,8 +330,9 @@ double now_s() {
 }  // namespace
 
 HttpResponse error_response(int status, const std::string& code, const std::string& message) {
-  return HttpResponse{status, "application/json",
-                      json{{"error", {{"code", code}, {"message", message}}}}.dump()};
+  return respond(status, "application/json",
+                 json{{"error", {{"code", code}, {"message", message}}}}.dump(
+                     -1, ' ', false, json::error_handler_t::replace));
 }
 
 RestApi::RestApi(RestOptions options, RestBackend backend)
@@ -346,15 +364,31 @@ HttpResponse RestApi::handle(const HttpRequest& request) const {
   const std::vector<std::string>& seg = target->segments;
 
   if (seg.size() == 1 && seg[0] == "healthz") {
-    if (request.method != "GET") return error_response(405, "method_not_allowed", "use GET");
+    if (request.method != "GET") {
+      HttpResponse r = error_response(405, "method_not_allowed", "use GET");
+      r.allow = "GET";
+      return r;
+    }
     return ok_json({{"status", "ok"}});
   }
 
   // Authorisation: the bearer token, except reads behind open_reads.
   const bool read = request.method == "GET";
-  const std::string expected = "Bearer " + options_.token;
-  if (!(read && options_.open_reads) &&
-      (options_.token.empty() || request.authorization != expected)) {
+  // "Bearer" is case-insensitive (RFC 6750); the token is compared in
+  // constant time.
+  const auto token_ok = [&] {
+    const std::string& a = request.authorization;
+    if (options_.token.empty() || a.size() != 7 + options_.token.size()) return false;
+    std::string scheme = a.substr(0, 7);
+    for (char& ch : scheme) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    if (scheme != "bearer ") return false;
+    unsigned diff = 0;
+    for (std::size_t i = 0; i < options_.token.size(); ++i) {
+      diff |= static_cast<unsigned char>(a[7 + i]) ^ static_cast<unsigned char>(options_.token[i]);
+    }
+    return diff == 0;
+  };
+  if (!(read && options_.open_reads) && !token_ok()) {
     return error_response(401, "unauthorized",
                           request.authorization.empty()
                               ? "this request needs 'Authorization: Bearer <token>'"
@@ -366,8 +400,10 @@ HttpResponse RestApi::handle(const HttpRequest& request) const {
   if (!metrics && !api) return error_response(404, "not_found", "no such path");
   const bool command_post = api && seg.size() == 5 && seg[2] == "agents" && seg[4] == "commands";
   if (command_post != (request.method == "POST")) {
-    return error_response(405, "method_not_allowed",
-                          command_post ? "this path takes POST" : "this path takes GET");
+    HttpResponse r = error_response(405, "method_not_allowed",
+                                    command_post ? "this path takes POST" : "this path takes GET");
+    r.allow = command_post ? "POST" : "GET";
+    return r;
   }
   if (api && seg.size() == 3 && seg[2] == "openapi.json")
     return ok_json(json::parse(openapi_json()));
@@ -392,7 +428,7 @@ HttpResponse RestApi::handle(const HttpRequest& request) const {
     if (const auto hit = cache_.find(request.target); hit != cache_.end()) return hit->second;
   }
   HttpResponse out = compute(request, state);
-  if (out.status == 200) {
+  if (out.status == 200 && out.cacheable) {
     const std::lock_guard<std::mutex> lock(cache_mutex_);
     if (cache_revision_ == state->revision && cache_.emplace(request.target, out).second) {
       cache_order_.push_back(request.target);
@@ -436,7 +472,7 @@ HttpResponse RestApi::compute(const HttpRequest& request,
         << "# TYPE sightline_state_revision counter\nsightline_state_revision " << state->revision
         << "\n";
       if (backend_.metrics) m << backend_.metrics();
-      return HttpResponse{200, "text/plain; version=0.0.4", m.str()};
+      return respond(200, "text/plain; version=0.0.4", m.str());
     }
     const std::string& what = seg.size() >= 3 ? seg[2] : std::string();
     if (what == "agents" && seg.size() == 3) {
@@ -516,7 +552,7 @@ HttpResponse RestApi::compute(const HttpRequest& request,
       }
       fmt::format_to(std::back_inserter(body), R"(],"total":{},"offset":{},"limit":{}}})", total,
                      offset, limit);
-      return HttpResponse{200, "application/json", std::move(body)};
+      return respond(200, "application/json", std::move(body));
     }
     if (what == "frontiers" && seg.size() == 5) {
       only(*target, {});
@@ -624,8 +660,12 @@ HttpResponse RestApi::compute(const HttpRequest& request,
       }
       json w = json::array();
       for (const core::Vec3& p : r->waypoints) w.push_back(vec(p));
-      return ok_json(
+      HttpResponse out = ok_json(
           {{"length_m", r->length_m}, {"waypoints", w}, {"state_revision", planner->revision()}});
+      // A route from an older planner (rebuilt at most once a period) must
+      // not be cached under this newer revision.
+      out.cacheable = planner->revision() == state->revision;
+      return out;
     }
     return error_response(404, "not_found", "no such path");
   } catch (const BadRequest& e) {
@@ -687,7 +727,8 @@ HttpResponse RestApi::post_command(core::AgentId agent, const std::string& body,
     } else {
       const json& f = j.at("frontier");
       if (!f.is_object() || !f.contains("owner") || !f.contains("uid") ||
-          !f.at("owner").is_number_unsigned() || !f.at("uid").is_number_unsigned()) {
+          !f.at("owner").is_number_unsigned() || !f.at("uid").is_number_unsigned() ||
+          f.at("owner").get<std::uint64_t>() > UINT32_MAX) {
         throw BadRequest{"'frontier' must be {\"owner\": N, \"uid\": N}"};
       }
       const core::FrontierKey key{f.at("owner").get<core::AgentId>(),
@@ -725,7 +766,7 @@ HttpResponse RestApi::post_command(core::AgentId agent, const std::string& body,
         "agent " + std::to_string(agent) +
             " is not reachable (no live DDS writer): it cannot take a command now");
   }
-  auto sent = backend_.send_command(c, params.dump());
+  auto sent = backend_.send_command(c, dump(params));
   if (!sent) {
     return sent.error().code == core::ErrorCode::kInvalidArgument
                ? error_response(400, "bad_request", sent.error().message)

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cfloat>
 #include <cmath>
 #include <cstring>
 #include <functional>
@@ -198,7 +199,7 @@ namespace {
 // only the order; distances accumulate in doubles, and a node improved after
 // it was popped (within float rounding) is pushed again, so results are exact.
 std::uint64_t heap_key(double d, std::uint32_t j) {
-  const auto f = static_cast<float>(d);
+  const auto f = static_cast<float>(std::min(d, static_cast<double>(FLT_MAX)));
   std::uint32_t bits = 0;
   std::memcpy(&bits, &f, sizeof bits);
   return (static_cast<std::uint64_t>(bits) << 32) | j;

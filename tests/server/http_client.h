@@ -32,14 +32,21 @@ struct Reply {
 };
 
 // One request on its own connection.
+/// `authorization`, when not empty, is sent as the whole header instead of
+/// "Bearer <token>".
 inline Reply request(std::uint16_t port, http::verb method, const std::string& target,
-                     std::optional<std::string> token = kTestToken, const std::string& body = "") {
+                     std::optional<std::string> token = kTestToken, const std::string& body = "",
+                     const std::string& authorization = "") {
   asio::io_context ioc;
   beast::tcp_stream stream(ioc);
   stream.connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port));
   http::request<http::string_body> req(method, target, 11);
   req.set(http::field::host, "127.0.0.1");
-  if (token) req.set(http::field::authorization, "Bearer " + *token);
+  if (!authorization.empty()) {
+    req.set(http::field::authorization, authorization);
+  } else if (token) {
+    req.set(http::field::authorization, "Bearer " + *token);
+  }
   if (!body.empty()) {
     req.body() = body;
     req.set(http::field::content_type, "application/json");

@@ -316,6 +316,21 @@ TEST_F(Rest, ErrorsForPathsMethodsBodiesAndNoState) {
   EXPECT_EQ(get(port_, "/api/v2/agents").status, 404);
   EXPECT_EQ(get(port_, "/nothing").status, 404);
   EXPECT_EQ(get(port_, "/api/v1/agents/1/extra/parts").status, 404);
+  // Bytes that are not UTF-8, bad percent-encoding: 400, never a 500.
+  EXPECT_EQ(get(port_, "/api/v1/agents/%FF").status, 400);
+  EXPECT_EQ(get(port_, "/api/v1/frontiers?%FF=1").status, 400);
+  EXPECT_EQ(get(port_, "/api/v1/agents/%-1").status, 400);
+  EXPECT_EQ(get(port_, "/api/v1/agents/%4").status, 400);
+  // The scheme is case-insensitive; the token is not.
+  EXPECT_EQ(get(port_, "/api/v1/agents", std::nullopt).status, 401);
+  EXPECT_EQ(test::request(port_, http::verb::get, "/api/v1/agents", std::nullopt, "",
+                          "bearer " + std::string(kToken))
+                .status,
+            200);
+  EXPECT_EQ(test::request(port_, http::verb::get, "/api/v1/agents", std::nullopt, "",
+                          "Bearer 0123456789ABCDEF")
+                .status,
+            401);
   const Reply post = request(port_, http::verb::post, "/api/v1/agents", kToken, "{}");
   EXPECT_EQ(post.status, 405);
   EXPECT_EQ(post.code(), "method_not_allowed");
@@ -426,7 +441,8 @@ TEST_F(Rest, BadCommandsAreRefusedAndNothingIsSent) {
         R"({"kind":"goto","point":[1,2]})", R"({"kind":"goto","point":[1,2,"x"]})",
         R"({"kind":"goto","point":[1,2,1e300]})",
         R"({"kind":"goto","point":[1,2,3],"frontier":{"owner":1,"uid":1}})",
-        R"({"kind":"goto","frontier":{"owner":-1,"uid":1}})"}) {
+        R"({"kind":"goto","frontier":{"owner":-1,"uid":1}})",
+        R"({"kind":"goto","frontier":{"owner":4294967297,"uid":1}})"}) {
     const Reply r = post(port_, path, bad);
     EXPECT_EQ(r.status, 400) << bad << ": " << r.body;
     EXPECT_EQ(r.code(), "bad_request") << bad;

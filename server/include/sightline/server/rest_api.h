@@ -41,6 +41,11 @@ struct HttpResponse {
   int status = 200;
   std::string content_type = "application/json";
   std::string body;
+  /// False: never served from the response cache (a route from an older
+  /// planner than the snapshot).
+  bool cacheable = true;
+  /// For 405: the methods the path takes (the Allow header).
+  std::string allow;
 };
 
 /// Builds the JSON error body.
