@@ -62,22 +62,22 @@ std::shared_ptr<const MissionState> mission() {
     s->topo_nodes[{1, i}] = n;
     if (i > 0) s->topo_edges[{1, i - 1, i}] = api::TopoEdge{1, i - 1, i, {}, 3.0};
   }
-  AgentState a1;
+  // Built in place: copying an AgentStatus with an empty optional goal trips
+  // GCC 12's -Wmaybe-uninitialized under -O1 and the sanitizers.
+  AgentState& a1 = s->agents[1];
   a1.id = 1;
   a1.kind = storage::AgentKind::kUgv;
   a1.reachable = true;
   a1.last_heard_s = 100.0;
-  api::AgentStatus st;
+  api::AgentStatus& st = a1.status.emplace();
   st.agent = 1;
   st.position = core::Vec3(30, 0, 0);
   st.mode = api::AgentMode::kExplore;
   st.link = api::LinkState::kUp;
   st.stamp_s = 10.0;
-  a1.status = st;
   core::TrajectoryPose pose;
   pose.pose.translation() = core::Vec3(30, 0, 0);
   a1.latest_pose = pose;
-  s->agents[1] = a1;
   AgentState a2;
   a2.id = 2;
   a2.kind = storage::AgentKind::kUav;

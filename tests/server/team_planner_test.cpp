@@ -288,10 +288,9 @@ TEST(TeamPlanner, TrajectoriesAndOtherAgentsGoalsDiscount) {
   }
   // Agent 2 keeps its own goal at the frontier's observer: agent 1's
   // assignment sees it discounted once more.
-  api::AgentStatus st;
+  api::AgentStatus& st = s.agents[2].status.emplace();
   st.agent = 2;
   st.goal = Vec3(15, 10, 0);
-  s.agents[2].status = st;
   {
     const TeamPlanner p = must_build(s, o);
     const std::vector<core::AgentId> one{1};
