@@ -68,6 +68,21 @@ class AgentProcess : public ::testing::Test {
     std::ifstream in(dir_ / "agent.log");
     return std::string(std::istreambuf_iterator<char>(in), {});
   }
+  IngestOptions ingest_options() const {
+    IngestOptions o;
+    o.db_path = dir_ / "mission.db";
+    o.domain_id = scope_.domain_id;
+    o.partition = scope_.partition;
+    return o;
+  }
+  // sightline-agent replaying dir_/scans as fast as it can, logging to agent.log.
+  test::ChildProcess start_agent(int id) const {
+    return test::ChildProcess(SIGHTLINE_AGENT_BIN,
+                              {"--scans", (dir_ / "scans").string(), "--id", std::to_string(id),
+                               "--domain", std::to_string(scope_.domain_id), "--partition",
+                               scope_.partition, "--rate", "0", "--progress"},
+                              (dir_ / "agent.log").string());
+  }
   // `n` scans 0.5 m apart along the corridor, sensor 0.7 m up.
   void write_scans(int n) {
     std::vector<core::Vec3f> points;
@@ -86,20 +101,12 @@ class AgentProcess : public ::testing::Test {
 
 TEST_F(AgentProcess, ReplaysScansPublishesStateAndAcknowledgesCommands) {
   write_scans(12);
-  IngestOptions o;
-  o.db_path = dir_ / "mission.db";
-  o.domain_id = scope_.domain_id;
-  o.partition = scope_.partition;
-  auto server = must(IngestServer::start(o));
+  auto server = must(IngestServer::start(ingest_options()));
   api::Participant base = must(api::Participant::create(scope_));
   auto commands = must(api::Publication<api::msg::Command>::create(base));
   auto acks = must(api::Subscription<api::msg::CommandAck>::create(base));
 
-  test::ChildProcess agent(SIGHTLINE_AGENT_BIN,
-                           {"--scans", (dir_ / "scans").string(), "--id", "9", "--domain",
-                            std::to_string(scope_.domain_id), "--partition", scope_.partition,
-                            "--rate", "0", "--progress"},
-                           (dir_ / "agent.log").string());
+  test::ChildProcess agent = start_agent(9);
   ASSERT_TRUE(agent.started());
   // The replay runs the full pipeline per scan: allow it more than one wait.
   ASSERT_TRUE(agent.wait_for_line("done", api::deadline_in(6 * kWaitLimit)).has_value()) << log();
@@ -193,11 +200,7 @@ namespace {
 // completed with its whole lifecycle.
 TEST_F(AgentProcess, CommandRoundTripFromRestToTheAgentAndBack) {
   write_scans(6);
-  IngestOptions o;
-  o.db_path = dir_ / "mission.db";
-  o.domain_id = scope_.domain_id;
-  o.partition = scope_.partition;
-  auto server = must(IngestServer::start(o));
+  auto server = must(IngestServer::start(ingest_options()));
   RestOptions ro;
   ro.token = test::kTestToken;
   RestBackend backend;
@@ -211,11 +214,7 @@ TEST_F(AgentProcess, CommandRoundTripFromRestToTheAgentAndBack) {
   ho.port = 0;
   auto http = must(HttpServer::start(ho, [&rest](const HttpRequest& r) { return rest.handle(r); }));
 
-  test::ChildProcess agent(SIGHTLINE_AGENT_BIN,
-                           {"--scans", (dir_ / "scans").string(), "--id", "4", "--domain",
-                            std::to_string(scope_.domain_id), "--partition", scope_.partition,
-                            "--rate", "0", "--progress"},
-                           (dir_ / "agent.log").string());
+  test::ChildProcess agent = start_agent(4);
   ASSERT_TRUE(agent.started());
   ASSERT_TRUE(agent.wait_for_line("done", api::deadline_in(6 * kWaitLimit)).has_value()) << log();
   ASSERT_TRUE(server->wait_for(
