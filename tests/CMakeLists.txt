@@ -1,6 +1,20 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# Under sanitizers, test sources compile without UBSan's vptr check, and the
+# suites whose time is in compiling (not computing: JSON, HTTP, DDS, SQLite
+# round trips) at -O0: rest_test.cpp 67 s -> 27 s. The core, sim and agent
+# suites keep -O1 (their brute-force checks run 3-9x slower at -O0); the
+# libraries keep -O1 and every check.
+if(SIGHTLINE_SANITIZE MATCHES "undefined")
+  add_compile_options(-fno-sanitize=vptr)
+endif()
+function(sightline_compile_light target)
+  if(SIGHTLINE_SANITIZE)
+    target_compile_options(${target} PRIVATE -O0)
+  endif()
+endfunction()
+
 # One binary per module keeps link time low on two cores.
 add_executable(sightline_core_tests
   core/assignment_test.cpp
@@ -40,6 +54,7 @@ add_executable(sightline_api_tests
   api/validation_test.cpp
   api/wire_roundtrip_test.cpp
 )
+sightline_compile_light(sightline_api_tests)
 target_link_libraries(sightline_api_tests PRIVATE sightline::api GTest::gtest_main sightline_warnings)
 gtest_discover_tests(sightline_api_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
 
@@ -55,6 +70,7 @@ add_executable(sightline_tool_tests
   tools/frontiers_tool_test.cpp
   $<$<BOOL:${SIGHTLINE_WITH_SIM}>:tools/sim_tool_test.cpp>
 )
+sightline_compile_light(sightline_tool_tests)
 target_link_libraries(sightline_tool_tests PRIVATE
   sightline::io nlohmann_json::nlohmann_json BZip2::BZip2 GTest::gtest_main sightline_warnings)
 add_dependencies(sightline_tool_tests sightline-frontiers)
@@ -86,6 +102,7 @@ add_executable(sightline_storage_tests
   storage/mission_store_test.cpp
   storage/schema_migration_test.cpp
 )
+sightline_compile_light(sightline_storage_tests)
 target_link_libraries(sightline_storage_tests PRIVATE
   sightline::storage SQLite::SQLite3 GTest::gtest_main sightline_warnings)
 gtest_discover_tests(sightline_storage_tests DISCOVERY_TIMEOUT 60)
@@ -103,6 +120,7 @@ add_executable(sightline_server_tests
   server/team_planner_test.cpp
   $<$<BOOL:${SIGHTLINE_WITH_SIM}>:server/sim_run_test.cpp>
 )
+sightline_compile_light(sightline_server_tests)
 find_package(Boost 1.74 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 target_link_libraries(sightline_server_tests PRIVATE
