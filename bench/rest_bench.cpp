@@ -118,7 +118,11 @@ int main(int argc, char** argv) {
                                          url};
   std::printf("state: %d frontiers; server threads: %d; response cache: %s; ", frontiers, threads,
               no_cache ? "off" : "on");
-  const auto probe = api.handle({"GET", path, "Bearer " + token, ""});
+  sightline::server::HttpRequest probe_request;
+  probe_request.method = "GET";
+  probe_request.target = path;
+  probe_request.authorization = "Bearer " + token;
+  const auto probe = api.handle(probe_request);
   std::printf("response: %d, %zu bytes\n", probe.status, probe.body.size());
   std::string command;
   for (const auto& a : args) command += (command.empty() ? "" : " ") + ("'" + a + "'");

@@ -12,7 +12,9 @@ add_library(sightline_server
   src/ingest_server.cpp
   src/mission_state.cpp
   src/team_planner.cpp
+  src/json_codec.cpp
   src/rest_api.cpp
+  src/stream_hub.cpp
   src/http_server.cpp
 )
 add_library(sightline::server ALIAS sightline_server)

@@ -116,7 +116,9 @@ add_executable(sightline_server_tests
   server/ingest_test.cpp
   server/mission_folder_test.cpp
   server/server_process_test.cpp
+  server/http_client.cpp
   server/rest_test.cpp
+  server/stream_test.cpp
   server/team_planner_test.cpp
   $<$<BOOL:${SIGHTLINE_WITH_SIM}>:server/sim_run_test.cpp>
 )

@@ -13,6 +13,7 @@
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/version.hpp>
+#include <boost/beast/websocket.hpp>
 #include <chrono>
 #include <mutex>
 #include <optional>
@@ -25,16 +26,26 @@ namespace {
 namespace asio = boost::asio;
 namespace beast = boost::beast;
 namespace http = beast::http;
+namespace websocket = beast::websocket;
 using tcp = asio::ip::tcp;
 
-class Session;
+// A connection stop() can close: an HTTP session or a WebSocket.
+class Closable {
+ public:
+  virtual ~Closable() = default;
+  // From another thread.
+  virtual void shut() = 0;
+};
 
 struct Shared {
   HttpServerOptions options;
-  // Every live session, for stop() to close them (pruned at each accept).
+  // Every live connection, for stop() to close them (pruned at each accept).
   std::mutex sessions_mutex;
-  std::vector<std::weak_ptr<Session>> sessions;
+  std::vector<std::weak_ptr<Closable>> sessions;
   HttpServer::Handler handler;
+  HttpServer::WsHandler ws_handler;
+  std::atomic<std::uint64_t> ws_accepted{0};
+  std::atomic<std::uint64_t> ws_refused{0};
   std::atomic<std::size_t> open{0};
   std::atomic<std::uint64_t> accepted{0};
   std::atomic<std::uint64_t> refused{0};
@@ -43,13 +54,146 @@ struct Shared {
   std::atomic<std::uint64_t> r5xx{0};
 };
 
-class Session : public std::enable_shared_from_this<Session> {
+// A WebSocket after its upgrade: writes what its channel has, one message
+// at a time, reads (and discards) what the client sends, answers pings.
+class WsSession : public Closable, public std::enable_shared_from_this<WsSession> {
+ public:
+  WsSession(beast::tcp_stream stream, std::shared_ptr<Shared> shared,
+            std::shared_ptr<WsChannel> channel, std::string subprotocol)
+      : ws_(std::move(stream)),
+        shared_(std::move(shared)),
+        channel_(std::move(channel)),
+        subprotocol_(std::move(subprotocol)) {
+    ++shared_->open;
+  }
+  ~WsSession() override {
+    if (!closed_) channel_->on_closed();
+    --shared_->open;
+  }
+  WsSession(const WsSession&) = delete;
+  WsSession& operator=(const WsSession&) = delete;
+
+  void start(http::request<http::string_body> req) {
+    asio::dispatch(ws_.get_executor(), [self = shared_from_this(), r = std::move(req)]() mutable {
+      self->begin(std::move(r));
+    });
+  }
+
+  void wake() {
+    asio::post(ws_.get_executor(), [self = shared_from_this()] { self->pump(); });
+  }
+
+  void shut() override {
+    asio::post(ws_.get_executor(), [self = shared_from_this()] {
+      beast::error_code ignored;
+      beast::get_lowest_layer(self->ws_).socket().close(ignored);
+    });
+  }
+
+ private:
+  void begin(http::request<http::string_body> req) {
+    req_ = std::move(req);
+    // The WebSocket's own timeouts (handshake, idle with pings) replace
+    // the HTTP request timeout.
+    beast::get_lowest_layer(ws_).expires_never();
+    ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
+    ws_.set_option(
+        websocket::stream_base::decorator([proto = subprotocol_](websocket::response_type& res) {
+          res.set(http::field::server, "sightline");
+          if (!proto.empty()) res.set(http::field::sec_websocket_protocol, proto);
+        }));
+    ws_.read_message_max(shared_->options.max_ws_message_bytes);
+    ws_.async_accept(req_, [self = shared_from_this()](beast::error_code ec) {
+      if (ec) return self->finish();
+      ++self->shared_->ws_accepted;
+      self->accepted_ = true;
+      self->read();
+      self->pump();
+    });
+  }
+
+  void read() {
+    ws_.async_read(in_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
+      if (ec) return self->finish();
+      self->in_.consume(self->in_.size());
+      self->read();
+    });
+  }
+
+  void pump() {
+    if (!accepted_ || writing_ || closing_ || closed_) return;
+    const std::string reason = channel_->close_reason();
+    if (!reason.empty()) {
+      closing_ = true;
+      ws_.async_close(websocket::close_reason(websocket::close_code::policy_error, reason),
+                      [self = shared_from_this()](beast::error_code) { self->finish(); });
+      return;
+    }
+    std::optional<std::string> message = channel_->next();
+    if (!message) return;
+    out_ = std::move(*message);
+    writing_ = true;
+    ws_.text(true);
+    ws_.async_write(asio::buffer(out_),
+                    [self = shared_from_this()](beast::error_code ec, std::size_t) {
+                      self->writing_ = false;
+                      if (ec) return self->finish();
+                      self->pump();
+                    });
+  }
+
+  void finish() {
+    if (closed_) return;
+    closed_ = true;
+    channel_->on_closed();
+    beast::error_code ignored;
+    beast::get_lowest_layer(ws_).socket().close(ignored);
+  }
+
+  websocket::stream<beast::tcp_stream> ws_;
+  std::shared_ptr<Shared> shared_;
+  std::shared_ptr<WsChannel> channel_;
+  std::string subprotocol_;
+  http::request<http::string_body> req_;
+  beast::flat_buffer in_;
+  std::string out_;
+  bool accepted_ = false;
+  bool writing_ = false;
+  bool closing_ = false;
+  bool closed_ = false;
+};
+
+// Lets a channel wake its WebSocket from any thread, before the session
+// exists (dropped: the session pumps when it starts) and after it is gone.
+struct WakeSlot {
+  std::mutex mutex;
+  std::weak_ptr<WsSession> session;
+  void wake() {
+    std::shared_ptr<WsSession> s;
+    {
+      const std::lock_guard<std::mutex> lock(mutex);
+      s = session.lock();
+    }
+    if (s) s->wake();
+  }
+};
+
+void remember(Shared& shared, const std::shared_ptr<Closable>& c) {
+  const std::lock_guard<std::mutex> lock(shared.sessions_mutex);
+  auto& all = shared.sessions;
+  all.erase(std::remove_if(all.begin(), all.end(),
+                           [](const std::weak_ptr<Closable>& w) { return w.expired(); }),
+            all.end());
+  all.push_back(c);
+}
+
+class Session : public Closable, public std::enable_shared_from_this<Session> {
  public:
   Session(tcp::socket socket, std::shared_ptr<Shared> shared, bool refuse)
       : stream_(std::move(socket)), shared_(std::move(shared)), refuse_(refuse) {
     ++shared_->open;
   }
-  ~Session() { --shared_->open; }
+  ~Session() override { --shared_->open; }
   Session(const Session&) = delete;
   Session& operator=(const Session&) = delete;
 
@@ -60,7 +204,7 @@ class Session : public std::enable_shared_from_this<Session> {
   }
 
   // Closes the connection from another thread (stop()).
-  void shut() {
+  void shut() override {
     asio::post(stream_.get_executor(), [self = shared_from_this()] { self->hard_close(); });
   }
 
@@ -109,6 +253,7 @@ class Session : public std::enable_shared_from_this<Session> {
     if (auto it = req.find(http::field::authorization); it != req.end()) {
       r.authorization = std::string(it->value());
     }
+    if (shared_->ws_handler && websocket::is_upgrade(req)) return upgrade(std::move(req), r);
     r.body = std::move(req.body());
     HttpResponse out;
     try {
@@ -120,6 +265,35 @@ class Session : public std::enable_shared_from_this<Session> {
     ++served_;
     const bool keep = req.keep_alive() && served_ < shared_->options.max_requests_per_connection;
     send(std::move(out), req.version(), keep);
+  }
+
+  void upgrade(http::request<http::string_body> req, HttpRequest& r) {
+    r.websocket_upgrade = true;
+    if (auto it = req.find(http::field::sec_websocket_protocol); it != req.end()) {
+      r.websocket_protocols = std::string(it->value());
+    }
+    auto slot = std::make_shared<WakeSlot>();
+    WsAccept accepted;
+    try {
+      accepted = shared_->ws_handler(r, [slot] { slot->wake(); });
+    } catch (const std::exception& e) {
+      spdlog::error("websocket {}: {}", r.target, e.what());
+      accepted.refusal = error_response(500, "internal", "the upgrade failed inside the server");
+    }
+    if (accepted.refusal || !accepted.channel) {
+      ++shared_->ws_refused;
+      return send(accepted.refusal ? std::move(*accepted.refusal)
+                                   : error_response(500, "internal", "no channel"),
+                  req.version(), false);
+    }
+    auto ws = std::make_shared<WsSession>(std::move(stream_), shared_, std::move(accepted.channel),
+                                          std::move(accepted.subprotocol));
+    {
+      const std::lock_guard<std::mutex> lock(slot->mutex);
+      slot->session = ws;
+    }
+    remember(*shared_, ws);
+    ws->start(std::move(req));
   }
 
   void send(HttpResponse out, unsigned version, bool keep_alive) {
@@ -135,6 +309,7 @@ class Session : public std::enable_shared_from_this<Session> {
     res->set(http::field::cache_control, "no-store");
     if (out.status == 401) res->set(http::field::www_authenticate, "Bearer");
     if (!out.allow.empty()) res->set(http::field::allow, out.allow);
+    if (!out.upgrade.empty()) res->set(http::field::upgrade, out.upgrade);
     res->body() = std::move(out.body);
     res->keep_alive(keep_alive);
     res->prepare_payload();
@@ -195,6 +370,7 @@ struct HttpServer::Impl {
   explicit Impl(int n) : ioc(n), retry(ioc) {}
 
   void accept() {
+    if (!acceptor->is_open()) return;  // stop() closed it
     acceptor->async_accept(asio::make_strand(ioc), [this](beast::error_code ec, tcp::socket s) {
       if (ec == asio::error::operation_aborted) return;
       if (ec) {
@@ -213,14 +389,7 @@ struct HttpServer::Impl {
         ++shared->accepted;
       }
       auto session = std::make_shared<Session>(std::move(s), shared, refuse);
-      {
-        const std::lock_guard<std::mutex> lock(shared->sessions_mutex);
-        auto& all = shared->sessions;
-        all.erase(std::remove_if(all.begin(), all.end(),
-                                 [](const std::weak_ptr<Session>& w) { return w.expired(); }),
-                  all.end());
-        all.push_back(session);
-      }
+      remember(*shared, session);
       session->start();
       accept();
     });
@@ -228,7 +397,7 @@ struct HttpServer::Impl {
 };
 
 core::Result<std::unique_ptr<HttpServer>> HttpServer::start(const HttpServerOptions& o,
-                                                            Handler handler) {
+                                                            Handler handler, WsHandler ws_handler) {
   auto bad = [](const std::string& m) {
     return core::Error{core::ErrorCode::kInvalidArgument, "HttpServerOptions." + m};
   };
@@ -245,11 +414,15 @@ core::Result<std::unique_ptr<HttpServer>> HttpServer::start(const HttpServerOpti
   }
   if (o.max_requests_per_connection < 1) return bad("max_requests_per_connection must be >= 1");
   if (!handler) return bad("a handler is required");
+  if (o.max_ws_message_bytes < 1 || o.max_ws_message_bytes > (std::size_t{1} << 20)) {
+    return bad("max_ws_message_bytes must be in [1, 1 MiB]");
+  }
 
   auto impl = std::make_unique<Impl>(o.threads);
   impl->shared = std::make_shared<Shared>();
   impl->shared->options = o;
   impl->shared->handler = std::move(handler);
+  impl->shared->ws_handler = std::move(ws_handler);
   beast::error_code ec;
   const auto address = asio::ip::make_address(o.address, ec);
   if (ec) {
@@ -285,8 +458,8 @@ std::uint16_t HttpServer::port() const { return impl_->port; }
 
 HttpStats HttpServer::stats() const {
   const Shared& s = *impl_->shared;
-  return {s.accepted.load(), s.refused.load(), s.requests.load(),
-          s.r4xx.load(),     s.r5xx.load(),    s.open.load()};
+  return {s.accepted.load(), s.refused.load(), s.requests.load(),    s.r4xx.load(),
+          s.r5xx.load(),     s.open.load(),    s.ws_accepted.load(), s.ws_refused.load()};
 }
 
 void HttpServer::stop() {

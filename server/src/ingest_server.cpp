@@ -219,10 +219,13 @@ core::Result<storage::CommandRecord> IngestServer::send_command(api::Command com
   if (!sent) return store_error("command sent", sent.error());
   const core::Status written = impl_->commands->publish(command);
   if (!written) {
-    (void)impl_->store->transition_command(created->id, storage::CommandState::kFailed,
-                                           unix_now_s(), "not sent: " + written.error().message);
+    auto failed =
+        impl_->store->transition_command(created->id, storage::CommandState::kFailed, unix_now_s(),
+                                         "not sent: " + written.error().message);
+    if (failed && impl_->options.on_command) impl_->options.on_command(*failed);
     return written.error();
   }
+  if (impl_->options.on_command) impl_->options.on_command(*sent);
   return *sent;
 }
 
@@ -344,6 +347,7 @@ std::size_t IngestServer::Impl::round(storage::WriteBatch& batch) {
   for (const api::CommandAck& a : new_acks) {
     auto r = store->transition_command(static_cast<storage::CommandId>(a.command_id),
                                        command_state_of(a.state), now, a.reason);
+    if (r && options.on_command) options.on_command(*r);
     if (!r && r.error().code != storage::ErrorCode::kNotFound &&
         r.error().code != storage::ErrorCode::kIllegalTransition) {
       spdlog::error("command {}: {}", a.command_id, r.error().message);

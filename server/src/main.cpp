@@ -6,6 +6,7 @@
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <csignal>
 #include <cstdio>
@@ -18,6 +19,7 @@
 #include "sightline/server/http_server.h"
 #include "sightline/server/ingest_server.h"
 #include "sightline/server/rest_api.h"
+#include "sightline/server/stream_hub.h"
 
 namespace {
 
@@ -35,8 +37,21 @@ std::string random_token() {
   return t;
 }
 
+// The newest `n` commands, oldest first (the stream's snapshot).
+std::vector<sightline::storage::CommandRecord> recent_commands(
+    sightline::storage::MissionStore& store, std::size_t n) {
+  sightline::storage::CommandQuery q;
+  q.newest_first = true;
+  q.limit = std::clamp<std::size_t>(n, 1, 10000);
+  auto list = store.list_commands(q);
+  if (!list) return {};
+  std::reverse(list->begin(), list->end());
+  return std::move(*list);
+}
+
 std::string ingest_metrics(const sightline::server::IngestServer& ingest,
-                           const sightline::server::HttpServer* http) {
+                           const sightline::server::HttpServer* http,
+                           const sightline::server::StreamHub* hub) {
   const auto st = ingest.stats();
   std::ostringstream m;
   m << "# HELP sightline_samples_total DDS samples by topic and outcome.\n"
@@ -61,6 +76,16 @@ std::string ingest_metrics(const sightline::server::IngestServer& ingest,
       << h.connections_open << "\n"
       << "# TYPE sightline_http_connections_refused_total counter\n"
       << "sightline_http_connections_refused_total " << h.connections_refused << "\n";
+  }
+  if (hub) {
+    const auto s = hub->stats();
+    m << "# TYPE sightline_stream_clients gauge\nsightline_stream_clients " << s.clients << "\n"
+      << "# TYPE sightline_stream_dropped_slow_total counter\n"
+      << "sightline_stream_dropped_slow_total " << s.dropped_slow << "\n"
+      << "# TYPE sightline_stream_messages_total counter\nsightline_stream_messages_total "
+      << s.messages << "\n"
+      << "# TYPE sightline_stream_coalesced_total counter\nsightline_stream_coalesced_total "
+      << s.coalesced << "\n";
   }
   return m.str();
 }
@@ -124,6 +149,11 @@ int main(int argc, char** argv) {
       std::fflush(stdout);
     };
   }
+  // The stream hub exists once the server does; commands reach it from then.
+  std::atomic<sightline::server::StreamHub*> hub_ptr{nullptr};
+  options.on_command = [&hub_ptr](const sightline::storage::CommandRecord& c) {
+    if (auto* hub = hub_ptr.load()) hub->on_command(c);
+  };
   auto server = sightline::server::IngestServer::start(options);
   if (!server) {
     spdlog::error("{}", server.error().message);
@@ -134,6 +164,7 @@ int main(int argc, char** argv) {
   std::unique_ptr<sightline::server::HttpServer> http;
   std::atomic<sightline::server::HttpServer*> http_ptr{nullptr};  // for /metrics
   std::unique_ptr<sightline::server::RestApi> rest;
+  std::unique_ptr<sightline::server::StreamHub> hub;
   if (!no_http) {
     if (token.empty()) {
       if (const char* env = std::getenv("SIGHTLINE_TOKEN"); env != nullptr && *env != 0) {
@@ -151,14 +182,34 @@ int main(int argc, char** argv) {
     rest = std::make_unique<sightline::server::RestApi>(
         ro, sightline::server::RestBackend{
                 [ingest] { return ingest->snapshot(); },
-                [ingest, &http_ptr] { return ingest_metrics(*ingest, http_ptr.load()); },
+                [ingest, &http_ptr, &hub_ptr] {
+                  return ingest_metrics(*ingest, http_ptr.load(), hub_ptr.load());
+                },
                 [ingest](const sightline::api::Command& c, const std::string& params) {
                   return ingest->send_command(c, params);
                 },
                 &ingest->store()});
+    sightline::server::StreamBackend sb;
+    sb.snapshot = [ingest] { return ingest->snapshot(); };
+    sb.events = [ingest](const sightline::storage::EventQuery& q) {
+      return ingest->store().list_events(q);
+    };
+    sb.recent_commands = [ingest](std::size_t n) { return recent_commands(ingest->store(), n); };
+    sb.authorize = [&api = *rest](const std::string& a) { return api.token_ok(a); };
+    auto created = sightline::server::StreamHub::create({}, std::move(sb));
+    if (!created) {
+      spdlog::error("{}", created.error().message);
+      return 1;
+    }
+    hub = std::move(*created);
+    hub_ptr = hub.get();
+    hub->start();
     auto h = sightline::server::HttpServer::start(
         http_options,
-        [&api = *rest](const sightline::server::HttpRequest& r) { return api.handle(r); });
+        [&api = *rest](const sightline::server::HttpRequest& r) { return api.handle(r); },
+        [&stream = *hub](const sightline::server::HttpRequest& r, std::function<void()> wake) {
+          return stream.accept(r, std::move(wake));
+        });
     if (!h) {
       spdlog::error("{}", h.error().message);
       return 1;
@@ -180,6 +231,8 @@ int main(int argc, char** argv) {
   sigwait(&signals, &sig);
   spdlog::info("signal {}: stopping", sig);
   if (http) http->stop();
+  hub_ptr = nullptr;
+  if (hub) hub->stop();
   const auto stats = (*server)->stats();
   auto closed = (*server)->stop();
   for (const auto& t : stats.topics) {

@@ -14,9 +14,18 @@
 #include <string_view>
 #include <vector>
 
+#include "json_codec.h"
+
 namespace sightline::server {
 namespace {
 
+using codec::agent_json;
+using codec::append_frontier;
+using codec::command_json;
+using codec::dump;
+using codec::frontier_json;
+using codec::name_of;
+using codec::vec;
 using nlohmann::json;
 
 // -- request parsing --------------------------------------------------------
@@ -160,6 +169,21 @@ RouteEnd parse_route_end(const std::string& name, const std::string& text) {
   throw BadRequest{"'" + name + "' must be agent:ID, point:X,Y,Z or frontier:OWNER/UID"};
 }
 
+std::vector<double> parse_box(const std::string& text) {
+  std::vector<double> box = parse_list("bbox", text, 6);
+  for (int k = 0; k < 3; ++k) {
+    if (box[k] > box[k + 3]) throw BadRequest{"'bbox' must be x0,y0,z0,x1,y1,z1 with lo <= hi"};
+  }
+  return box;
+}
+
+bool inside(const std::vector<double>& box, const core::Vec3& p) {
+  for (int k = 0; k < 3; ++k) {
+    if (!(p[k] >= box[k] && p[k] <= box[k + 3])) return false;
+  }
+  return true;
+}
+
 void only(const Target& t, std::initializer_list<const char*> allowed) {
   for (const auto& [k, v] : t.query) {
     if (std::none_of(allowed.begin(), allowed.end(), [&](const char* a) { return k == a; })) {
@@ -168,113 +192,8 @@ void only(const Target& t, std::initializer_list<const char*> allowed) {
   }
 }
 
-// -- JSON -------------------------------------------------------------------
+// -- responses --------------------------------------------------------------
 
-std::string name_of(const core::FrontierKey& k) {
-  return std::to_string(k.owner) + "/" + std::to_string(k.uid);
-}
-
-json vec(const core::Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
-
-json frontier_json(const core::FrontierSummary& f) {
-  json c = json::array();
-  for (int r = 0; r < 3; ++r) {
-    for (int k = 0; k < 3; ++k) c.push_back(f.gaussian.covariance(r, k));
-  }
-  return {{"owner", f.owner},        {"uid", f.uid},
-          {"version", f.version},    {"mean", vec(f.gaussian.mean)},
-          {"covariance", c},         {"area_m2", f.area_m2},
-          {"reward", f.reward},      {"observer", f.observer ? vec(*f.observer) : json(nullptr)},
-          {"anchor_pose", f.anchor}, {"updated_s", f.updated_s}};
-}
-
-const char* kind_name(storage::AgentKind k) {
-  switch (k) {
-    case storage::AgentKind::kUgv:
-      return "ugv";
-    case storage::AgentKind::kUav:
-      return "uav";
-    case storage::AgentKind::kUnknown:
-      break;
-  }
-  return "unknown";
-}
-
-json agent_json(const AgentState& a) {
-  json j = {{"id", a.id},
-            {"kind", kind_name(a.kind)},
-            {"reachable", a.reachable},
-            {"last_heard_s", a.last_heard_s ? json(*a.last_heard_s) : json(nullptr)}};
-  if (a.status) {
-    const api::AgentStatus& s = *a.status;
-    j["position"] = vec(s.position);
-    j["yaw_rad"] = s.yaw_rad;
-    j["mode"] = api::to_string(s.mode);
-    j["sync_phase"] = api::to_string(s.sync_phase);
-    j["goal"] = s.goal ? vec(*s.goal) : json(nullptr);
-    j["goal_frontier"] =
-        s.goal_frontier ? json{{"owner", s.goal_frontier->owner}, {"uid", s.goal_frontier->uid}}
-                        : json(nullptr);
-    j["link"] = api::to_string(s.link);
-    j["stamp_s"] = s.stamp_s;
-    j["distance_m"] = s.distance_m;
-  } else {
-    j["position"] = a.latest_pose ? vec(a.latest_pose->pose.translation()) : json(nullptr);
-    j["mode"] = nullptr;
-  }
-  return j;
-}
-
-// The frontier list is the API's hot path (the dashboard pages through it):
-// written straight into the response text with fmt (shortest round-trip
-// doubles) instead of through nlohmann::json objects, 7x less time per page
-// of 100 (docs/benchmarks.md). The same fields as frontier_json().
-void append_number(std::string& out, double v) {
-  if (std::isfinite(v)) {
-    fmt::format_to(std::back_inserter(out), "{}", v);
-  } else {
-    out += "null";
-  }
-}
-
-void append_vec(std::string& out, const core::Vec3& v) {
-  out += '[';
-  append_number(out, v.x());
-  out += ',';
-  append_number(out, v.y());
-  out += ',';
-  append_number(out, v.z());
-  out += ']';
-}
-
-void append_frontier(std::string& out, const core::FrontierSummary& f) {
-  fmt::format_to(std::back_inserter(out), R"({{"owner":{},"uid":{},"version":{},"mean":)", f.owner,
-                 f.uid, f.version);
-  append_vec(out, f.gaussian.mean);
-  out += R"(,"covariance":[)";
-  for (int r = 0; r < 3; ++r) {
-    for (int k = 0; k < 3; ++k) {
-      if (r + k > 0) out += ',';
-      append_number(out, f.gaussian.covariance(r, k));
-    }
-  }
-  out += R"(],"area_m2":)";
-  append_number(out, f.area_m2);
-  out += R"(,"reward":)";
-  append_number(out, f.reward);
-  out += R"(,"observer":)";
-  if (f.observer) {
-    append_vec(out, *f.observer);
-  } else {
-    out += "null";
-  }
-  fmt::format_to(std::back_inserter(out), R"(,"anchor_pose":{},"updated_s":)", f.anchor);
-  append_number(out, f.updated_s);
-  out += '}';
-}
-
-// Text from the client (a decoded path segment, a query value) may be any
-// bytes: invalid UTF-8 is replaced rather than thrown on.
 HttpResponse respond(int status, const char* content_type, std::string body) {
   HttpResponse r;
   r.status = status;
@@ -283,29 +202,7 @@ HttpResponse respond(int status, const char* content_type, std::string body) {
   return r;
 }
 
-std::string dump(const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
-
 HttpResponse ok_json(const json& j) { return respond(200, "application/json", dump(j)); }
-
-json optional_number(const std::optional<double>& v) { return v ? json(*v) : json(nullptr); }
-
-json command_json(const storage::CommandRecord& c) {
-  json params = json::parse(c.params_json, nullptr, false);
-  if (params.is_discarded()) params = c.params_json;  // the table checks json_valid
-  return {{"id", c.id},
-          {"agent", c.agent},
-          {"kind", c.kind},
-          {"params", params},
-          {"state", storage::to_string(c.state)},
-          {"reason", c.reason},
-          {"created_s", c.created_s},
-          {"sent_s", optional_number(c.sent_s)},
-          {"accepted_s", optional_number(c.accepted_s)},
-          {"rejected_s", optional_number(c.rejected_s)},
-          {"completed_s", optional_number(c.completed_s)},
-          {"failed_s", optional_number(c.failed_s)},
-          {"updated_s", c.updated_s}};
-}
 
 core::Vec3 json_point(const json& j, const char* name) {
   if (!j.is_array() || j.size() != 3)
@@ -357,6 +254,20 @@ std::shared_ptr<const TeamPlanner> RestApi::planner_for(
   return planner_;
 }
 
+bool RestApi::token_ok(const std::string& a) const {
+  // "Bearer" is case-insensitive (RFC 6750); the token is compared in
+  // constant time.
+  if (options_.token.empty() || a.size() != 7 + options_.token.size()) return false;
+  std::string scheme = a.substr(0, 7);
+  for (char& ch : scheme) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  if (scheme != "bearer ") return false;
+  unsigned diff = 0;
+  for (std::size_t i = 0; i < options_.token.size(); ++i) {
+    diff |= static_cast<unsigned char>(a[7 + i]) ^ static_cast<unsigned char>(options_.token[i]);
+  }
+  return diff == 0;
+}
+
 HttpResponse RestApi::handle(const HttpRequest& request) const {
   std::string why;
   const auto target = parse_target(request.target, why);
@@ -374,21 +285,7 @@ HttpResponse RestApi::handle(const HttpRequest& request) const {
 
   // Authorisation: the bearer token, except reads behind open_reads.
   const bool read = request.method == "GET";
-  // "Bearer" is case-insensitive (RFC 6750); the token is compared in
-  // constant time.
-  const auto token_ok = [&] {
-    const std::string& a = request.authorization;
-    if (options_.token.empty() || a.size() != 7 + options_.token.size()) return false;
-    std::string scheme = a.substr(0, 7);
-    for (char& ch : scheme) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
-    if (scheme != "bearer ") return false;
-    unsigned diff = 0;
-    for (std::size_t i = 0; i < options_.token.size(); ++i) {
-      diff |= static_cast<unsigned char>(a[7 + i]) ^ static_cast<unsigned char>(options_.token[i]);
-    }
-    return diff == 0;
-  };
-  if (!(read && options_.open_reads) && !token_ok()) {
+  if (!(read && options_.open_reads) && !token_ok(request.authorization)) {
     return error_response(401, "unauthorized",
                           request.authorization.empty()
                               ? "this request needs 'Authorization: Bearer <token>'"
@@ -405,6 +302,12 @@ HttpResponse RestApi::handle(const HttpRequest& request) const {
     r.allow = command_post ? "POST" : "GET";
     return r;
   }
+  if (api && seg.size() == 3 && seg[2] == "stream") {
+    HttpResponse r = error_response(426, "upgrade_required",
+                                    "the stream is a WebSocket: connect with an Upgrade request");
+    r.upgrade = "websocket";
+    return r;
+  }
   if (api && seg.size() == 3 && seg[2] == "openapi.json")
     return ok_json(json::parse(openapi_json()));
 
@@ -413,7 +316,7 @@ HttpResponse RestApi::handle(const HttpRequest& request) const {
   if (!state) return error_response(503, "unavailable", "no mission state yet");
   // /metrics carries counters and commands move in the database without a
   // state revision: never cached, nor anything but GET.
-  const bool commands = api && seg.size() >= 3 && seg[2] == "commands";
+  const bool commands = api && seg.size() >= 3 && (seg[2] == "commands" || seg[2] == "events");
   if (options_.response_cache_entries == 0 || metrics || commands || !read ||
       (api && seg.size() >= 5 && seg[2] == "agents" && seg[4] == "commands")) {
     return compute(request, state);
@@ -500,13 +403,7 @@ HttpResponse RestApi::compute(const HttpRequest& request,
       const double min_reward =
           q.count("min_reward") ? parse_double("min_reward", q.at("min_reward")) : -INFINITY;
       std::optional<std::vector<double>> box;
-      if (q.count("bbox")) {
-        box = parse_list("bbox", q.at("bbox"), 6);
-        for (int k = 0; k < 3; ++k) {
-          if ((*box)[k] > (*box)[k + 3])
-            throw BadRequest{"'bbox' must be x0,y0,z0,x1,y1,z1 with lo <= hi"};
-        }
-      }
+      if (q.count("bbox")) box = parse_box(q.at("bbox"));
       if (q.count("state") && q.at("state") != "alive") {
         throw BadRequest{"'state' must be 'alive' (removed frontiers are in the history)"};
       }
@@ -538,14 +435,7 @@ HttpResponse RestApi::compute(const HttpRequest& request,
           const auto& [key, f] = *it;
           if (owner && key.owner != *owner) break;  // keys are ordered by owner
           if (!(f.reward >= min_reward)) continue;
-          if (box) {
-            const core::Vec3& m = f.gaussian.mean;
-            bool inside = true;
-            for (int k = 0; k < 3; ++k) {
-              inside = inside && m[k] >= (*box)[k] && m[k] <= (*box)[k + 3];
-            }
-            if (!inside) continue;
-          }
+          if (box && !inside(*box, f.gaussian.mean)) continue;
           if (total >= offset && listed < limit) list(f);
           ++total;
         }
@@ -625,24 +515,78 @@ HttpResponse RestApi::compute(const HttpRequest& request,
     if (what == "topometric" && seg.size() == 3) {
       only(*target, {});
       json nodes = json::array();
-      for (const auto& [ref, n] : state->topo_nodes) {
-        nodes.push_back(
-            {{"agent", ref.agent},
-             {"id", ref.node_id},
-             {"kind", n.kind == core::TopoNodeKind::kFrontier ? "frontier" : "trajectory"},
-             {"position", vec(n.position)},
-             {"stamp_s", n.stamp_s}});
-      }
+      for (const auto& [ref, n] : state->topo_nodes) nodes.push_back(codec::topo_node_json(ref, n));
       json edges = json::array();
-      for (const auto& [key, e] : state->topo_edges) {
-        edges.push_back(
-            {{"agent", key.agent},
-             {"from", key.from},
-             {"to", key.to},
-             {"kind", e.kind == api::TopoEdgeKind::kTraversable ? "traversable" : "trajectory"},
-             {"length_m", e.length_m}});
-      }
+      for (const auto& [key, e] : state->topo_edges) edges.push_back(codec::topo_edge_json(key, e));
       return ok_json({{"nodes", nodes}, {"edges", edges}});
+    }
+    if (what == "viewpoints" && seg.size() == 3) {
+      only(*target, {"agent", "bbox", "limit", "offset"});
+      const auto& q = target->query;
+      std::optional<core::AgentId> agent;
+      if (q.count("agent")) {
+        agent = static_cast<core::AgentId>(parse_uint("agent", q.at("agent"), UINT32_MAX));
+      }
+      std::optional<std::vector<double>> box;
+      if (q.count("bbox")) box = parse_box(q.at("bbox"));
+      const std::size_t limit = q.count("limit")
+                                    ? parse_uint("limit", q.at("limit"), options_.max_page)
+                                    : options_.default_page;
+      if (limit == 0) throw BadRequest{"'limit' must be at least 1"};
+      const std::size_t offset = q.count("offset") ? parse_uint("offset", q.at("offset")) : 0;
+      json items = json::array();
+      std::size_t total = 0;
+      for (const auto& [key, v] : state->viewpoints) {
+        if (agent && key.agent != *agent) continue;
+        if (box && !inside(*box, v->position)) continue;
+        if (total >= offset && items.size() < limit)
+          items.push_back(codec::viewpoint_summary_json(*v));
+        ++total;
+      }
+      return ok_json({{"items", items}, {"total", total}, {"offset", offset}, {"limit", limit}});
+    }
+    if (what == "viewpoints" && seg.size() == 5) {
+      only(*target, {});
+      const api::ViewpointKey key{
+          static_cast<core::AgentId>(parse_uint("agent", seg[3], UINT32_MAX)),
+          parse_uint("viewpoint id", seg[4])};
+      const auto it = state->viewpoints.find(key);
+      if (it == state->viewpoints.end()) {
+        return error_response(404, "not_found", "no viewpoint " + seg[3] + "/" + seg[4]);
+      }
+      return ok_json(codec::viewpoint_json(*it->second));
+    }
+    if (what == "events" && seg.size() == 3) {
+      if (backend_.store == nullptr) {
+        return error_response(503, "unavailable", "no mission database");
+      }
+      only(*target, {"after", "before", "min_severity", "limit"});
+      const auto& q = target->query;
+      storage::EventQuery eq;
+      if (q.count("after") && q.count("before")) {
+        throw BadRequest{"give at most one of 'after' and 'before'"};
+      }
+      if (q.count("before")) {
+        eq.order = storage::EventQuery::Order::kNewestFirst;
+        eq.cursor = static_cast<storage::EventId>(parse_uint("before", q.at("before"), INT64_MAX));
+      } else if (q.count("after")) {
+        eq.cursor = static_cast<storage::EventId>(parse_uint("after", q.at("after"), INT64_MAX));
+      }
+      if (q.count("min_severity")) {
+        const auto sev = storage::severity_from_string(q.at("min_severity"));
+        if (!sev) throw BadRequest{"'min_severity' must be debug, info, warning or error"};
+        eq.min_severity = *sev;
+      }
+      eq.limit =
+          q.count("limit") ? parse_uint("limit", q.at("limit"), 10000) : options_.default_page;
+      if (eq.limit == 0) throw BadRequest{"'limit' must be at least 1"};
+      auto page = backend_.store->list_events(eq);
+      if (!page) return error_response(500, "internal", page.error().message);
+      json items = json::array();
+      for (const auto& e : page->events) items.push_back(codec::event_json(e));
+      return ok_json(
+          {{"items", items},
+           {"next_cursor", page->next_cursor ? json(*page->next_cursor) : json(nullptr)}});
     }
     if (what == "route" && seg.size() == 3) {
       only(*target, {"from", "to"});
@@ -845,6 +789,25 @@ const std::string& RestApi::openapi_json() {
               {"404", {{"description", "unknown agent or frontier"}}},
               {"409", {{"description", "the agent cannot take it now (unreachable)"}}},
               {"413", {{"description", "body too large"}}}}}}}}},
+        {"/api/v1/viewpoints",
+         get("Viewpoints without their meshes, paged",
+             json::array({q("agent", "integer", "only this agent's"),
+                          q("bbox", "string", "x0,y0,z0,x1,y1,z1: sensor position inside"),
+                          q("limit", "integer", "page size"),
+                          q("offset", "integer", "items to skip")}))},
+        {"/api/v1/viewpoints/{agent}/{id}",
+         get("One viewpoint with its mesh (vertices x,y,z,...; triangles i,j,k,...)",
+             json::array({p("agent", "integer"), p("id", "integer")}))},
+        {"/api/v1/events",
+         get("The event log (keyset paging on the id)",
+             json::array({q("after", "integer", "oldest first, ids after this"),
+                          q("before", "integer", "newest first, ids before this (0: newest)"),
+                          q("min_severity", "string", "debug, info, warning or error"),
+                          q("limit", "integer", "page size")}))},
+        {"/api/v1/stream",
+         get("WebSocket (Upgrade required, else 426): a snapshot, then deltas at most 10 a "
+             "second. The token as 'Authorization: Bearer' or subprotocol 'bearer.<token>'",
+             json::array())},
         {"/api/v1/openapi.json", get("This document", json::array())}};
     json doc = {
         {"openapi", "3.0.3"},

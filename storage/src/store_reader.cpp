@@ -169,11 +169,14 @@ Result<CommandRecord> StoreReader::command(CommandId id) {
 Result<std::vector<CommandRecord>> StoreReader::commands(const CommandQuery& query) {
   if (auto s = check_limit(query.limit, "CommandQuery"); !s) return s.error();
   // Parameters 2 and 3 switch the filters off when NULL / 0.
-  auto stmt = db_->prepare(
-      select(codec::kCommandColumns,
-             "FROM commands WHERE command_id > ?1 AND (?2 IS NULL OR agent_id = ?2) AND "
-             "(?3 = 0 OR state NOT IN ('rejected', 'completed', 'failed')) "
-             "ORDER BY command_id LIMIT ?4"));
+  const char* where =
+      "FROM commands WHERE command_id > ?1 AND (?2 IS NULL OR agent_id = ?2) AND "
+      "(?3 = 0 OR state NOT IN ('rejected', 'completed', 'failed')) ";
+  auto stmt = db_->prepare(select(
+      codec::kCommandColumns,
+      (std::string(where) +
+       (query.newest_first ? "ORDER BY command_id DESC LIMIT ?4" : "ORDER BY command_id LIMIT ?4"))
+          .c_str()));
   if (!stmt) return stmt.error();
   const std::optional<std::int64_t> agent =
       query.agent ? std::optional<std::int64_t>(*query.agent) : std::nullopt;

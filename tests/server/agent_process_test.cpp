@@ -225,7 +225,7 @@ TEST_F(AgentProcess, CommandRoundTripFromRestToTheAgentAndBack) {
       api::deadline_in(kWaitLimit)));
 
   const test::Reply created =
-      test::request(http->port(), boost::beast::http::verb::post, "/api/v1/agents/4/commands",
+      test::request(http->port(), test::Method::kPost, "/api/v1/agents/4/commands",
                     test::kTestToken, R"({"kind": "stop"})");
   ASSERT_EQ(created.status, 201) << created.body;
   const auto id = created.doc().at("id").get<std::uint64_t>();
@@ -252,7 +252,7 @@ TEST_F(AgentProcess, CommandRoundTripFromRestToTheAgentAndBack) {
 
   // One the agent refuses: a goto to a point is accepted, a frontier it does
   // not have is refused by the server before anything is sent.
-  EXPECT_EQ(test::request(http->port(), boost::beast::http::verb::post, "/api/v1/agents/4/commands",
+  EXPECT_EQ(test::request(http->port(), test::Method::kPost, "/api/v1/agents/4/commands",
                           test::kTestToken,
                           R"({"kind": "goto", "frontier": {"owner": 4, "uid": 123456}})")
                 .status,

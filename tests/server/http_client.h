@@ -1,27 +1,22 @@
 #pragma once
 
-// A blocking HTTP/1.1 client for the server tests (Boost.Beast): one request
-// per connection to 127.0.0.1.
+// Blocking HTTP/1.1 and WebSocket clients for the server tests, to
+// 127.0.0.1. Beast stays in http_client.cpp (compiled once).
 
-#include <gtest/gtest.h>
-
-#include <boost/asio/ip/tcp.hpp>
-#include <boost/beast/core.hpp>
-#include <boost/beast/http.hpp>
+#include <chrono>
 #include <cstdint>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 
 namespace sightline::test {
 
-namespace asio = boost::asio;
-namespace beast = boost::beast;
-namespace http = beast::http;
-using tcp = asio::ip::tcp;
 using nlohmann::json;
 
 inline constexpr const char* kTestToken = "0123456789abcdef";
+
+enum class Method { kGet, kPost, kPut, kDelete };
 
 struct Reply {
   int status = 0;
@@ -31,42 +26,63 @@ struct Reply {
   std::string code() const { return doc().at("error").at("code"); }
 };
 
-// One request on its own connection.
-/// `authorization`, when not empty, is sent as the whole header instead of
-/// "Bearer <token>".
-inline Reply request(std::uint16_t port, http::verb method, const std::string& target,
-                     std::optional<std::string> token = kTestToken, const std::string& body = "",
-                     const std::string& authorization = "") {
-  asio::io_context ioc;
-  beast::tcp_stream stream(ioc);
-  stream.connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port));
-  http::request<http::string_body> req(method, target, 11);
-  req.set(http::field::host, "127.0.0.1");
-  if (!authorization.empty()) {
-    req.set(http::field::authorization, authorization);
-  } else if (token) {
-    req.set(http::field::authorization, "Bearer " + *token);
-  }
-  if (!body.empty()) {
-    req.body() = body;
-    req.set(http::field::content_type, "application/json");
-  }
-  req.prepare_payload();
-  http::write(stream, req);
-  beast::flat_buffer buffer;
-  http::response<http::string_body> res;
-  beast::error_code ec;
-  http::read(stream, buffer, res, ec);
-  EXPECT_FALSE(ec) << ec.message();
-  beast::error_code ignored;
-  stream.socket().shutdown(tcp::socket::shutdown_both, ignored);
-  return {static_cast<int>(res.result_int()), std::string(res[http::field::content_type]),
-          res.body()};
-}
+/// One request on its own connection. `authorization`, when not empty, is
+/// sent as the whole header instead of "Bearer <token>". A transport error
+/// fails the calling test and gives status 0.
+Reply request(std::uint16_t port, Method method, const std::string& target,
+              std::optional<std::string> token = kTestToken, const std::string& body = "",
+              const std::string& authorization = "");
 
-inline Reply get(std::uint16_t port, const std::string& target,
-                 std::optional<std::string> token = kTestToken) {
-  return request(port, http::verb::get, target, std::move(token));
-}
+Reply get(std::uint16_t port, const std::string& target,
+          std::optional<std::string> token = kTestToken);
+
+/// A keep-alive connection, held open until destroyed.
+class Connection {
+ public:
+  explicit Connection(std::uint16_t port);
+  ~Connection();
+  Connection(const Connection&) = delete;
+  Connection& operator=(const Connection&) = delete;
+  Reply get(const std::string& target);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// A WebSocket client. Connecting fails with the HTTP status of a refused
+/// upgrade (status()) or a transport error (error()).
+class WsClient {
+ public:
+  struct Options {
+    /// Sent as "Authorization: Bearer <token>".
+    std::optional<std::string> token;
+    /// Sent as Sec-WebSocket-Protocol.
+    std::string subprotocol;
+    std::string target = "/api/v1/stream";
+  };
+  WsClient(std::uint16_t port, const Options& options);
+  ~WsClient();
+  WsClient(const WsClient&) = delete;
+  WsClient& operator=(const WsClient&) = delete;
+
+  bool connected() const;
+  /// A refused upgrade's HTTP status (0 when accepted or not answered).
+  int status() const;
+  std::string error() const;
+  /// The subprotocol the server selected.
+  std::string subprotocol() const;
+  /// The next text message, or nullopt when none arrived by `timeout` or the
+  /// connection closed (then closed() and close_code() tell).
+  std::optional<std::string> read(std::chrono::milliseconds timeout = std::chrono::seconds(10));
+  bool closed() const;
+  int close_code() const;
+  /// Drops the TCP connection without a closing handshake.
+  void drop();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace sightline::test

@@ -3,9 +3,6 @@
 // Boost.Beast client, against a hand-built mission state.
 #include <gtest/gtest.h>
 
-#include <boost/asio/ip/tcp.hpp>
-#include <boost/beast/core.hpp>
-#include <boost/beast/http.hpp>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -21,10 +18,6 @@
 namespace sightline::server {
 namespace {
 
-namespace asio = boost::asio;
-namespace beast = boost::beast;
-namespace http = beast::http;
-using tcp = asio::ip::tcp;
 using nlohmann::json;
 using test::get;
 using test::Reply;
@@ -180,7 +173,7 @@ TEST_F(Rest, OpenReadsAllowGetsWithoutTheTokenButNotWrites) {
   ro.open_reads = true;
   start(ro);
   EXPECT_EQ(get(port_, "/api/v1/agents", std::nullopt).status, 200);
-  const Reply post = request(port_, http::verb::post, "/api/v1/agents", std::nullopt, "{}");
+  const Reply post = request(port_, test::Method::kPost, "/api/v1/agents", std::nullopt, "{}");
   EXPECT_EQ(post.status, 401);
 }
 
@@ -304,7 +297,9 @@ TEST_F(Rest, MetricsAndOpenApi) {
   EXPECT_EQ(doc.at("openapi"), "3.0.3");
   for (const char* path :
        {"/healthz", "/metrics", "/api/v1/agents", "/api/v1/agents/{id}", "/api/v1/frontiers",
-        "/api/v1/frontiers/{owner}/{uid}", "/api/v1/topometric", "/api/v1/route"}) {
+        "/api/v1/frontiers/{owner}/{uid}", "/api/v1/topometric", "/api/v1/route",
+        "/api/v1/viewpoints", "/api/v1/viewpoints/{agent}/{id}", "/api/v1/events", "/api/v1/stream",
+        "/api/v1/commands", "/api/v1/agents/{id}/commands"}) {
     EXPECT_TRUE(doc.at("paths").contains(path)) << path;
   }
 }
@@ -323,19 +318,19 @@ TEST_F(Rest, ErrorsForPathsMethodsBodiesAndNoState) {
   EXPECT_EQ(get(port_, "/api/v1/agents/%4").status, 400);
   // The scheme is case-insensitive; the token is not.
   EXPECT_EQ(get(port_, "/api/v1/agents", std::nullopt).status, 401);
-  EXPECT_EQ(test::request(port_, http::verb::get, "/api/v1/agents", std::nullopt, "",
+  EXPECT_EQ(test::request(port_, test::Method::kGet, "/api/v1/agents", std::nullopt, "",
                           "bearer " + std::string(kToken))
                 .status,
             200);
-  EXPECT_EQ(test::request(port_, http::verb::get, "/api/v1/agents", std::nullopt, "",
+  EXPECT_EQ(test::request(port_, test::Method::kGet, "/api/v1/agents", std::nullopt, "",
                           "Bearer 0123456789ABCDEF")
                 .status,
             401);
-  const Reply post = request(port_, http::verb::post, "/api/v1/agents", kToken, "{}");
+  const Reply post = request(port_, test::Method::kPost, "/api/v1/agents", kToken, "{}");
   EXPECT_EQ(post.status, 405);
   EXPECT_EQ(post.code(), "method_not_allowed");
   const Reply big =
-      request(port_, http::verb::post, "/api/v1/agents", kToken, std::string(4096, 'x'));
+      request(port_, test::Method::kPost, "/api/v1/agents", kToken, std::string(4096, 'x'));
   EXPECT_EQ(big.status, 413);
   EXPECT_EQ(big.code(), "payload_too_large");
   state_ = nullptr;
@@ -349,26 +344,16 @@ TEST_F(Rest, ConnectionsBeyondTheLimitAreRefused) {
   ho.max_connections = 1;
   start({}, ho);
   // One client holds its connection open (keep-alive, after one request).
-  asio::io_context ioc;
-  beast::tcp_stream held(ioc);
-  held.connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port_));
-  http::request<http::string_body> req(http::verb::get, "/healthz", 11);
-  req.set(http::field::host, "127.0.0.1");
-  http::write(held, req);
-  beast::flat_buffer buffer;
-  http::response<http::string_body> res;
-  http::read(held, buffer, res);
-  ASSERT_EQ(res.result_int(), 200u);
+  test::Connection held(port_);
+  ASSERT_EQ(held.get("/healthz").status, 200);
   const Reply refused = get(port_, "/healthz", std::nullopt);
   EXPECT_EQ(refused.status, 503);
   EXPECT_EQ(http_->stats().connections_refused, 1u);
-  beast::error_code ignored;
-  held.socket().shutdown(tcp::socket::shutdown_both, ignored);
 }
 
 Reply post(std::uint16_t port, const std::string& target, const std::string& body,
            std::optional<std::string> token = kToken) {
-  return request(port, http::verb::post, target, std::move(token), body);
+  return request(port, test::Method::kPost, target, std::move(token), body);
 }
 
 TEST_F(Rest, CommandsAreCreatedSentAndListedWithTheirLifecycle) {
@@ -476,6 +461,66 @@ TEST(HttpServerOptions, OutOfRangeIsAnError) {
   h = HttpServer::start(o, [](const HttpRequest&) { return HttpResponse{}; });
   ASSERT_FALSE(h.ok());
   EXPECT_NE(h.error().message.find("address"), std::string::npos);
+}
+
+TEST_F(Rest, ViewpointsByBoxAndOneWithItsMesh) {
+  auto s = std::make_shared<MissionState>(*state_);
+  for (std::uint64_t id : {1, 2}) {
+    auto v = std::make_shared<api::Viewpoint>();
+    v->agent = 1;
+    v->viewpoint_id = id;
+    v->anchor = id * 10;
+    v->position = core::Vec3(10.0 * static_cast<double>(id), 0, 0);
+    v->mesh.vertices = {core::Vec3(0, 0, 0), core::Vec3(1, 0, 0), core::Vec3(0, 1, 0)};
+    v->mesh.triangles = {{0, 1, 2}};
+    s->viewpoints[{1, id}] = v;
+  }
+  state_ = s;
+  start();
+  const json all = get(port_, "/api/v1/viewpoints").doc();
+  ASSERT_EQ(all.at("items").size(), 2u);
+  EXPECT_EQ(all.at("items")[0].at("triangle_count"), 1);
+  EXPECT_FALSE(all.at("items")[0].contains("vertices")) << "lists carry no meshes";
+  const json boxed = get(port_, "/api/v1/viewpoints?bbox=15,-1,-1,25,1,1").doc();
+  ASSERT_EQ(boxed.at("items").size(), 1u);
+  EXPECT_EQ(boxed.at("items")[0].at("id"), 2);
+  EXPECT_EQ(get(port_, "/api/v1/viewpoints?agent=2").doc().at("total"), 0);
+  const json one = get(port_, "/api/v1/viewpoints/1/2").doc();
+  EXPECT_EQ(one.at("anchor_pose"), 20);
+  EXPECT_EQ(one.at("vertices").size(), 9u);
+  EXPECT_EQ(one.at("triangles"), json::array({0, 1, 2}));
+  EXPECT_EQ(get(port_, "/api/v1/viewpoints/1/3").status, 404);
+  EXPECT_EQ(get(port_, "/api/v1/viewpoints?bbox=1,2").status, 400);
+}
+
+TEST_F(Rest, EventsArePagedBothWaysAndFilteredBySeverity) {
+  open_store();
+  storage::WriteBatch b;
+  for (int i = 0; i < 5; ++i) {
+    storage::EventRecord e;
+    e.stamp_s = i;
+    e.source = "test";
+    e.severity = i == 3 ? storage::Severity::kWarning : storage::Severity::kInfo;
+    e.message = "event " + std::to_string(i);
+    ASSERT_TRUE(b.append_event(e).ok());
+  }
+  ASSERT_TRUE(store_->write(std::move(b)).ok());
+  ASSERT_TRUE(store_->flush().ok());
+  start();
+  const json first = get(port_, "/api/v1/events?limit=2").doc();
+  ASSERT_EQ(first.at("items").size(), 2u);
+  EXPECT_EQ(first.at("items")[0].at("message"), "event 0");
+  const auto cursor = first.at("next_cursor").get<std::int64_t>();
+  const json rest = get(port_, "/api/v1/events?limit=10&after=" + std::to_string(cursor)).doc();
+  ASSERT_EQ(rest.at("items").size(), 3u);
+  EXPECT_TRUE(rest.at("next_cursor").is_null());
+  const json newest = get(port_, "/api/v1/events?before=0&limit=1").doc();
+  EXPECT_EQ(newest.at("items")[0].at("message"), "event 4");
+  const json warnings = get(port_, "/api/v1/events?min_severity=warning").doc();
+  ASSERT_EQ(warnings.at("items").size(), 1u);
+  EXPECT_EQ(warnings.at("items")[0].at("severity"), "warning");
+  EXPECT_EQ(get(port_, "/api/v1/events?min_severity=loud").status, 400);
+  EXPECT_EQ(get(port_, "/api/v1/events?after=1&before=2").status, 400);
 }
 
 }  // namespace

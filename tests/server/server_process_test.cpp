@@ -110,6 +110,22 @@ TEST_F(ServerProcess, IngestsAndStopsCleanlyOnSigterm) {
   const test::Reply metrics = test::get(http_port_, "/metrics");
   EXPECT_NE(metrics.body.find("sightline_frontiers 50\n"), std::string::npos) << metrics.body;
   EXPECT_NE(metrics.body.find("sightline_http_requests_total"), std::string::npos);
+  // The stream: its snapshot holds the same 50, then a new frontier comes
+  // as a delta; the server stops with the client still connected.
+  test::WsClient::Options wo;
+  wo.subprotocol = std::string("bearer.") + test::kTestToken;
+  test::WsClient stream(http_port_, wo);
+  ASSERT_TRUE(stream.connected()) << stream.error();
+  const auto snapshot = stream.read();
+  ASSERT_TRUE(snapshot);
+  EXPECT_EQ(test::json::parse(*snapshot).at("frontiers").size(), 50u) << test_log("server.log");
+  SIGHTLINE_EXPECT_OK(pub.publish(frontier(51)));
+  const auto delta = stream.read();
+  ASSERT_TRUE(delta);
+  const test::json d = test::json::parse(*delta);
+  EXPECT_EQ(d.at("type"), "delta");
+  ASSERT_TRUE(d.contains("frontiers")) << *delta;
+  EXPECT_EQ(d.at("frontiers")[0].at("uid"), 51);
   ASSERT_TRUE(server->signal(SIGTERM));
   EXPECT_EQ(server->wait_exit(), 0) << test_log("server.log");
   SIGHTLINE_EXPECT_OK(storage::check_database_integrity(db()));
@@ -117,7 +133,7 @@ TEST_F(ServerProcess, IngestsAndStopsCleanlyOnSigterm) {
   ASSERT_TRUE(store.ok()) << store.error().message;
   auto frontiers = (*store)->load_frontiers();
   ASSERT_TRUE(frontiers.ok());
-  EXPECT_EQ(frontiers->size(), 50u);
+  EXPECT_EQ(frontiers->size(), 51u);
   auto agents = (*store)->load_agents();
   ASSERT_TRUE(agents.ok());
   ASSERT_EQ(agents->size(), 1u);

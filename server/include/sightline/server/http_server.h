@@ -8,7 +8,8 @@
 // connections (503 for one more, then closed), the time a client may take
 // to send a request (the connection is closed), requests per connection
 // (keep-alive until then). Handlers run on the server's threads and must be
-// thread-safe (RestApi::handle is).
+// thread-safe (RestApi::handle is). WebSocket upgrades go to a WsHandler
+// (the stream, stream_hub.h); its connections count against max_connections.
 //
 //   auto http = server::HttpServer::start({.port = 8080}, [&](const HttpRequest& r) {
 //     return api.handle(r);
@@ -20,6 +21,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "sightline/core/result.h"
@@ -44,6 +46,32 @@ struct HttpServerOptions {
   int request_timeout_ms = 10000;
   /// Requests served on one keep-alive connection before it is closed.
   int max_requests_per_connection = 10000;
+  /// Largest WebSocket message a client may send, bytes (the stream's
+  /// clients send none); beyond it the connection is closed. [1, 1 MiB].
+  std::size_t max_ws_message_bytes = 4096;
+};
+
+/// A WebSocket connection's application side (e.g. the stream). HttpServer
+/// calls it on the connection's strand, one call at a time.
+class WsChannel {
+ public:
+  virtual ~WsChannel() = default;
+  /// The next text message to send, or nullopt when nothing is pending (the
+  /// channel then calls its wake function when something is).
+  virtual std::optional<std::string> next() = 0;
+  /// Not empty: the connection is closed with code 1008 (policy) and this
+  /// reason, after the message in flight.
+  virtual std::string close_reason() = 0;
+  /// The connection ended, for any reason. Called once.
+  virtual void on_closed() = 0;
+};
+
+struct WsAccept {
+  /// Set: the upgrade is refused with this response.
+  std::optional<HttpResponse> refusal;
+  std::shared_ptr<WsChannel> channel;
+  /// The Sec-WebSocket-Protocol to answer with (one the client offered).
+  std::string subprotocol;
 };
 
 /// Counters for /metrics.
@@ -54,17 +82,24 @@ struct HttpStats {
   std::uint64_t responses_4xx = 0;
   std::uint64_t responses_5xx = 0;
   std::size_t connections_open = 0;
+  std::uint64_t websockets_accepted = 0;
+  std::uint64_t websockets_refused = 0;
 };
 
 class HttpServer {
  public:
   using Handler = std::function<HttpResponse(const HttpRequest&)>;
+  /// For WebSocket upgrade requests. `wake` tells the connection that its
+  /// channel has a message; any thread, any time (a no-op once closed).
+  using WsHandler = std::function<WsAccept(const HttpRequest&, std::function<void()> wake)>;
 
   /// Binds, listens and starts the threads. Errors: options out of range
   /// (kInvalidArgument), an address that does not parse or a port in use
-  /// (kIo, with the reason).
+  /// (kIo, with the reason). Without a WsHandler, upgrade requests go to
+  /// `handler` like any other.
   static core::Result<std::unique_ptr<HttpServer>> start(const HttpServerOptions& options,
-                                                         Handler handler);
+                                                         Handler handler,
+                                                         WsHandler ws_handler = {});
   ~HttpServer();
   HttpServer(const HttpServer&) = delete;
   HttpServer& operator=(const HttpServer&) = delete;

@@ -47,6 +47,11 @@ struct IngestOptions {
   /// Called on the ingest thread whenever the store's committed operation
   /// count changed (the executable's --progress output). Optional.
   std::function<void(const storage::StoreStats&)> on_commit;
+  /// Called whenever a command was created or moved on (sent, acknowledged,
+  /// failed), after the database has it; on the thread that moved it (an
+  /// HTTP thread for send_command, the ingest thread for acknowledgements).
+  /// Optional: the stream's feed of commands.
+  std::function<void(const storage::CommandRecord&)> on_command;
 };
 
 /// Reception counters of one topic (api::TopicStats, free of DDS).

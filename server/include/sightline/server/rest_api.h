@@ -35,6 +35,10 @@ struct HttpRequest {
   std::string target;         ///< path and query, e.g. "/api/v1/frontiers?limit=10"
   std::string authorization;  ///< the Authorization header, if any
   std::string body;
+  /// A WebSocket upgrade request (handled by HttpServer's WsHandler).
+  bool websocket_upgrade = false;
+  /// Its Sec-WebSocket-Protocol header, if any ("a, b").
+  std::string websocket_protocols;
 };
 
 struct HttpResponse {
@@ -46,6 +50,8 @@ struct HttpResponse {
   bool cacheable = true;
   /// For 405: the methods the path takes (the Allow header).
   std::string allow;
+  /// For 426: the protocol to upgrade to (the Upgrade header).
+  std::string upgrade;
 };
 
 /// Builds the JSON error body.
@@ -93,6 +99,10 @@ class RestApi {
 
   /// Any thread, concurrently.
   HttpResponse handle(const HttpRequest& request) const;
+
+  /// Whether an Authorization header value carries this server's token
+  /// ("Bearer <token>", the scheme in any case; compared in constant time).
+  bool token_ok(const std::string& authorization) const;
 
   /// The OpenAPI 3 document served at /api/v1/openapi.json.
   static const std::string& openapi_json();

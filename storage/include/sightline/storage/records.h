@@ -205,6 +205,8 @@ struct CommandQuery {
   bool active_only = false;
   /// Commands with id > after_id, ascending (keyset paging).
   CommandId after_id = 0;
+  /// The newest first (descending id) instead: the latest `limit` commands.
+  bool newest_first = false;
   /// Page size, [1, 10000].
   std::size_t limit = 1000;
 };
