@@ -9,6 +9,7 @@ find_package(fmt REQUIRED)
 find_package(Threads REQUIRED)
 
 add_library(sightline_server
+  src/assigner.cpp
   src/ingest_server.cpp
   src/mission_state.cpp
   src/team_planner.cpp

@@ -113,6 +113,7 @@ gtest_discover_tests(sightline_storage_tests DISCOVERY_TIMEOUT 60)
 add_executable(sightline_server_tests
   api/dds_test_support.cpp
   server/agent_process_test.cpp
+  server/assigner_test.cpp
   server/ingest_test.cpp
   server/mission_folder_test.cpp
   server/server_process_test.cpp

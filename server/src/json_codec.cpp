@@ -41,10 +41,11 @@ const char* kind_name(storage::AgentKind k) {
   return "unknown";
 }
 
-json agent_json(const AgentState& a) {
+json agent_json(const AgentState& a, bool autonomous) {
   json j = {{"id", a.id},
             {"kind", kind_name(a.kind)},
             {"reachable", a.reachable},
+            {"autonomous", autonomous},
             {"last_heard_s", a.last_heard_s ? json(*a.last_heard_s) : json(nullptr)}};
   if (a.status) {
     const api::AgentStatus& s = *a.status;

@@ -27,7 +27,8 @@ json frontier_json(const core::FrontierSummary& f);
 /// The same text as dump(frontier_json(f)), written with fmt (the REST hot
 /// path: 7x less time per page than through json objects).
 void append_frontier(std::string& out, const core::FrontierSummary& f);
-json agent_json(const AgentState& a);
+/// `autonomous`: the assignment cycle drives it (assigner.h).
+json agent_json(const AgentState& a, bool autonomous = false);
 json command_json(const storage::CommandRecord& c);
 json topo_node_json(const api::TopoNodeRef& ref, const api::TopoNode& n);
 json topo_edge_json(const api::TopoEdgeKey& key, const api::TopoEdge& e);

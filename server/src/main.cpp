@@ -16,6 +16,7 @@
 #include <string>
 
 #include "sightline/api/dds_config.h"
+#include "sightline/server/assigner.h"
 #include "sightline/server/http_server.h"
 #include "sightline/server/ingest_server.h"
 #include "sightline/server/rest_api.h"
@@ -165,6 +166,7 @@ int main(int argc, char** argv) {
   std::atomic<sightline::server::HttpServer*> http_ptr{nullptr};  // for /metrics
   std::unique_ptr<sightline::server::RestApi> rest;
   std::unique_ptr<sightline::server::StreamHub> hub;
+  std::unique_ptr<sightline::server::Assigner> assigner;
   if (!no_http) {
     if (token.empty()) {
       if (const char* env = std::getenv("SIGHTLINE_TOKEN"); env != nullptr && *env != 0) {
@@ -179,6 +181,19 @@ int main(int argc, char** argv) {
     ro.token = token;
     ro.open_reads = open_reads;
     sightline::server::IngestServer* ingest = server->get();
+    auto made = sightline::server::Assigner::create(
+        {}, {[ingest] { return ingest->snapshot(); },
+             [ingest](const sightline::api::Command& c, const std::string& params) {
+               return ingest->send_command(c, params);
+             },
+             {}});
+    if (!made) {
+      spdlog::error("{}", made.error().message);
+      return 1;
+    }
+    assigner = std::move(*made);
+    assigner->start();
+    sightline::server::Assigner* team = assigner.get();
     rest = std::make_unique<sightline::server::RestApi>(
         ro, sightline::server::RestBackend{
                 [ingest] { return ingest->snapshot(); },
@@ -188,7 +203,10 @@ int main(int argc, char** argv) {
                 [ingest](const sightline::api::Command& c, const std::string& params) {
                   return ingest->send_command(c, params);
                 },
-                &ingest->store()});
+                &ingest->store(),
+                [team](sightline::core::AgentId a, bool on) { team->set_autonomous(a, on); },
+                [team](sightline::core::AgentId a) { return team->autonomous(a); },
+                [team](sightline::core::AgentId a) { team->on_operator_command(a); }});
     sightline::server::StreamBackend sb;
     sb.snapshot = [ingest] { return ingest->snapshot(); };
     sb.events = [ingest](const sightline::storage::EventQuery& q) {
@@ -196,6 +214,7 @@ int main(int argc, char** argv) {
     };
     sb.recent_commands = [ingest](std::size_t n) { return recent_commands(ingest->store(), n); };
     sb.authorize = [&api = *rest](const std::string& a) { return api.token_ok(a); };
+    sb.is_autonomous = [team](sightline::core::AgentId a) { return team->autonomous(a); };
     auto created = sightline::server::StreamHub::create({}, std::move(sb));
     if (!created) {
       spdlog::error("{}", created.error().message);
@@ -233,6 +252,7 @@ int main(int argc, char** argv) {
   if (http) http->stop();
   hub_ptr = nullptr;
   if (hub) hub->stop();
+  if (assigner) assigner->stop();
   const auto stats = (*server)->stats();
   auto closed = (*server)->stop();
   for (const auto& t : stats.topics) {

@@ -14,6 +14,7 @@
 #include <string_view>
 #include <vector>
 
+#include "goto_command.h"
 #include "json_codec.h"
 
 namespace sightline::server {
@@ -254,6 +255,10 @@ std::shared_ptr<const TeamPlanner> RestApi::planner_for(
   return planner_;
 }
 
+bool RestApi::autonomous(core::AgentId agent) const {
+  return backend_.is_autonomous && backend_.is_autonomous(agent);
+}
+
 bool RestApi::token_ok(const std::string& a) const {
   // "Bearer" is case-insensitive (RFC 6750); the token is compared in
   // constant time.
@@ -295,7 +300,8 @@ HttpResponse RestApi::handle(const HttpRequest& request) const {
   const bool metrics = seg.size() == 1 && seg[0] == "metrics";
   const bool api = seg.size() >= 2 && seg[0] == "api" && seg[1] == "v1";
   if (!metrics && !api) return error_response(404, "not_found", "no such path");
-  const bool command_post = api && seg.size() == 5 && seg[2] == "agents" && seg[4] == "commands";
+  const bool command_post = api && seg.size() == 5 && seg[2] == "agents" &&
+                            (seg[4] == "commands" || seg[4] == "autonomy");
   if (command_post != (request.method == "POST")) {
     HttpResponse r = error_response(405, "method_not_allowed",
                                     command_post ? "this path takes POST" : "this path takes GET");
@@ -316,7 +322,9 @@ HttpResponse RestApi::handle(const HttpRequest& request) const {
   if (!state) return error_response(503, "unavailable", "no mission state yet");
   // /metrics carries counters and commands move in the database without a
   // state revision: never cached, nor anything but GET.
-  const bool commands = api && seg.size() >= 3 && (seg[2] == "commands" || seg[2] == "events");
+  // Agents carry the autonomy switch, which moves without a revision too.
+  const bool commands =
+      api && seg.size() >= 3 && (seg[2] == "commands" || seg[2] == "events" || seg[2] == "agents");
   if (options_.response_cache_entries == 0 || metrics || commands || !read ||
       (api && seg.size() >= 5 && seg[2] == "agents" && seg[4] == "commands")) {
     return compute(request, state);
@@ -381,7 +389,7 @@ HttpResponse RestApi::compute(const HttpRequest& request,
     if (what == "agents" && seg.size() == 3) {
       only(*target, {});
       json items = json::array();
-      for (const auto& [id, a] : state->agents) items.push_back(agent_json(a));
+      for (const auto& [id, a] : state->agents) items.push_back(agent_json(a, autonomous(id)));
       return ok_json({{"items", items}, {"total", items.size()}});
     }
     if (what == "agents" && seg.size() == 4) {
@@ -391,7 +399,7 @@ HttpResponse RestApi::compute(const HttpRequest& request,
       if (it == state->agents.end()) {
         return error_response(404, "not_found", "no agent " + seg[3]);
       }
-      return ok_json(agent_json(it->second));
+      return ok_json(agent_json(it->second, autonomous(id)));
     }
     if (what == "frontiers" && seg.size() == 3) {
       only(*target, {"owner", "min_reward", "bbox", "state", "limit", "offset"});
@@ -454,6 +462,21 @@ HttpResponse RestApi::compute(const HttpRequest& request,
         return error_response(404, "not_found", "no alive frontier " + seg[3] + "/" + seg[4]);
       }
       return ok_json(frontier_json(it->second));
+    }
+    if (what == "agents" && seg.size() == 5 && seg[4] == "autonomy") {
+      only(*target, {});
+      const auto id = static_cast<core::AgentId>(parse_uint("agent id", seg[3], UINT32_MAX));
+      if (!backend_.set_autonomous) {
+        return error_response(503, "unavailable", "there is no assignment cycle");
+      }
+      const json j = json::parse(request.body, nullptr, false);
+      if (j.is_discarded() || !j.is_object() || j.size() != 1 || !j.contains("enabled") ||
+          !j.at("enabled").is_boolean()) {
+        throw BadRequest{"the body must be {\"enabled\": true} or {\"enabled\": false}"};
+      }
+      if (!state->agents.count(id)) return error_response(404, "not_found", "no agent " + seg[3]);
+      backend_.set_autonomous(id, j.at("enabled").get<bool>());
+      return ok_json({{"agent", id}, {"autonomous", autonomous(id)}});
     }
     if (what == "agents" && seg.size() == 5 && seg[4] == "commands") {
       only(*target, {});
@@ -684,16 +707,7 @@ HttpResponse RestApi::post_command(core::AgentId agent, const std::string& body,
       if (!it->second.observer) {
         return error_response(409, "conflict", name_of(key) + " has no observer to go to");
       }
-      params["frontier"] = {{"owner", key.owner}, {"uid", key.uid}};
-      if (key.owner == agent) {
-        c.kind = api::CommandKind::kGotoFrontier;
-        c.frontier = key;
-      } else {
-        // Agents know only their own frontiers: a teammate's is a point.
-        c.kind = api::CommandKind::kGotoPoint;
-        c.target_point = *it->second.observer;
-        params["point"] = vec(c.target_point);
-      }
+      c = goto_frontier_command(agent, it->second, params);
     }
   } else if (kind == "stop") {
     no_extra({});
@@ -716,6 +730,7 @@ HttpResponse RestApi::post_command(core::AgentId agent, const std::string& body,
                ? error_response(400, "bad_request", sent.error().message)
                : error_response(500, "internal", sent.error().message);
   }
+  if (backend_.on_operator_command) backend_.on_operator_command(agent);
   HttpResponse r = ok_json(command_json(*sent));
   r.status = 201;
   return r;
@@ -789,6 +804,17 @@ const std::string& RestApi::openapi_json() {
               {"404", {{"description", "unknown agent or frontier"}}},
               {"409", {{"description", "the agent cannot take it now (unreachable)"}}},
               {"413", {{"description", "body too large"}}}}}}}}},
+        {"/api/v1/agents/{id}/autonomy",
+         {{"post",
+           {{"summary",
+             "Autonomous mode on or off ({enabled: bool}): the assignment cycle sends the agent "
+             "its share of the team assignment; any command takes it out"},
+            {"parameters", json::array({p("id", "integer")})},
+            {"responses",
+             {{"200", {{"description", "{agent, autonomous}"}}},
+              {"400", {{"description", "bad body"}}},
+              {"401", {{"description", "no or wrong token"}}},
+              {"404", {{"description", "unknown agent"}}}}}}}}},
         {"/api/v1/viewpoints",
          get("Viewpoints without their meshes, paged",
              json::array({q("agent", "integer", "only this agent's"),

@@ -210,11 +210,15 @@ StreamHub::StreamHub(StreamOptions options, StreamBackend backend)
 
 StreamHub::~StreamHub() { stop(); }
 
+std::string StreamHub::agent_text(const AgentState& a) const {
+  return dump(codec::agent_json(a, backend_.is_autonomous && backend_.is_autonomous(a.id)));
+}
+
 bool StreamHub::prime() {
   if (last_) return true;
   last_ = backend_.snapshot();
   if (!last_) return false;
-  for (const auto& [id, a] : last_->agents) last_agents_[id] = dump(codec::agent_json(a));
+  for (const auto& [id, a] : last_->agents) last_agents_[id] = agent_text(a);
   if (backend_.events) {
     // Deltas carry events from now on; older ones are in the snapshot and
     // in GET /api/v1/events.
@@ -360,17 +364,19 @@ void StreamHub::advance() {
   if (!now) return;
 
   std::vector<Change> changes;
+  // Agents every time: they are few, and their autonomy switch moves
+  // without a state revision.
+  for (const auto& [id, agent] : now->agents) {
+    std::string text = agent_text(agent);
+    std::string& known = last_agents_[id];
+    if (text != known) {
+      known = text;
+      changes.push_back({fmt::format("a/{}", id), "agents", std::move(text)});
+    }
+  }
   if (now != last_ && now->revision != last_->revision) {
     const MissionState& a = *last_;
     const MissionState& b = *now;
-    for (const auto& [id, agent] : b.agents) {
-      std::string text = dump(codec::agent_json(agent));
-      std::string& known = last_agents_[id];
-      if (text != known) {
-        known = text;
-        changes.push_back({fmt::format("a/{}", id), "agents", std::move(text)});
-      }
-    }
     diff_maps(
         a.frontiers, b.frontiers,
         [](const core::FrontierSummary& x, const core::FrontierSummary& y) {

@@ -94,7 +94,9 @@ class Stream : public ::testing::Test {
   void make_hub(StreamOptions o = {}) {
     RestOptions ro;
     ro.token = kToken;
-    api_ = std::make_unique<RestApi>(ro, RestBackend{[this] { return state(); }, {}, {}, nullptr});
+    RestBackend rb;
+    rb.snapshot = [this] { return state(); };
+    api_ = std::make_unique<RestApi>(ro, std::move(rb));
     StreamBackend b;
     b.snapshot = [this] { return state(); };
     b.authorize = [this](const std::string& a) { return api_->token_ok(a); };

@@ -430,6 +430,10 @@ void AgentNode::Impl::watch_active(double time_s) {
       active->kind == api::CommandKind::kReturnHome ? agent::Mode::kReturnHome : agent::Mode::kGoto;
   if (near) {
     ack(active->id, api::AckState::kCompleted, {}, time_s);
+    // A frontier reached (the base station's assignment or the operator's
+    // pick) is explored from: the agent goes on with its own selection, so
+    // that one out of contact afterwards keeps exploring instead of idling.
+    if (active->kind == api::CommandKind::kGotoFrontier) agent.explore();
     active.reset();
   } else if (agent.mode() != expected) {
     ack(active->id, api::AckState::kFailed, "goal abandoned (no path or blocked)", time_s);

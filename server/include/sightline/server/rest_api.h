@@ -8,7 +8,10 @@
 // response). Routes use a TeamPlanner built from the snapshot and cached per
 // state revision (at most one build per min_planner_rebuild_s while the
 // state changes). Commands: POST /api/v1/agents/{id}/commands creates one
-// (durable), sends it over DDS and answers 201 with its record; GET
+// (durable), sends it over DDS and answers 201 with its record, and takes
+// the agent out of autonomous mode; POST /api/v1/agents/{id}/autonomy
+// {"enabled": bool} switches the assignment cycle (assigner.h) on or off
+// for it; GET
 // /api/v1/commands[/{id}] shows their lifecycle from the mission database.
 // Errors are JSON {"error": {"code", "message"}}: 400 bad parameters or
 // body, 401 without the token, 404 unknown path or thing, 405 wrong method,
@@ -91,6 +94,13 @@ struct RestBackend {
       send_command;
   /// The mission database, for reading commands. Null: 503 for those reads.
   storage::MissionStore* store = nullptr;
+  /// The assignment cycle's switch (Assigner::set_autonomous, autonomous,
+  /// on_operator_command). Absent: POST /agents/{id}/autonomy is 503 and
+  /// every agent shows "autonomous": false.
+  std::function<void(core::AgentId, bool)> set_autonomous;
+  std::function<bool(core::AgentId)> is_autonomous;
+  /// After an operator command went to an agent (it leaves autonomous mode).
+  std::function<void(core::AgentId)> on_operator_command;
 };
 
 class RestApi {
@@ -115,6 +125,7 @@ class RestApi {
                        const std::shared_ptr<const MissionState>& state) const;
   HttpResponse post_command(core::AgentId agent, const std::string& body,
                             const MissionState& state) const;
+  bool autonomous(core::AgentId agent) const;
 
   RestOptions options_;
   RestBackend backend_;

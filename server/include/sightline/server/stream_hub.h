@@ -72,6 +72,9 @@ struct StreamBackend {
   /// Whether an Authorization header value carries the token
   /// (RestApi::token_ok).
   std::function<bool(const std::string&)> authorize;
+  /// The autonomy switch shown with each agent (Assigner::autonomous).
+  /// Absent: false.
+  std::function<bool(core::AgentId)> is_autonomous;
 };
 
 struct StreamStats {
@@ -123,6 +126,7 @@ class StreamHub {
   bool prime();
   /// Under tick_mutex_, once primed: queues what changed since last_.
   void advance();
+  std::string agent_text(const AgentState& a) const;
 
   StreamOptions options_;
   StreamBackend backend_;
