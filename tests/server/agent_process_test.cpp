@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -16,6 +17,7 @@
 #include "sightline/api/publication.h"
 #include "sightline/api/subscription.h"
 #include "sightline/io/point_cloud_io.h"
+#include "sightline/server/assigner.h"
 #include "sightline/server/http_server.h"
 #include "sightline/server/ingest_server.h"
 #include "sightline/server/rest_api.h"
@@ -257,6 +259,64 @@ TEST_F(AgentProcess, CommandRoundTripFromRestToTheAgentAndBack) {
                           R"({"kind": "goto", "frontier": {"owner": 4, "uid": 123456}})")
                 .status,
             404);
+
+  ASSERT_TRUE(agent.signal(SIGTERM));
+  EXPECT_EQ(agent.wait_exit(), 0) << log();
+}
+
+// Issue 6's assignment cycle over the real wire: the replaying agent's
+// frontiers reach the server, the operator puts it in autonomous mode, a
+// cycle sends it a goto to one of its own frontiers and the agent process
+// acknowledges it.
+TEST_F(AgentProcess, AnAutonomousAgentGetsItsAssignmentOverDds) {
+  write_scans(6);
+  auto server = must(IngestServer::start(ingest_options()));
+  AssignerOptions ao;
+  ao.contact_timeout_s = 3600.0;  // the replay ends; the agent stays connected
+  AssignerBackend ab;
+  ab.snapshot = [&server] { return server->snapshot(); };
+  ab.send_command = [&server](const api::Command& c, const std::string& p) {
+    return server->send_command(c, p);
+  };
+  auto assigner = must(Assigner::create(ao, std::move(ab)));
+
+  test::ChildProcess agent = start_agent(4);
+  ASSERT_TRUE(agent.started());
+  ASSERT_TRUE(agent.wait_for_line("done", api::deadline_in(6 * kWaitLimit)).has_value()) << log();
+  ASSERT_TRUE(server->wait_for(
+      [](const MissionState& s) {
+        const auto it = s.agents.find(4);
+        if (it == s.agents.end() || !it->second.reachable || !it->second.status) return false;
+        return std::any_of(s.frontiers.begin(), s.frontiers.end(), [](const auto& kv) {
+          return kv.first.owner == 4 && kv.second.observer.has_value();
+        });
+      },
+      api::deadline_in(kWaitLimit)))
+      << log();
+
+  EXPECT_TRUE(assigner->cycle().commands.empty()) << "not autonomous yet";
+  assigner->set_autonomous(4, true);
+  const AssignmentCycle c = assigner->cycle();
+  ASSERT_EQ(c.tasks.size(), 1u) << c.error;
+  ASSERT_EQ(c.commands.size(), 1u) << assigner->stats().last_error;
+  EXPECT_EQ(c.tasks[0].frontier.owner, 4u);
+  const std::uint64_t id = c.commands[0];
+  // The agent knows its own frontier by uid: accepted, not refused.
+  ASSERT_TRUE(server->wait_for(
+      [id](const MissionState& s) {
+        const auto it = s.command_acks.find({4, id});
+        return it != s.command_acks.end();
+      },
+      api::deadline_in(kWaitLimit)))
+      << log();
+  const api::CommandAck ack = server->snapshot()->command_acks.at({4, id});
+  EXPECT_NE(ack.state, api::AckState::kRejected) << ack.reason;
+  auto stored = server->store().get_command(static_cast<storage::CommandId>(id));
+  ASSERT_TRUE(stored.ok());
+  EXPECT_EQ(stored->kind, "goto_frontier");
+  EXPECT_NE(stored->params_json.find("assignment"), std::string::npos);
+  // The same plan again sends nothing new (no goal thrashing).
+  EXPECT_TRUE(assigner->cycle().commands.empty());
 
   ASSERT_TRUE(agent.signal(SIGTERM));
   EXPECT_EQ(agent.wait_exit(), 0) << log();
