@@ -7,7 +7,7 @@ packages=(
   build-essential cmake ninja-build ccache pkg-config git bzip2
   clang-format
   libeigen3-dev libqhull-dev libpcl-dev libnanoflann-dev
-  libboost-dev nlohmann-json3-dev libsqlite3-dev sqlite3
+  libboost-dev nlohmann-json3-dev libsqlite3-dev sqlite3 libssl-dev
   cyclonedds-dev cyclonedds-tools
   liboctomap-dev libembree-dev libassimp-dev
   libcli11-dev libspdlog-dev

@@ -7,6 +7,7 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(Boost 1.74 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(Threads REQUIRED)
+find_package(OpenSSL REQUIRED)  # SHA-256 of the bearer token (token.h)
 
 add_library(sightline_server
   src/assigner.cpp
@@ -16,6 +17,7 @@ add_library(sightline_server
   src/json_codec.cpp
   src/rest_api.cpp
   src/stream_hub.cpp
+  src/token.cpp
   src/http_server.cpp
 )
 add_library(sightline::server ALIAS sightline_server)
@@ -23,7 +25,7 @@ target_include_directories(sightline_server PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(sightline_server
   PUBLIC sightline::core sightline::api sightline::storage
-  PRIVATE spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json Boost::boost Threads::Threads
+  PRIVATE spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json Boost::boost Threads::Threads OpenSSL::Crypto
           sightline_warnings)
 
 add_executable(sightline-server src/main.cpp)

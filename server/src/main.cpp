@@ -11,6 +11,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <string>
@@ -21,22 +22,9 @@
 #include "sightline/server/ingest_server.h"
 #include "sightline/server/rest_api.h"
 #include "sightline/server/stream_hub.h"
+#include "sightline/server/token.h"
 
 namespace {
-
-std::string random_token() {
-  std::random_device device;
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string t;
-  for (int i = 0; i < 8; ++i) {
-    std::uint32_t w = device();
-    for (int k = 0; k < 8; ++k) {
-      t += kHex[w & 0xFU];
-      w >>= 4U;
-    }
-  }
-  return t;
-}
 
 // The newest `n` commands, oldest first (the stream's snapshot).
 std::vector<sightline::storage::CommandRecord> recent_commands(
@@ -122,7 +110,8 @@ int main(int argc, char** argv) {
   app.add_flag("--no-http", no_http, "Do not serve the REST API");
   app.add_flag("--open-reads", open_reads, "Allow GET requests without the token");
   app.add_option("--token", token,
-                 "Bearer token (default: $SIGHTLINE_TOKEN, else a new random one, printed once)");
+                 "Bearer token, from now on the mission's (default: $SIGHTLINE_TOKEN, else the "
+                 "mission's, else a new random one, printed once and kept as its hash)");
   CLI11_PARSE(app, argc, argv);
   options.db_path = db;
 
@@ -168,17 +157,26 @@ int main(int argc, char** argv) {
   std::unique_ptr<sightline::server::StreamHub> hub;
   std::unique_ptr<sightline::server::Assigner> assigner;
   if (!no_http) {
-    if (token.empty()) {
-      if (const char* env = std::getenv("SIGHTLINE_TOKEN"); env != nullptr && *env != 0) {
-        token = env;
-      } else {
-        token = random_token();
-        std::printf("token %s\n", token.c_str());
-        std::fflush(stdout);
-      }
+    std::optional<std::string> given;
+    if (!token.empty()) {
+      given = token;
+    } else if (const char* env = std::getenv("SIGHTLINE_TOKEN"); env != nullptr && *env != 0) {
+      given = std::string(env);
+    }
+    auto chosen = sightline::server::choose_token((*server)->store(), given);
+    if (!chosen) {
+      spdlog::error("token: {}", chosen.error().message);
+      return 1;
+    }
+    if (chosen->generated) {
+      // Printed this once; the mission keeps only its hash.
+      std::printf("token %s\n", chosen->token.c_str());
+      std::fflush(stdout);
+    } else if (!given) {
+      spdlog::info("token: the mission's (set at its first start; only its hash is stored)");
     }
     sightline::server::RestOptions ro;
-    ro.token = token;
+    ro.token_hash = chosen->hash;
     ro.open_reads = open_reads;
     sightline::server::IngestServer* ingest = server->get();
     auto made = sightline::server::Assigner::create(

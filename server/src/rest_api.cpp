@@ -16,6 +16,7 @@
 
 #include "goto_command.h"
 #include "json_codec.h"
+#include "sightline/server/token.h"
 
 namespace sightline::server {
 namespace {
@@ -235,6 +236,7 @@ HttpResponse error_response(int status, const std::string& code, const std::stri
 
 RestApi::RestApi(RestOptions options, RestBackend backend)
     : options_(std::move(options)), backend_(std::move(backend)) {
+  token_hash_ = options_.token.empty() ? options_.token_hash : server::token_hash(options_.token);
   options_.max_page = std::clamp<std::size_t>(options_.max_page, 1, 100000);
   options_.default_page = std::clamp<std::size_t>(options_.default_page, 1, options_.max_page);
   options_.response_cache_entries = std::min<std::size_t>(options_.response_cache_entries, 100000);
@@ -260,15 +262,17 @@ bool RestApi::autonomous(core::AgentId agent) const {
 }
 
 bool RestApi::token_ok(const std::string& a) const {
-  // "Bearer" is case-insensitive (RFC 6750); the token is compared in
-  // constant time.
-  if (options_.token.empty() || a.size() != 7 + options_.token.size()) return false;
+  // "Bearer" is case-insensitive (RFC 6750); the token's hash is compared
+  // in constant time (hashes have one length).
+  if (token_hash_.empty() || a.size() < 8 || a.size() > 7 + 256) return false;
   std::string scheme = a.substr(0, 7);
   for (char& ch : scheme) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
   if (scheme != "bearer ") return false;
+  const std::string presented = server::token_hash(std::string_view(a).substr(7));
+  if (presented.size() != token_hash_.size()) return false;
   unsigned diff = 0;
-  for (std::size_t i = 0; i < options_.token.size(); ++i) {
-    diff |= static_cast<unsigned char>(a[7 + i]) ^ static_cast<unsigned char>(options_.token[i]);
+  for (std::size_t i = 0; i < presented.size(); ++i) {
+    diff |= static_cast<unsigned char>(presented[i]) ^ static_cast<unsigned char>(token_hash_[i]);
   }
   return diff == 0;
 }

@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <string>
 
 #include "../api/dds_test_support.h"
@@ -41,22 +42,45 @@ class ServerProcess : public ::testing::Test {
 
   // The REST API on a free port with the test token; the port it bound is
   // in http_port_.
-  std::unique_ptr<ChildProcess> start_server(const std::string& log_name) {
-    auto child = std::make_unique<ChildProcess>(
-        SIGHTLINE_SERVER_BIN,
-        std::vector<std::string>{"--db", db().string(), "--domain",
-                                 std::to_string(scope_.domain_id), "--partition", scope_.partition,
-                                 "--progress", "--http-port", "0", "--token", test::kTestToken},
-        (dir_ / log_name).string());
+  // Without a token (nullopt) the server chooses one; a token it prints is
+  // in printed_token_.
+  std::unique_ptr<ChildProcess> start_server(const std::string& log_name,
+                                             std::optional<std::string> token = test::kTestToken) {
+    std::vector<std::string> args{"--db",
+                                  db().string(),
+                                  "--domain",
+                                  std::to_string(scope_.domain_id),
+                                  "--partition",
+                                  scope_.partition,
+                                  "--progress",
+                                  "--http-port",
+                                  "0"};
+    if (token) {
+      args.push_back("--token");
+      args.push_back(*token);
+    }
+    auto child =
+        std::make_unique<ChildProcess>(SIGHTLINE_SERVER_BIN, args, (dir_ / log_name).string());
     EXPECT_TRUE(child->started());
-    const auto http = child->wait_for_line("http ", api::deadline_in(kWaitLimit));
-    EXPECT_TRUE(http.has_value()) << test_log(log_name);
-    if (http) http_port_ = static_cast<std::uint16_t>(std::stoul(http->substr(5)));
-    EXPECT_TRUE(child->wait_for_line("ready", api::deadline_in(kWaitLimit)).has_value())
-        << test_log(log_name);
+    printed_token_.clear();
+    http_port_ = 0;
+    bool ready = false;
+    // Lines before "ready": "token <hex>" (only when it made one), "http <port>".
+    while (auto line = child->read_line(api::deadline_in(kWaitLimit))) {
+      if (line->rfind("token ", 0) == 0) printed_token_ = line->substr(6);
+      if (line->rfind("http ", 0) == 0) {
+        http_port_ = static_cast<std::uint16_t>(std::stoul(line->substr(5)));
+      }
+      if (*line == "ready") {
+        ready = true;
+        break;
+      }
+    }
+    EXPECT_TRUE(ready && http_port_ != 0) << test_log(log_name);
     return child;
   }
   std::uint16_t http_port_ = 0;
+  std::string printed_token_;
   std::string test_log(const std::string& name) const {
     std::ifstream in(dir_ / name);
     return std::string(std::istreambuf_iterator<char>(in), {});
@@ -192,6 +216,52 @@ TEST_F(ServerProcess, SigkillDuringIngestLosesNothingCommittedAndRestartCatchesU
   auto history = (*store)->frontier_history(8, 1);
   ASSERT_TRUE(history.ok());
   EXPECT_EQ(history->size(), 1u);  // version 1 once, though delivered twice
+}
+
+// The token is made at the mission's first start, printed once, and kept
+// with the mission only as its hash: a restart checks the same token
+// without printing it; a token given later becomes the mission's.
+TEST_F(ServerProcess, TheTokenIsMadeOnceAndKeptAsItsHash) {
+  ::unsetenv("SIGHTLINE_TOKEN");
+  auto server = start_server("first.log", std::nullopt);
+  const std::string token = printed_token_;
+  ASSERT_EQ(token.size(), 32u) << test_log("first.log");
+  EXPECT_EQ(test::get(http_port_, "/api/v1/agents", token).status, 200);
+  EXPECT_EQ(test::get(http_port_, "/api/v1/agents", std::string(32, '0')).status, 401);
+  ASSERT_TRUE(server->signal(SIGTERM));
+  EXPECT_EQ(server->wait_exit(), 0) << test_log("first.log");
+  {
+    auto store = storage::open_mission_store(db(), {.create_if_missing = false});
+    ASSERT_TRUE(store.ok());
+    auto meta = (*store)->meta();
+    ASSERT_TRUE(meta.ok());
+    ASSERT_TRUE(meta->server_token_hash.has_value());
+    EXPECT_EQ(meta->server_token_hash->rfind("sha256:", 0), 0u);
+    EXPECT_EQ(meta->server_token_hash->find(token), std::string::npos) << "only its hash";
+  }
+
+  server = start_server("second.log", std::nullopt);
+  EXPECT_TRUE(printed_token_.empty()) << "printed once only";
+  EXPECT_EQ(test::get(http_port_, "/api/v1/agents", token).status, 200);
+  ASSERT_TRUE(server->signal(SIGTERM));
+  EXPECT_EQ(server->wait_exit(), 0);
+
+  server = start_server("third.log", std::string("another-token-of-the-operator"));
+  EXPECT_EQ(test::get(http_port_, "/api/v1/agents", token).status, 401);
+  ASSERT_TRUE(server->signal(SIGTERM));
+  EXPECT_EQ(server->wait_exit(), 0);
+  server = start_server("fourth.log", std::nullopt);
+  EXPECT_EQ(
+      test::get(http_port_, "/api/v1/agents", std::string("another-token-of-the-operator")).status,
+      200);
+  ASSERT_TRUE(server->signal(SIGTERM));
+  EXPECT_EQ(server->wait_exit(), 0);
+  // A token too short to be one is refused at start.
+  ChildProcess bad(SIGHTLINE_SERVER_BIN,
+                   {"--db", db().string(), "--domain", std::to_string(scope_.domain_id),
+                    "--partition", scope_.partition, "--http-port", "0", "--token", "short"},
+                   (dir_ / "bad.log").string());
+  EXPECT_EQ(bad.wait_exit(), 1);
 }
 
 }  // namespace

@@ -65,6 +65,9 @@ struct RestOptions {
   /// <token>" except /healthz, and reads when open_reads. Empty: refused
   /// (the server always has one).
   std::string token;
+  /// Instead of `token` (when that is empty): its token_hash() (token.h),
+  /// as kept with the mission; requests are checked by hashing theirs.
+  std::string token_hash;
   /// Reads (GET) without the token: only behind an explicit flag.
   bool open_reads = false;
   /// Largest page a list returns (`limit`), [1, 100000].
@@ -129,6 +132,7 @@ class RestApi {
 
   RestOptions options_;
   RestBackend backend_;
+  std::string token_hash_;  ///< what presented tokens' hashes must equal
   // (revision, target) -> response, for the current revision only.
   mutable std::mutex cache_mutex_;
   mutable std::uint64_t cache_revision_ = 0;
