@@ -101,6 +101,7 @@ int main(int argc, char** argv) {
   ho.port = 0;
   ho.threads = threads;
   ho.max_connections = static_cast<std::size_t>(connections) + 16;
+  ho.max_requests_per_s = 0;  // the benchmark measures the server, not its rate limit
   auto http =
       server::HttpServer::start(ho, [&api](const server::HttpRequest& r) { return api.handle(r); });
   if (!http) {

@@ -15,6 +15,7 @@
 #include <boost/beast/version.hpp>
 #include <boost/beast/websocket.hpp>
 #include <chrono>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <thread>
@@ -46,6 +47,37 @@ struct Shared {
   HttpServer::WsHandler ws_handler;
   std::atomic<std::uint64_t> ws_accepted{0};
   std::atomic<std::uint64_t> ws_refused{0};
+  std::atomic<std::uint64_t> rate_limited{0};
+
+  // A token bucket per client address (max_requests_per_s).
+  struct Bucket {
+    double tokens = 0.0;
+    std::chrono::steady_clock::time_point at;
+  };
+  std::mutex rate_mutex;
+  std::map<std::string, Bucket> buckets;
+
+  bool allow(const std::string& client) {
+    const double rate = options.max_requests_per_s;
+    if (rate <= 0.0) return true;
+    const auto now = std::chrono::steady_clock::now();
+    const std::lock_guard<std::mutex> lock(rate_mutex);
+    if (buckets.size() > 4096) {
+      // Forget addresses idle long enough to have a full bucket again.
+      std::erase_if(buckets,
+                    [&](const auto& kv) { return now - kv.second.at > std::chrono::seconds(10); });
+    }
+    auto [it, fresh] = buckets.try_emplace(client, Bucket{2.0 * rate, now});
+    Bucket& b = it->second;
+    if (!fresh) {
+      const double dt = std::chrono::duration<double>(now - b.at).count();
+      b.tokens = std::min(2.0 * rate, b.tokens + dt * rate);
+      b.at = now;
+    }
+    if (b.tokens < 1.0) return false;
+    b.tokens -= 1.0;
+    return true;
+  }
   std::atomic<std::size_t> open{0};
   std::atomic<std::uint64_t> accepted{0};
   std::atomic<std::uint64_t> refused{0};
@@ -210,6 +242,9 @@ class Session : public Closable, public std::enable_shared_from_this<Session> {
 
  private:
   void begin() {
+    beast::error_code ec;
+    const auto remote = stream_.socket().remote_endpoint(ec);
+    client_ = ec ? std::string("?") : remote.address().to_string();
     if (refuse_) {
       send(error_response(503, "unavailable", "too many connections"), 11, false);
       return;
@@ -247,6 +282,18 @@ class Session : public Closable, public std::enable_shared_from_this<Session> {
     if (ec) return close();
     http::request<http::string_body> req = parser_->release();
     ++shared_->requests;
+    if (!shared_->allow(client_)) {
+      ++shared_->rate_limited;
+      HttpResponse limited = error_response(
+          429, "rate_limited",
+          "more than " +
+              std::to_string(static_cast<long long>(shared_->options.max_requests_per_s)) +
+              " requests per second from this address");
+      limited.retry_after_s = 1;
+      ++served_;
+      return send(std::move(limited), req.version(),
+                  req.keep_alive() && served_ < shared_->options.max_requests_per_connection);
+    }
     HttpRequest r;
     r.method = std::string(req.method_string());
     r.target = std::string(req.target());
@@ -310,6 +357,8 @@ class Session : public Closable, public std::enable_shared_from_this<Session> {
     if (out.status == 401) res->set(http::field::www_authenticate, "Bearer");
     if (!out.allow.empty()) res->set(http::field::allow, out.allow);
     if (!out.upgrade.empty()) res->set(http::field::upgrade, out.upgrade);
+    if (out.retry_after_s > 0)
+      res->set(http::field::retry_after, std::to_string(out.retry_after_s));
     res->body() = std::move(out.body);
     res->keep_alive(keep_alive);
     res->prepare_payload();
@@ -351,6 +400,7 @@ class Session : public Closable, public std::enable_shared_from_this<Session> {
   std::shared_ptr<Shared> shared_;
   bool refuse_ = false;
   int served_ = 0;
+  std::string client_;  // the peer's address, for the rate limit
   std::array<char, 4096> discard_{};
 };
 
@@ -414,6 +464,9 @@ core::Result<std::unique_ptr<HttpServer>> HttpServer::start(const HttpServerOpti
   }
   if (o.max_requests_per_connection < 1) return bad("max_requests_per_connection must be >= 1");
   if (!handler) return bad("a handler is required");
+  if (!(o.max_requests_per_s >= 0.0 && o.max_requests_per_s <= 1e7)) {
+    return bad("max_requests_per_s must be in [0, 10^7]");
+  }
   if (o.max_ws_message_bytes < 1 || o.max_ws_message_bytes > (std::size_t{1} << 20)) {
     return bad("max_ws_message_bytes must be in [1, 1 MiB]");
   }
@@ -458,8 +511,9 @@ std::uint16_t HttpServer::port() const { return impl_->port; }
 
 HttpStats HttpServer::stats() const {
   const Shared& s = *impl_->shared;
-  return {s.accepted.load(), s.refused.load(), s.requests.load(),    s.r4xx.load(),
-          s.r5xx.load(),     s.open.load(),    s.ws_accepted.load(), s.ws_refused.load()};
+  return {s.accepted.load(),    s.refused.load(),    s.requests.load(),
+          s.r4xx.load(),        s.r5xx.load(),       s.open.load(),
+          s.ws_accepted.load(), s.ws_refused.load(), s.rate_limited.load()};
 }
 
 void HttpServer::stop() {

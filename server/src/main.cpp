@@ -64,7 +64,9 @@ std::string ingest_metrics(const sightline::server::IngestServer& ingest,
       << "# TYPE sightline_http_connections_open gauge\nsightline_http_connections_open "
       << h.connections_open << "\n"
       << "# TYPE sightline_http_connections_refused_total counter\n"
-      << "sightline_http_connections_refused_total " << h.connections_refused << "\n";
+      << "sightline_http_connections_refused_total " << h.connections_refused << "\n"
+      << "# TYPE sightline_http_rate_limited_total counter\nsightline_http_rate_limited_total "
+      << h.rate_limited << "\n";
   }
   if (hub) {
     const auto s = hub->stats();

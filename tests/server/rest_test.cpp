@@ -523,5 +523,27 @@ TEST_F(Rest, EventsArePagedBothWaysAndFilteredBySeverity) {
   EXPECT_EQ(get(port_, "/api/v1/events?after=1&before=2").status, 400);
 }
 
+TEST_F(Rest, RequestsBeyondTheRateFromOneAddressGet429) {
+  HttpServerOptions ho;
+  ho.max_requests_per_s = 10;  // bursts of 20
+  start({}, ho);
+  int ok = 0;
+  int limited = 0;
+  test::Reply last;
+  for (int i = 0; i < 40; ++i) {
+    const test::Reply r = get(port_, "/healthz", std::nullopt);
+    (r.status == 200 ? ok : limited) += 1;
+    if (r.status == 429) last = r;
+  }
+  // 20 from the burst, plus what refilled while the 40 ran (10 a second).
+  EXPECT_GE(ok, 20);
+  EXPECT_LT(ok, 40);
+  EXPECT_GT(limited, 0);
+  EXPECT_EQ(last.code(), "rate_limited");
+  EXPECT_EQ(http_->stats().rate_limited, static_cast<std::uint64_t>(limited));
+  ho.max_requests_per_s = -1;
+  EXPECT_FALSE(HttpServer::start(ho, [](const HttpRequest&) { return HttpResponse{}; }).ok());
+}
+
 }  // namespace
 }  // namespace sightline::server

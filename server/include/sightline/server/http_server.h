@@ -46,6 +46,10 @@ struct HttpServerOptions {
   int request_timeout_ms = 10000;
   /// Requests served on one keep-alive connection before it is closed.
   int max_requests_per_connection = 10000;
+  /// Requests per second from one client address (token bucket: this
+  /// rate, bursts up to twice it); beyond it 429 with Retry-After. 0: no
+  /// limit (benchmarks). [0, 10^7].
+  double max_requests_per_s = 2000.0;
   /// Largest WebSocket message a client may send, bytes (the stream's
   /// clients send none); beyond it the connection is closed. [1, 1 MiB].
   std::size_t max_ws_message_bytes = 4096;
@@ -84,6 +88,7 @@ struct HttpStats {
   std::size_t connections_open = 0;
   std::uint64_t websockets_accepted = 0;
   std::uint64_t websockets_refused = 0;
+  std::uint64_t rate_limited = 0;  ///< requests answered 429
 };
 
 class HttpServer {

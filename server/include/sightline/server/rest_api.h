@@ -55,6 +55,8 @@ struct HttpResponse {
   std::string allow;
   /// For 426: the protocol to upgrade to (the Upgrade header).
   std::string upgrade;
+  /// For 429 and 503: the Retry-After header, seconds (0: none).
+  int retry_after_s = 0;
 };
 
 /// Builds the JSON error body.
