@@ -104,11 +104,13 @@ AssignmentCycle Assigner::cycle() {
     ++stats_.cycles;
     return out;
   }
-  auto planner = TeamPlanner::build(*state, options_.planner);
+  auto planner = TeamPlanner::build(*state, options_.planner, &viewpoint_index_);
+  viewpoint_index_.prune();
   if (!planner) return fail(planner.error().message);
   auto assigned = planner->assign(out.participants);
   if (!assigned) return fail(assigned.error().message);
   out.tasks = assigned->tasks;
+  out.frontiers_pruned = assigned->frontiers_pruned;
 
   for (const TeamTask& task : out.tasks) {
     const auto f = state->frontiers.find(task.frontier);

@@ -250,7 +250,8 @@ std::shared_ptr<const TeamPlanner> RestApi::planner_for(
                    t - planner_built_at_s_ < options_.min_planner_rebuild_s)) {
     return planner_;
   }
-  auto built = TeamPlanner::build(*state, options_.planner);
+  auto built = TeamPlanner::build(*state, options_.planner, &viewpoint_index_);
+  viewpoint_index_.prune();
   if (!built) return nullptr;
   planner_ = std::make_shared<const TeamPlanner>(std::move(*built));
   planner_built_at_s_ = t;

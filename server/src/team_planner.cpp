@@ -1,6 +1,7 @@
 #include "sightline/server/team_planner.h"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cfloat>
 #include <cmath>
@@ -46,14 +47,57 @@ core::Status validate(const TeamPlannerOptions& o) {
   if (o.max_agents < 1 || o.max_agents > 1024) {
     return core::Error{core::ErrorCode::kInvalidArgument, "max_agents must be in [1, 1024]"};
   }
+  if (!(o.observe_margin_m >= 0.0 && o.observe_margin_m <= 10.0)) {
+    return core::Error{core::ErrorCode::kInvalidArgument, "observe_margin_m must be in [0, 10]"};
+  }
+  if (!(o.observe_range_m > 0.0 && o.observe_range_m <= 1000.0)) {
+    return core::Error{core::ErrorCode::kInvalidArgument, "observe_range_m must be in (0, 1000]"};
+  }
   return core::Ok{};
+}
+
+namespace {
+
+std::shared_ptr<const core::StarMeshIndex> index_of(const api::Viewpoint& v) {
+  // World vertices (the index makes them relative to the origin itself).
+  std::vector<core::Vec3f> vertices;
+  vertices.reserve(v.mesh.vertices.size());
+  for (const core::Vec3& p : v.mesh.vertices) vertices.push_back(p.cast<float>());
+  return std::make_shared<const core::StarMeshIndex>(v.position, std::move(vertices),
+                                                     v.mesh.triangles);
+}
+
+}  // namespace
+
+std::shared_ptr<const core::StarMeshIndex> ViewpointIndexCache::get(
+    const std::shared_ptr<const api::Viewpoint>& viewpoint) {
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = entries_.find(viewpoint.get());
+    if (it != entries_.end() && it->second.viewpoint.lock() == viewpoint) return it->second.index;
+  }
+  auto index = index_of(*viewpoint);  // outside the lock: the costly part
+  const std::lock_guard<std::mutex> lock(mutex_);
+  entries_[viewpoint.get()] = {viewpoint, index};
+  return index;
+}
+
+void ViewpointIndexCache::prune() {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  std::erase_if(entries_, [](const auto& kv) { return kv.second.viewpoint.expired(); });
+}
+
+std::size_t ViewpointIndexCache::size() const {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  return entries_.size();
 }
 
 TeamPlanner::TeamPlanner(const TeamPlannerOptions& options)
     : options_(options), map_(options.topometric) {}
 
 core::Result<TeamPlanner> TeamPlanner::build(const MissionState& state,
-                                             const TeamPlannerOptions& options) {
+                                             const TeamPlannerOptions& options,
+                                             ViewpointIndexCache* cache) {
   if (auto s = validate(options); !s) return s.error();
   TeamPlanner p(options);
   p.revision_ = state.revision;
@@ -108,8 +152,55 @@ core::Result<TeamPlanner> TeamPlanner::build(const MissionState& state,
     p.compress();
     return p;  // frontiers need a node to hang from
   }
+  // Viewpoints on a grid of observe_range_m cells: a frontier looks at the
+  // 27 cells around its own only.
+  const double cell = options.observe_range_m;
+  const auto cell_of = [cell](const core::Vec3& q) {
+    return std::array<std::int64_t, 3>{static_cast<std::int64_t>(std::floor(q.x() / cell)),
+                                       static_cast<std::int64_t>(std::floor(q.y() / cell)),
+                                       static_cast<std::int64_t>(std::floor(q.z() / cell))};
+  };
+  std::map<std::array<std::int64_t, 3>, std::vector<const api::Viewpoint*>> grid;
+  std::map<const api::Viewpoint*, const std::shared_ptr<const api::Viewpoint>*> owners;
+  if (options.prune_observed) {
+    for (const auto& [key, v] : state.viewpoints) {
+      if (!v || v->mesh.triangles.empty() || !v->position.allFinite()) continue;
+      grid[cell_of(v->position)].push_back(v.get());
+      owners[v.get()] = &v;
+    }
+  }
+  std::map<const api::Viewpoint*, std::shared_ptr<const core::StarMeshIndex>> local;
+  const auto index = [&](const api::Viewpoint* v) {
+    if (cache) return cache->get(*owners.at(v));
+    auto& slot = local[v];
+    if (!slot) slot = index_of(*v);
+    return slot;
+  };
+  const auto observer_of = [&](const core::FrontierSummary& f) -> std::optional<api::ViewpointKey> {
+    const core::Vec3& m = f.gaussian.mean;
+    if (grid.empty() || !m.allFinite()) return std::nullopt;
+    const auto c = cell_of(m);
+    for (std::int64_t dx = -1; dx <= 1; ++dx) {
+      for (std::int64_t dy = -1; dy <= 1; ++dy) {
+        for (std::int64_t dz = -1; dz <= 1; ++dz) {
+          const auto it = grid.find({c[0] + dx, c[1] + dy, c[2] + dz});
+          if (it == grid.end()) continue;
+          for (const api::Viewpoint* v : it->second) {
+            if (v->agent == f.owner) continue;  // its own views made it
+            if ((v->position - m).norm() > options.observe_range_m) continue;
+            if (index(v)->observes(m, options.observe_margin_m, options.observe_range_m)) {
+              return api::ViewpointKey{v->agent, v->viewpoint_id};
+            }
+          }
+        }
+      }
+    }
+    return std::nullopt;
+  };
+
   for (const auto& [key, f] : state.frontiers) {
     FrontierEntry e;
+    e.observed_by = observer_of(f);
     e.key = key;
     e.has_observer = f.observer.has_value();
     e.goal = f.observer ? *f.observer : f.gaussian.mean;
@@ -126,6 +217,12 @@ core::Result<TeamPlanner> TeamPlanner::build(const MissionState& state,
   }
   p.compress();
   return p;
+}
+
+std::optional<api::ViewpointKey> TeamPlanner::observed_by(const core::FrontierKey& frontier) const {
+  const auto it = frontier_index_.find(frontier);
+  if (it == frontier_index_.end()) return std::nullopt;
+  return frontiers_[it->second].observed_by;
 }
 
 void TeamPlanner::compress() {
@@ -351,6 +448,10 @@ core::Result<AssignmentResult> TeamPlanner::assign(std::span<const core::AgentId
   // the highest rewards first up to max_frontiers.
   std::vector<const FrontierEntry*> cols;
   for (const FrontierEntry& f : frontiers_) {
+    if (f.observed_by) {
+      ++out.frontiers_pruned;
+      continue;
+    }
     if (f.has_observer && f.reward > 0.0 && std::isfinite(f.reward)) cols.push_back(&f);
   }
   if (cols.size() > options_.max_frontiers) {

@@ -250,6 +250,85 @@ TEST(TeamPlanner, TrajectoriesAndOtherAgentsGoalsDiscount) {
   }
 }
 
+// A closed cube of half-size h around `at`, each face split into 24 x 24
+// squares (a visible mesh's triangles are small; the index bins them by
+// direction): the visible mesh of a viewpoint that saw h metres all round.
+std::shared_ptr<const api::Viewpoint> cube_view(core::AgentId agent, std::uint64_t id,
+                                                const Vec3& at, double h) {
+  auto v = std::make_shared<api::Viewpoint>();
+  v->agent = agent;
+  v->viewpoint_id = id;
+  v->position = at;
+  constexpr int n = 24;
+  for (int axis = 0; axis < 3; ++axis) {
+    for (const double side : {-1.0, 1.0}) {
+      const auto first = static_cast<std::int32_t>(v->mesh.vertices.size());
+      for (int i = 0; i <= n; ++i) {
+        for (int j = 0; j <= n; ++j) {
+          Vec3 q;
+          q[axis] = side;
+          q[(axis + 1) % 3] = -1.0 + 2.0 * i / n;
+          q[(axis + 2) % 3] = -1.0 + 2.0 * j / n;
+          v->mesh.vertices.push_back(at + h * q);
+        }
+      }
+      for (int i = 0; i < n; ++i) {
+        for (int j = 0; j < n; ++j) {
+          const std::int32_t c = first + i * (n + 1) + j;
+          v->mesh.triangles.push_back({c, c + n + 1, c + n + 2});
+          v->mesh.triangles.push_back({c, c + n + 2, c + 1});
+        }
+      }
+    }
+  }
+  return v;
+}
+
+TEST(TeamPlanner, AFrontierATeammateHasSeenIsNotAssigned) {
+  // Agents 1 and 2 on one corridor; agent 1's frontier at x = 10.
+  MissionState s;
+  drive(s, 1, Vec3(0, 0, 0), Vec3(9, 0, 0));
+  drive(s, 2, Vec3(9, 0, 0), Vec3(3, 0, 0));
+  const core::FrontierKey f = frontier(s, 1, 1, Vec3(10, 0, 0), 1.0);
+  const std::vector<core::AgentId> both{1, 2};
+  ViewpointIndexCache cache;
+
+  // Agent 1's own view around it does not prune it; a teammate's view that
+  // ends before it does not either.
+  s.viewpoints[{1, 1}] = cube_view(1, 1, Vec3(8, 0, 0), 6.0);
+  s.viewpoints[{2, 1}] = cube_view(2, 1, Vec3(5, 0, 0), 3.0);
+  TeamPlanner p = must_build(s, plain());
+  EXPECT_FALSE(p.observed_by(f));
+  auto a = p.assign(both);
+  ASSERT_TRUE(a.ok());
+  EXPECT_EQ(a->tasks.size(), 1u);
+  EXPECT_EQ(a->frontiers_pruned, 0u);
+
+  // Agent 2 saw past it (its mesh 8 m out, the frontier 5 m away).
+  s.viewpoints[{2, 2}] = cube_view(2, 2, Vec3(5, 0, 0.5), 8.0);
+  auto built = TeamPlanner::build(s, plain(), &cache);
+  ASSERT_TRUE(built.ok());
+  EXPECT_EQ(built->observed_by(f), (api::ViewpointKey{2, 2}));
+  a = built->assign(both);
+  ASSERT_TRUE(a.ok());
+  EXPECT_TRUE(a->tasks.empty());
+  EXPECT_EQ(a->frontiers_pruned, 1u);
+  EXPECT_TRUE(built->route(core::AgentId{2}, f).ok()) << "still on the map";
+  EXPECT_GE(cache.size(), 1u);
+
+  // Switched off, it is assigned again; the cache forgets dropped views.
+  TeamPlannerOptions o = plain();
+  o.prune_observed = false;
+  EXPECT_EQ(must_build(s, o).assign(both)->tasks.size(), 1u);
+  s.viewpoints.clear();
+  built = TeamPlanner::build(s, plain(), &cache);
+  cache.prune();
+  EXPECT_EQ(cache.size(), 0u);
+  o = plain();
+  o.observe_range_m = 0.0;
+  EXPECT_FALSE(validate(o).ok());
+}
+
 TEST(TeamPlanner, FrontiersWithoutObserverAreNotAssignedAndLimitsHold) {
   MissionState s;
   drive(s, 1, Vec3(0, 0, 0), Vec3(10, 0, 0));

@@ -18,7 +18,8 @@ namespace sightline::core {
 class StarMeshIndex {
  public:
   StarMeshIndex() = default;
-  /// Indexes `triangles` over `vertices` as seen from `origin`. Degenerate
+  /// Indexes `triangles` over `vertices` (world frame, as floats) as seen
+  /// from `origin`; they are stored relative to it. Degenerate
   /// triangles and triangles through the origin are skipped.
   StarMeshIndex(const Vec3& origin, std::vector<Vec3f> vertices,
                 const std::vector<Triangle>& triangles);

@@ -70,6 +70,7 @@ struct AssignmentCycle {
   std::vector<core::AgentId> participants;  ///< autonomous and in contact
   std::vector<TeamTask> tasks;              ///< the assignment
   std::vector<std::uint64_t> commands;      ///< ids of the commands sent
+  std::size_t frontiers_pruned = 0;         ///< observed by a teammate's viewpoint
   std::string error;                        ///< why nothing was planned, if so
 };
 
@@ -124,6 +125,7 @@ class Assigner {
   AssignerStats stats_;
 
   std::mutex cycle_mutex_;  // one cycle at a time
+  ViewpointIndexCache viewpoint_index_;
 
   std::mutex run_mutex_;
   std::condition_variable run_cv_;

@@ -143,6 +143,7 @@ class RestApi {
   mutable std::mutex planner_mutex_;
   mutable std::shared_ptr<const TeamPlanner> planner_;
   mutable double planner_built_at_s_ = -1e300;
+  mutable ViewpointIndexCache viewpoint_index_;
 };
 
 }  // namespace sightline::server

@@ -29,6 +29,8 @@
 #include <cstddef>
 #include <cstdint>
 #include <map>
+#include <memory>
+#include <mutex>
 #include <optional>
 #include <span>
 #include <string>
@@ -37,6 +39,7 @@
 
 #include "sightline/core/frontier_discount.h"
 #include "sightline/core/result.h"
+#include "sightline/core/star_mesh_index.h"
 #include "sightline/core/topometric_map.h"
 #include "sightline/server/mission_state.h"
 
@@ -56,6 +59,39 @@ struct TeamPlannerOptions {
   /// Threads for the agents' path searches in assign(); 0: one per core.
   /// Range [0, 64].
   int threads = 0;
+  /// Cross-agent pruning, beyond the paper (whose agents could only discount
+  /// near each other's trajectories): a frontier is not assigned when a
+  /// teammate's stored viewpoint observed its mean, i.e. eq. 9's NotVis
+  /// across agents (StarMeshIndex::observes: the teammate's visible mesh
+  /// lies at least observe_margin_m beyond the mean, within observe_range_m
+  /// of its sensor). The frontier stays in the map (routes reach it).
+  bool prune_observed = true;
+  /// Range [0, 10]. A frontier's mean sits on its owner's visibility
+  /// boundary; a teammate that only saw the same boundary has its mesh there
+  /// too, within this.
+  double observe_margin_m = 0.25;
+  /// d_max of the viewpoints, metres. Range (0, 1000].
+  double observe_range_m = 9.0;
+};
+
+/// Ray-casting indices (StarMeshIndex) of stored viewpoints, kept across
+/// planner builds: a viewpoint never changes (a new sample is a new object),
+/// so each is indexed once. Thread-safe.
+class ViewpointIndexCache {
+ public:
+  std::shared_ptr<const core::StarMeshIndex> get(
+      const std::shared_ptr<const api::Viewpoint>& viewpoint);
+  /// Forgets viewpoints no longer held by anyone.
+  void prune();
+  std::size_t size() const;
+
+ private:
+  struct Entry {
+    std::weak_ptr<const api::Viewpoint> viewpoint;
+    std::shared_ptr<const core::StarMeshIndex> index;
+  };
+  mutable std::mutex mutex_;
+  std::map<const api::Viewpoint*, Entry> entries_;
 };
 
 core::Status validate(const TeamPlannerOptions& options);
@@ -87,6 +123,8 @@ struct AssignmentResult {
   std::size_t frontiers_considered = 0;
   /// Agents that could not be placed on the map (no position or no node).
   std::vector<core::AgentId> agents_not_on_map;
+  /// Frontiers left out because a teammate's viewpoint observed them.
+  std::size_t frontiers_pruned = 0;
 };
 
 class TeamPlanner {
@@ -94,8 +132,10 @@ class TeamPlanner {
   /// Builds the merged map from `state`. Errors: options that fail validate().
   /// Inconsistent reports (a pose reported twice, an edge to an unknown node)
   /// are skipped and counted in skipped_reports().
+  /// `cache`, when given, keeps the viewpoints' indices between builds.
   static core::Result<TeamPlanner> build(const MissionState& state,
-                                         const TeamPlannerOptions& options = {});
+                                         const TeamPlannerOptions& options = {},
+                                         ViewpointIndexCache* cache = nullptr);
 
   /// The shortest route over the merged map: from the start to its nearest
   /// trajectory node (the agent's own, for an agent), A*, then on to the end.
@@ -113,6 +153,9 @@ class TeamPlanner {
   std::size_t skipped_reports() const { return skipped_; }
   /// Nodes of the contracted graph assign() searches (degree other than 2).
   std::size_t junction_count() const { return junctions_.size(); }
+  /// The teammate's viewpoint that observed `frontier`, when one did
+  /// (prune_observed).
+  std::optional<api::ViewpointKey> observed_by(const core::FrontierKey& frontier) const;
   std::uint64_t revision() const { return revision_; }
 
  private:
@@ -129,6 +172,7 @@ class TeamPlanner {
     double reward = 0.0;
     double trajectory_discount = 1.0;  ///< eq. 14 over trajectory nodes only
     core::TopoNodeId node = 0;
+    std::optional<api::ViewpointKey> observed_by;  ///< a teammate's, if any
   };
   std::optional<core::TopoNodeId> start_node(core::AgentId agent, const core::Vec3& p) const;
   core::Result<std::pair<core::Vec3, core::TopoNodeId>> resolve(const RouteEnd& end) const;
