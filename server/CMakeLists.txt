@@ -17,6 +17,7 @@ add_library(sightline_server
   src/json_codec.cpp
   src/rest_api.cpp
   src/stream_hub.cpp
+  src/static_files.cpp
   src/token.cpp
   src/http_server.cpp
 )
@@ -31,3 +32,6 @@ target_link_libraries(sightline_server
 add_executable(sightline-server src/main.cpp)
 target_link_libraries(sightline-server PRIVATE
   sightline::server spdlog::spdlog CLI11::CLI11 sightline_warnings)
+# The dashboard (web/) from the source tree unless --web-root says otherwise.
+target_compile_definitions(sightline-server PRIVATE
+  SIGHTLINE_DEFAULT_WEB_ROOT="${PROJECT_SOURCE_DIR}/web")

@@ -119,6 +119,7 @@ add_executable(sightline_server_tests
   server/server_process_test.cpp
   server/http_client.cpp
   server/rest_test.cpp
+  server/static_files_test.cpp
   server/stream_test.cpp
   server/team_planner_test.cpp
   $<$<BOOL:${SIGHTLINE_WITH_SIM}>:server/sim_run_test.cpp>

@@ -25,6 +25,7 @@ target_link_libraries(sightline-agent PRIVATE
 
 if(SIGHTLINE_WITH_SIM)
   add_executable(sightline-sim
+    sightline_sim/coverage_feed.cpp
     sightline_sim/explore.cpp
     sightline_sim/main.cpp
     sightline_sim/sim_tool.cpp

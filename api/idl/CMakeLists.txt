@@ -6,6 +6,7 @@ set(_idl_files
   agent_status.idl
   command.idl
   command_ack.idl
+  coverage_sample.idl
   frontier_summary.idl
   pose_correction.idl
   topo_edge.idl

@@ -345,6 +345,20 @@ CommandAck from_msg(const msg::CommandAck& m) {
   return v;
 }
 
+msg::CoverageSample to_msg(const CoverageSample& v) {
+  msg::CoverageSample m{};
+  m.index = v.index;
+  m.stamp_s = v.stamp_s;
+  m.explored_m3 = v.explored_m3;
+  m.reachable_m3 = v.reachable_m3;
+  m.distance_m = v.distance_m;
+  return m;
+}
+
+CoverageSample from_msg(const msg::CoverageSample& m) {
+  return {m.index, m.stamp_s, m.explored_m3, m.reachable_m3, m.distance_m};
+}
+
 AgentKey key_of(const msg::AgentStatus& m) { return {m.agent}; }
 AgentKey key_of(const msg::TrajectorySample& m) { return {m.agent}; }
 PoseKey key_of(const msg::PoseCorrection& m) { return {m.agent, m.pose_id}; }
@@ -354,6 +368,7 @@ TopoNodeRef key_of(const msg::TopoNode& m) { return {m.agent, m.node_id}; }
 TopoEdgeKey key_of(const msg::TopoEdge& m) { return {m.agent, m.from_node, m.to_node}; }
 AgentKey key_of(const msg::Command& m) { return {m.target_agent}; }
 CommandAckKey key_of(const msg::CommandAck& m) { return {m.agent, m.command_id}; }
+CoverageKey key_of(const msg::CoverageSample& m) { return {m.index}; }
 
 void set_key(msg::AgentStatus& m, const AgentKey& k) { m.agent = k.agent; }
 void set_key(msg::TrajectorySample& m, const AgentKey& k) { m.agent = k.agent; }
@@ -379,6 +394,7 @@ void set_key(msg::TopoEdge& m, const TopoEdgeKey& k) {
   m.to_node = k.to;
 }
 void set_key(msg::Command& m, const AgentKey& k) { m.target_agent = k.agent; }
+void set_key(msg::CoverageSample& m, const CoverageKey& k) { m.index = k.index; }
 void set_key(msg::CommandAck& m, const CommandAckKey& k) {
   m.agent = k.agent;
   m.command_id = k.command_id;

@@ -31,8 +31,9 @@ QosProfile topo_nodes_qos() { return state(); }
 QosProfile topo_edges_qos() { return state(); }
 QosProfile commands_qos() { return state(); }
 QosProfile command_acks_qos() { return state(); }
+QosProfile coverage_qos() { return state(); }
 
-std::array<TopicInfo, 9> all_topics() {
+std::array<TopicInfo, 10> all_topics() {
   return {{
       {topic_names::kAgentStatus, "sightline::msg::dds_::AgentStatus_", agent_status_qos()},
       {topic_names::kTrajectory, "sightline::msg::dds_::TrajectorySample_", trajectory_qos()},
@@ -44,6 +45,7 @@ std::array<TopicInfo, 9> all_topics() {
       {topic_names::kTopoEdges, "sightline::msg::dds_::TopoEdge_", topo_edges_qos()},
       {topic_names::kCommands, "sightline::msg::dds_::Command_", commands_qos()},
       {topic_names::kCommandAcks, "sightline::msg::dds_::CommandAck_", command_acks_qos()},
+      {topic_names::kCoverage, "sightline::msg::dds_::CoverageSample_", coverage_qos()},
   }};
 }
 

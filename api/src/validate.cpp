@@ -368,4 +368,22 @@ core::Status validate(const msg::CommandAck& m) {
   return std::move(c).status();
 }
 
+core::Status validate(const msg::CoverageSample& m) {
+  Checker c("coverage_sample " + std::to_string(m.index));
+  if (m.index >= kMaxCoverageSamples) {
+    c.fail(ErrorCode::kLimitExceeded, "index = " + std::to_string(m.index) + " is not below " +
+                                          std::to_string(kMaxCoverageSamples));
+  }
+  c.stamp("stamp_s", m.stamp_s);
+  c.magnitude("explored_m3", m.explored_m3);
+  c.magnitude("reachable_m3", m.reachable_m3);
+  c.magnitude("distance_m", m.distance_m);
+  if (!c.ok()) return std::move(c).status();
+  if (m.explored_m3 > m.reachable_m3 * (1.0 + 1e-9)) {
+    c.fail(ErrorCode::kInvalidArgument, "explored_m3 = " + num(m.explored_m3) +
+                                            " exceeds reachable_m3 = " + num(m.reachable_m3));
+  }
+  return std::move(c).status();
+}
+
 }  // namespace sightline::api

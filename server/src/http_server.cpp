@@ -353,7 +353,8 @@ class Session : public Closable, public std::enable_shared_from_this<Session> {
         static_cast<http::status>(out.status), version);
     res->set(http::field::server, "sightline");
     res->set(http::field::content_type, out.content_type);
-    res->set(http::field::cache_control, "no-store");
+    res->set(http::field::cache_control, out.cache_control);
+    res->set("X-Content-Type-Options", "nosniff");
     if (out.status == 401) res->set(http::field::www_authenticate, "Bearer");
     if (!out.allow.empty()) res->set(http::field::allow, out.allow);
     if (!out.upgrade.empty()) res->set(http::field::upgrade, out.upgrade);

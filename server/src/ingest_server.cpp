@@ -55,14 +55,15 @@ struct IngestServer::Impl {
   std::optional<api::Subscription<api::msg::TopoNode>> topo_nodes;
   std::optional<api::Subscription<api::msg::TopoEdge>> topo_edges;
   std::optional<api::Subscription<api::msg::CommandAck>> acks;
+  std::optional<api::Subscription<api::msg::CoverageSample>> coverage;
   std::optional<api::Publication<api::msg::Command>> commands;
   std::mutex commands_mutex;  // Publication is one thread at a time
   std::optional<api::GuardCondition> stop_guard;
   std::optional<api::WaitSet> waitset;
 
-  MissionFolder folder;               // ingest thread only (after start)
-  double mission_start_unix_s = 0.0;  // the mission clock's zero (meta.created_unix_s)
-  std::array<RejectionLog, 8> rejection_logs{};
+  MissionFolder folder;                          // ingest thread only (after start)
+  double mission_start_unix_s = 0.0;             // the mission clock's zero (meta.created_unix_s)
+  std::array<RejectionLog, 9> rejection_logs{};  // one per subscription
   std::uint64_t last_committed = 0;
 
   mutable std::mutex mutex;
@@ -122,6 +123,7 @@ core::Result<std::unique_ptr<IngestServer>> IngestServer::start(IngestOptions op
   SIGHTLINE_SUBSCRIBE(topo_nodes, TopoNode);
   SIGHTLINE_SUBSCRIBE(topo_edges, TopoEdge);
   SIGHTLINE_SUBSCRIBE(acks, CommandAck);
+  SIGHTLINE_SUBSCRIBE(coverage, CoverageSample);
 #undef SIGHTLINE_SUBSCRIBE
   auto commands = api::Publication<api::msg::Command>::create(part);
   if (!commands) return commands.error();
@@ -138,7 +140,7 @@ core::Result<std::unique_ptr<IngestServer>> IngestServer::start(IngestOptions op
         w.attach(impl->corrections->reader(), 1), w.attach(impl->frontiers->reader(), 1),
         w.attach(impl->viewpoints->reader(), 1), w.attach(impl->topo_nodes->reader(), 1),
         w.attach(impl->topo_edges->reader(), 1), w.attach(impl->acks->reader(), 1),
-        w.attach(*impl->stop_guard, 0)}) {
+        w.attach(impl->coverage->reader(), 1), w.attach(*impl->stop_guard, 0)}) {
     if (!s) return s.error();
   }
   impl->options = std::move(options);
@@ -254,6 +256,7 @@ std::vector<TopicCounters> IngestServer::Impl::topic_counters() const {
   add(topo_nodes);
   add(topo_edges);
   add(acks);
+  add(coverage);
   return out;
 }
 
@@ -332,6 +335,9 @@ std::size_t IngestServer::Impl::round(storage::WriteBatch& batch) {
         new_acks.push_back(v);
       },
       [](const api::CommandAckKey&, InstanceState) {});
+  drain(
+      coverage, [&](const api::CoverageSample& v) { folder.on_coverage(v); },
+      [](const api::CoverageKey&, InstanceState) {});  // the series stays when the sim ends
   if (!batch.empty()) {
     const std::size_t ops = batch.size();
     if (auto s = store->write(std::move(batch)); !s) {

@@ -186,4 +186,13 @@ json event_json(const storage::EventRecord& e) {
       {"source", e.source}, {"message", e.message}, {"detail", detail}};
 }
 
+json coverage_json(const api::CoverageSample& s) {
+  return {{"index", s.index},
+          {"t_s", s.stamp_s},
+          {"explored_m3", s.explored_m3},
+          {"reachable_m3", s.reachable_m3},
+          {"fraction", s.fraction()},
+          {"distance_m", s.distance_m}};
+}
+
 }  // namespace sightline::server::codec

@@ -37,5 +37,7 @@ json viewpoint_summary_json(const api::Viewpoint& v);
 /// With the mesh: "vertices" [x,y,z,...] and "triangles" [i,j,k,...].
 json viewpoint_json(const api::Viewpoint& v);
 json event_json(const storage::EventRecord& e);
+/// {"index", "t_s", "explored_m3", "reachable_m3", "fraction", "distance_m"}.
+json coverage_json(const api::CoverageSample& s);
 
 }  // namespace sightline::server::codec

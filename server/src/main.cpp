@@ -21,6 +21,7 @@
 #include "sightline/server/http_server.h"
 #include "sightline/server/ingest_server.h"
 #include "sightline/server/rest_api.h"
+#include "sightline/server/static_files.h"
 #include "sightline/server/stream_hub.h"
 #include "sightline/server/token.h"
 
@@ -111,6 +112,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--no-http", no_http, "Do not serve the REST API");
   app.add_flag("--open-reads", open_reads, "Allow GET requests without the token");
+  std::string web_root;
+  bool no_web = false;
+  app.add_option("--web-root", web_root,
+                 "The dashboard's directory (default: web/ of the source tree)");
+  app.add_flag("--no-web", no_web, "Do not serve the dashboard");
   app.add_option("--token", token,
                  "Bearer token, from now on the mission's (default: $SIGHTLINE_TOKEN, else the "
                  "mission's, else a new random one, printed once and kept as its hash)");
@@ -157,6 +163,7 @@ int main(int argc, char** argv) {
   std::atomic<sightline::server::HttpServer*> http_ptr{nullptr};  // for /metrics
   std::unique_ptr<sightline::server::RestApi> rest;
   std::unique_ptr<sightline::server::StreamHub> hub;
+  std::optional<sightline::server::StaticFiles> files;  // the dashboard
   std::unique_ptr<sightline::server::Assigner> assigner;
   if (!no_http) {
     std::optional<std::string> given;
@@ -223,9 +230,29 @@ int main(int argc, char** argv) {
     hub = std::move(*created);
     hub_ptr = hub.get();
     hub->start();
+    if (!no_web) {
+      const bool given_root = !web_root.empty();
+      auto opened = sightline::server::StaticFiles::open(
+          {.root = given_root ? web_root : std::string(SIGHTLINE_DEFAULT_WEB_ROOT)});
+      if (opened) {
+        files = std::move(*opened);
+        if (!files->has_three()) {
+          spdlog::warn("dashboard: {}/node_modules/three is missing (run npm ci in it)",
+                       files->root().string());
+        }
+      } else if (given_root) {
+        spdlog::error("--web-root: {}", opened.error().message);
+        return 1;
+      } else {
+        spdlog::warn("no dashboard: {}", opened.error().message);
+      }
+    }
     auto h = sightline::server::HttpServer::start(
         http_options,
-        [&api = *rest](const sightline::server::HttpRequest& r) { return api.handle(r); },
+        [&api = *rest, &files](const sightline::server::HttpRequest& r) {
+          if (files && sightline::server::StaticFiles::serves(r.target)) return files->handle(r);
+          return api.handle(r);
+        },
         [&stream = *hub](const sightline::server::HttpRequest& r, std::function<void()> wake) {
           return stream.accept(r, std::move(wake));
         });
@@ -237,6 +264,10 @@ int main(int argc, char** argv) {
     http_ptr = http.get();
     spdlog::info("REST API on http://{}:{}/api/v1 (token required{})", http_options.address,
                  http->port(), open_reads ? " for commands; reads open" : "");
+    if (files) {
+      spdlog::info("dashboard on http://{}:{}/ (from {})", http_options.address, http->port(),
+                   files->root().string());
+    }
     if (progress) {
       std::printf("http %u\n", static_cast<unsigned>(http->port()));
       std::fflush(stdout);

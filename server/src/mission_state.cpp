@@ -361,4 +361,9 @@ void MissionFolder::on_command_ack(const api::CommandAck& ack) {
   changed();
 }
 
+void MissionFolder::on_coverage(const api::CoverageSample& sample) {
+  state_.coverage[sample.index] = sample;
+  changed();
+}
+
 }  // namespace sightline::server

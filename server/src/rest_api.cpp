@@ -616,6 +616,27 @@ HttpResponse RestApi::compute(const HttpRequest& request,
           {{"items", items},
            {"next_cursor", page->next_cursor ? json(*page->next_cursor) : json(nullptr)}});
     }
+    if (what == "coverage" && seg.size() == 3) {
+      only(*target, {"after", "limit"});
+      const auto& q = target->query;
+      // Keyset paging on the sample index: samples after `after`, oldest first.
+      const std::optional<std::uint64_t> after =
+          q.count("after") ? std::optional(parse_uint("after", q.at("after"), UINT32_MAX))
+                           : std::nullopt;
+      const std::size_t limit =
+          q.count("limit") ? parse_uint("limit", q.at("limit"), 10000) : 10000;
+      if (limit == 0) throw BadRequest{"'limit' must be at least 1"};
+      auto it = after ? state->coverage.upper_bound(static_cast<std::uint32_t>(*after))
+                      : state->coverage.begin();
+      json items = json::array();
+      for (; it != state->coverage.end() && items.size() < limit; ++it) {
+        items.push_back(codec::coverage_json(it->second));
+      }
+      const bool more = it != state->coverage.end();
+      return ok_json(
+          {{"items", items},
+           {"next_cursor", more && !items.empty() ? json(items.back()["index"]) : json(nullptr)}});
+    }
     if (what == "route" && seg.size() == 3) {
       only(*target, {"from", "to"});
       const auto& q = target->query;
@@ -835,6 +856,11 @@ const std::string& RestApi::openapi_json() {
                           q("before", "integer", "newest first, ids before this (0: newest)"),
                           q("min_severity", "string", "debug, info, warning or error"),
                           q("limit", "integer", "page size")}))},
+        {"/api/v1/coverage",
+         get("A simulated mission's ground truth over time (empty otherwise): explored and "
+             "reachable free volume, fraction, team distance; keyset paging on the index",
+             json::array({q("after", "integer", "samples after this index"),
+                          q("limit", "integer", "page size (at most 10000)")}))},
         {"/api/v1/stream",
          get("WebSocket (Upgrade required, else 426): a snapshot, then deltas at most 10 a "
              "second. The token as 'Authorization: Bearer' or subprotocol 'bearer.<token>'",

@@ -46,7 +46,8 @@ constexpr const char* kSections[] = {"agents",
                                      "viewpoints",
                                      "viewpoints_removed",
                                      "commands",
-                                     "events"};
+                                     "events",
+                                     "coverage"};
 
 std::string frontier_key(const core::FrontierKey& k) {
   return fmt::format("f/{}/{}", k.owner, k.uid);
@@ -197,6 +198,7 @@ core::Result<std::unique_ptr<StreamHub>> StreamHub::create(StreamOptions o, Stre
   if (o.snapshot_commands > 10000 || o.snapshot_events > 10000) {
     return bad("snapshot_commands and snapshot_events must be <= 10000");
   }
+  if (o.snapshot_coverage > 100000) return bad("snapshot_coverage must be <= 100000");
   if (!backend.snapshot || !backend.authorize) {
     return bad("the backend needs snapshot and authorize");
   }
@@ -325,9 +327,18 @@ WsAccept StreamHub::accept(const HttpRequest& request, std::function<void()> wak
       }
     }
   }
-  fmt::format_to(std::back_inserter(text),
-                 R"(],"topo_nodes":{},"topo_edges":{},"viewpoints":{},"commands":{},"events":{}}})",
-                 dump(nodes), dump(edges), dump(viewpoints), dump(commands), dump(events));
+  json coverage = json::array();
+  const std::size_t skip = s.coverage.size() > options_.snapshot_coverage
+                               ? s.coverage.size() - options_.snapshot_coverage
+                               : 0;
+  for (auto it = std::next(s.coverage.begin(), static_cast<std::ptrdiff_t>(skip));
+       it != s.coverage.end(); ++it) {
+    coverage.push_back(codec::coverage_json(it->second));
+  }
+  fmt::format_to(
+      std::back_inserter(text),
+      R"(],"topo_nodes":{},"topo_edges":{},"viewpoints":{},"commands":{},"events":{},"coverage":{}}})",
+      dump(nodes), dump(edges), dump(viewpoints), dump(commands), dump(events), dump(coverage));
 
   auto client = std::make_shared<Client>();
   client->options = options_;
@@ -427,6 +438,18 @@ void StreamHub::advance() {
           changes.push_back({fmt::format("p/{}/{}", k.agent, k.viewpoint_id), "viewpoints_removed",
                              fmt::format(R"({{"agent":{},"id":{}}})", k.agent, k.viewpoint_id)});
         });
+    diff_maps(
+        a.coverage, b.coverage,
+        [](const api::CoverageSample& x, const api::CoverageSample& y) {
+          return x.stamp_s != y.stamp_s || x.explored_m3 != y.explored_m3 ||
+                 x.reachable_m3 != y.reachable_m3 || x.distance_m != y.distance_m;
+        },
+        [&](std::uint32_t k, const api::CoverageSample& c) {
+          // Zero-padded: the queue is key-ordered, samples keep their order.
+          changes.push_back(
+              {fmt::format("g/{:010}", k), "coverage", dump(codec::coverage_json(c))});
+        },
+        [](std::uint32_t, const api::CoverageSample&) {});  // samples are never removed
     last_ = now;
   }
   if (backend_.events) {

@@ -129,6 +129,41 @@ TEST(Convert, AckReasonsRoundTripAndLongOnesAreCutAtACharacter) {
       << "the 2-byte character is dropped whole";
 }
 
+TEST(Convert, CoverageSamplesRoundTripAndBadOnesAreNamed) {
+  const CoverageSample s{7, 70.0, 1200.5, 5000.0, 88.25};
+  const msg::CoverageSample m = to_msg(s);
+  SIGHTLINE_EXPECT_OK(validate(m));
+  const CoverageSample back = from_msg(m);
+  EXPECT_EQ(back.index, 7u);
+  EXPECT_EQ(back.stamp_s, 70.0);
+  EXPECT_EQ(back.explored_m3, 1200.5);
+  EXPECT_EQ(back.reachable_m3, 5000.0);
+  EXPECT_EQ(back.distance_m, 88.25);
+  EXPECT_DOUBLE_EQ(back.fraction(), 1200.5 / 5000.0);
+  EXPECT_EQ(key_of(m).index, 7u);
+  EXPECT_EQ(CoverageSample{}.fraction(), 0.0);  // nothing reachable: no division
+
+  auto rejected = [](msg::CoverageSample bad) {
+    const core::Status st = validate(bad);
+    return st ? std::string() : st.error().message;
+  };
+  msg::CoverageSample bad = m;
+  bad.explored_m3 = 5000.5;
+  EXPECT_NE(rejected(bad).find("exceeds reachable_m3"), std::string::npos);
+  bad = m;
+  bad.index = kMaxCoverageSamples;
+  EXPECT_NE(rejected(bad).find("index"), std::string::npos);
+  bad = m;
+  bad.distance_m = -1.0;
+  EXPECT_NE(rejected(bad).find("distance_m"), std::string::npos);
+  bad = m;
+  bad.reachable_m3 = std::nan("");
+  EXPECT_NE(rejected(bad).find("reachable_m3"), std::string::npos);
+  bad = m;
+  bad.stamp_s = -5.0;
+  EXPECT_NE(rejected(bad).find("stamp_s"), std::string::npos);
+}
+
 TEST(Convert, KeysMatchTheInstance) {
   EXPECT_EQ(key_of(to_msg(testing::example_frontier(3, 17))), (core::FrontierKey{3, 17}));
   EXPECT_EQ(key_of(to_msg(testing::example_command(4, 9))).agent, 4u);

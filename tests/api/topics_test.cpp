@@ -35,6 +35,7 @@ TEST(Topics, NamesTypesAndQosAgreeWithTheGeneratedTypes) {
   expect_traits_match<msg::TopoEdge>(topics[6]);
   expect_traits_match<msg::Command>(topics[7]);
   expect_traits_match<msg::CommandAck>(topics[8]);
+  expect_traits_match<msg::CoverageSample>(topics[9]);
   for (const TopicInfo& t : topics) {
     EXPECT_EQ(t.name.substr(0, 13), "rt/sightline/") << t.name;
     EXPECT_EQ(t.type_name.substr(0, 22), "sightline::msg::dds_::") << t.type_name;

@@ -493,6 +493,34 @@ TEST_F(Rest, ViewpointsByBoxAndOneWithItsMesh) {
   EXPECT_EQ(get(port_, "/api/v1/viewpoints?bbox=1,2").status, 400);
 }
 
+TEST_F(Rest, CoverageOfASimulatedMissionIsPagedByIndex) {
+  start();
+  EXPECT_EQ(get(port_, "/api/v1/coverage").doc().at("items"), json::array())
+      << "not a simulated mission";
+  auto s = std::make_shared<MissionState>(*state_);
+  ++s->revision;  // a new state: not the cached answer
+  for (std::uint32_t i = 0; i < 5; ++i) {
+    s->coverage[i] = {i, 10.0 * i, 100.0 * i, 1000.0, 3.0 * i};
+  }
+  state_ = s;
+  const json first = get(port_, "/api/v1/coverage?limit=2").doc();
+  ASSERT_EQ(first.at("items").size(), 2u);
+  EXPECT_EQ(first.at("items")[1], (json{{"index", 1},
+                                        {"t_s", 10.0},
+                                        {"explored_m3", 100.0},
+                                        {"reachable_m3", 1000.0},
+                                        {"fraction", 0.1},
+                                        {"distance_m", 3.0}}));
+  EXPECT_EQ(first.at("next_cursor"), 1);
+  const json rest = get(port_, "/api/v1/coverage?after=1").doc();
+  ASSERT_EQ(rest.at("items").size(), 3u);
+  EXPECT_EQ(rest.at("items")[0].at("index"), 2);
+  EXPECT_TRUE(rest.at("next_cursor").is_null());
+  EXPECT_EQ(get(port_, "/api/v1/coverage?limit=0").status, 400);
+  EXPECT_EQ(get(port_, "/api/v1/coverage?after=x").status, 400);
+  EXPECT_EQ(get(port_, "/api/v1/coverage?step=2").status, 400);
+}
+
 TEST_F(Rest, EventsArePagedBothWaysAndFilteredBySeverity) {
   open_store();
   storage::WriteBatch b;

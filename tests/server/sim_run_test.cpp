@@ -18,7 +18,7 @@ using api::testing::kWaitLimit;
 using api::testing::must;
 namespace fs = std::filesystem;
 
-TEST(SimRun, EveryAgentOfTheTeamReachesTheServer) {
+TEST(SimRun, EveryAgentOfTheTeamAndTheGroundTruthReachTheServer) {
   const fs::path dir = fs::temp_directory_path() / ("sightline_simrun_" + std::to_string(getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
@@ -47,11 +47,26 @@ TEST(SimRun, EveryAgentOfTheTeamReachesTheServer) {
           const auto it = s.agents.find(id);
           if (it == s.agents.end() || !it->second.status) return false;
         }
-        return true;
+        // The simulator's ground truth: at the start and at the end.
+        return s.coverage.size() >= 2;
       },
       api::deadline_in(kWaitLimit)));
   const auto snap = server->snapshot();
   for (const auto& [key, f] : snap->frontiers) EXPECT_TRUE(key.owner == 1 || key.owner == 2);
+  ASSERT_GE(snap->coverage.size(), 2u);
+  std::uint32_t expected_index = 0;
+  for (const auto& [index, c] : snap->coverage) {
+    EXPECT_EQ(index, expected_index++);
+    EXPECT_GT(c.reachable_m3, 0.0);
+    EXPECT_LE(c.explored_m3, c.reachable_m3);
+  }
+  const api::CoverageSample& first = snap->coverage.begin()->second;
+  const api::CoverageSample& last = snap->coverage.rbegin()->second;
+  EXPECT_EQ(first.stamp_s, 0.0);
+  EXPECT_GT(last.stamp_s, 3.0);
+  EXPECT_GT(last.explored_m3, 0.0);  // two LiDARs for four seconds see the office
+  EXPECT_GE(last.explored_m3, first.explored_m3);
+  EXPECT_EQ(last.reachable_m3, first.reachable_m3);
   EXPECT_TRUE(server->stop().ok());
   fs::remove_all(dir);
 }

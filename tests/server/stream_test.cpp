@@ -192,6 +192,7 @@ TEST_F(Stream, SnapshotThenDeltasOfWhatChanged) {
   EXPECT_EQ(snap.at("frontiers").size(), 3u);
   EXPECT_EQ(snap.at("topo_nodes").size(), 2u);
   EXPECT_EQ(snap.at("topo_edges").size(), 1u);
+  EXPECT_EQ(snap.at("coverage"), json::array()) << "not a simulated mission (yet)";
   EXPECT_FALSE(ch.next()) << "nothing changed yet";
   hub_->tick();
   EXPECT_FALSE(ch.next()) << "a tick without a change sends nothing";
@@ -206,6 +207,8 @@ TEST_F(Stream, SnapshotThenDeltasOfWhatChanged) {
     n.position = core::Vec3(6, 0, 0);
     s.topo_nodes[{1, 2}] = n;
     s.agents[1].status->position = core::Vec3(6, 0, 0);
+    s.coverage[0] = {0, 0.0, 0.0, 800.0, 0.0};
+    s.coverage[1] = {1, 10.0, 200.0, 800.0, 12.5};
   });
   storage::CommandRecord c;
   c.id = 7;
@@ -232,6 +235,9 @@ TEST_F(Stream, SnapshotThenDeltasOfWhatChanged) {
   EXPECT_EQ(d.at("agents")[0].at("position"), json::array({6.0, 0.0, 0.0}));
   ASSERT_EQ(d.at("commands").size(), 1u);
   EXPECT_EQ(d.at("commands")[0].at("state"), "accepted");
+  ASSERT_EQ(d.at("coverage").size(), 2u);
+  EXPECT_EQ(d.at("coverage")[1].at("t_s"), 10.0);
+  EXPECT_EQ(d.at("coverage")[1].at("fraction"), 0.25);
   EXPECT_FALSE(d.contains("topo_edges")) << "only changed lists are sent";
   EXPECT_FALSE(ch.next());
   ch.on_closed();

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "agent_node.h"
+#include "coverage_feed.h"
 #include "sightline/agent/agent.h"
 #include "sightline/io/point_cloud_io.h"
 #include "sightline/sim/comms.h"
@@ -247,6 +248,13 @@ int run_explore(const ExploreArgs& a) {
       nodes.push_back(std::move(*node));
     }
   }
+  std::unique_ptr<CoverageFeed> coverage_feed;  // the ground truth for the operator's plot
+  if (a.dds) {
+    auto feed = CoverageFeed::create(a.domain_id, a.partition);
+    if (!feed) return fail(feed.error().message);
+    coverage_feed = std::move(*feed);
+  }
+  bool coverage_feed_failed = false;
 
   const double dt = sim::scan_period_s(*lidar);
   const auto steps = static_cast<std::size_t>(std::ceil(a.duration_s / dt));
@@ -342,7 +350,16 @@ int run_explore(const ExploreArgs& a) {
       }
     }
     if (step % static_cast<std::size_t>(std::lround(10.0 / dt)) == 0 || step == steps) {
-      (void)truth.sample(t);
+      const sim::GroundTruthSample gt = truth.sample(t);
+      if (coverage_feed && !coverage_feed_failed) {
+        if (auto st =
+                coverage_feed->publish(t, gt.observed_free_m3, truth.reachable_m3(), gt.distance_m);
+            !st) {
+          std::fprintf(stderr, "sightline-sim: coverage not published: %s\n",
+                       st.error().message.c_str());
+          coverage_feed_failed = true;
+        }
+      }
       std::size_t frontiers = 0;
       for (const Member& m : members) frontiers += m.agent.stats().frontiers;
       frontier_timeline.push_back({{"time_s", t}, {"frontiers", frontiers}});
@@ -360,6 +377,7 @@ int run_explore(const ExploreArgs& a) {
   }
   if (tty) std::fprintf(stderr, "\n");
   for (auto& node : nodes) (void)node->flush(Clock::now() + std::chrono::seconds(5));
+  if (coverage_feed) (void)coverage_feed->flush(Clock::now() + std::chrono::seconds(5));
   const double wall_s = std::chrono::duration<double>(Clock::now() - wall0).count();
 
   Json doc;

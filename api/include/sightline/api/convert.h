@@ -57,6 +57,8 @@ Command from_msg(const msg::Command& m);
 /// boundary.
 msg::CommandAck to_msg(const CommandAck& v);
 CommandAck from_msg(const msg::CommandAck& m);
+msg::CoverageSample to_msg(const CoverageSample& v);
+CoverageSample from_msg(const msg::CoverageSample& m);
 
 // Keys: the instance a message belongs to, and a message with only its key
 // fields set (for dispose and unregister).
@@ -70,6 +72,7 @@ TopoNodeRef key_of(const msg::TopoNode& m);
 TopoEdgeKey key_of(const msg::TopoEdge& m);
 AgentKey key_of(const msg::Command& m);
 CommandAckKey key_of(const msg::CommandAck& m);
+CoverageKey key_of(const msg::CoverageSample& m);
 
 void set_key(msg::AgentStatus& m, const AgentKey& k);
 void set_key(msg::TrajectorySample& m, const AgentKey& k);
@@ -80,5 +83,6 @@ void set_key(msg::TopoNode& m, const TopoNodeRef& k);
 void set_key(msg::TopoEdge& m, const TopoEdgeKey& k);
 void set_key(msg::Command& m, const AgentKey& k);
 void set_key(msg::CommandAck& m, const CommandAckKey& k);
+void set_key(msg::CoverageSample& m, const CoverageKey& k);
 
 }  // namespace sightline::api

@@ -32,6 +32,9 @@ inline constexpr double kMaxMagnitude = 1.0e12;
 inline constexpr double kMaxStampS = 1.0e9;
 /// A heading (yaw) lies within +-kMaxAngleRad; it need not be wrapped.
 inline constexpr double kMaxAngleRad = 1.0e3;
+/// A simulated mission's coverage series holds at most this many samples
+/// (index below it): a sample every 10 s for more than eleven days.
+inline constexpr std::uint32_t kMaxCoverageSamples = 100000;
 /// An explore-sync duration lies in (0, kMaxExploreSyncS], seconds (a day).
 inline constexpr double kMaxExploreSyncS = 86400.0;
 

@@ -18,6 +18,7 @@
 #include "sightline/msg/agent_status.h"
 #include "sightline/msg/command.h"
 #include "sightline/msg/command_ack.h"
+#include "sightline/msg/coverage_sample.h"
 #include "sightline/msg/frontier_summary.h"
 #include "sightline/msg/pose_correction.h"
 #include "sightline/msg/topo_edge.h"
@@ -37,6 +38,7 @@ using TopoNode = ::sightline_msg_dds__TopoNode_;
 using TopoEdge = ::sightline_msg_dds__TopoEdge_;
 using Command = ::sightline_msg_dds__Command_;
 using CommandAck = ::sightline_msg_dds__CommandAck_;
+using CoverageSample = ::sightline_msg_dds__CoverageSample_;
 }  // namespace msg
 
 // The IDL's bounds and ours are one.
@@ -130,6 +132,17 @@ struct MessageTraits<msg::CommandAck> {
   static const dds_topic_descriptor_t& descriptor() { return sightline_msg_dds__CommandAck__desc; }
   static constexpr std::string_view topic_name = topic_names::kCommandAcks;
   static QosProfile qos() { return command_acks_qos(); }
+};
+
+template <>
+struct MessageTraits<msg::CoverageSample> {
+  using Value = CoverageSample;
+  using Key = CoverageKey;
+  static const dds_topic_descriptor_t& descriptor() {
+    return sightline_msg_dds__CoverageSample__desc;
+  }
+  static constexpr std::string_view topic_name = topic_names::kCoverage;
+  static QosProfile qos() { return coverage_qos(); }
 };
 
 }  // namespace sightline::api

@@ -48,6 +48,7 @@ inline constexpr std::string_view kTopoNodes = "rt/sightline/topo_nodes";
 inline constexpr std::string_view kTopoEdges = "rt/sightline/topo_edges";
 inline constexpr std::string_view kCommands = "rt/sightline/commands";
 inline constexpr std::string_view kCommandAcks = "rt/sightline/command_acks";
+inline constexpr std::string_view kCoverage = "rt/sightline/sim/coverage";
 }  // namespace topic_names
 
 /// Trajectory samples keep this many per agent: one scan period each (0.1 s),
@@ -74,6 +75,8 @@ QosProfile topo_edges_qos();
 QosProfile commands_qos();
 /// Reliable, transient-local, keep-last-1 per (agent, command id).
 QosProfile command_acks_qos();
+/// Reliable, transient-local, keep-last-1 per sample (the whole series).
+QosProfile coverage_qos();
 
 /// A topic's name, its DDS type name and QoS, for documentation, tools and
 /// tests.
@@ -84,6 +87,6 @@ struct TopicInfo {
 };
 
 /// Every topic of the wire, in the order of docs/api.md.
-std::array<TopicInfo, 9> all_topics();
+std::array<TopicInfo, 10> all_topics();
 
 }  // namespace sightline::api

@@ -151,6 +151,18 @@ struct CommandAck {
   double stamp_s = 0.0;
 };
 
+/// Topic rt/sightline/sim/coverage (simulator ground truth), one instance
+/// per sample.
+struct CoverageSample {
+  std::uint32_t index = 0;   ///< 0, 1, 2, ... in time order
+  double stamp_s = 0.0;      ///< mission clock
+  double explored_m3 = 0.0;  ///< observed reachable free volume
+  double reachable_m3 = 0.0;
+  double distance_m = 0.0;  ///< the team's, so far
+  /// explored / reachable (0 when nothing is reachable).
+  double fraction() const { return reachable_m3 > 0.0 ? explored_m3 / reachable_m3 : 0.0; }
+};
+
 // Instance keys: what names one instance of a topic (its @key fields).
 
 struct AgentKey {
@@ -172,6 +184,10 @@ struct TopoEdgeKey {
   std::uint32_t from = 0;
   std::uint32_t to = 0;
   friend auto operator<=>(const TopoEdgeKey&, const TopoEdgeKey&) = default;
+};
+struct CoverageKey {
+  std::uint32_t index = 0;
+  friend auto operator<=>(const CoverageKey&, const CoverageKey&) = default;
 };
 struct CommandAckKey {
   core::AgentId agent = 0;

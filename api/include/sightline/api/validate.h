@@ -34,6 +34,7 @@ core::Status validate(const msg::TopoNode& m);
 core::Status validate(const msg::TopoEdge& m);
 core::Status validate(const msg::Command& m);
 core::Status validate(const msg::CommandAck& m);
+core::Status validate(const msg::CoverageSample& m);
 
 /// The covariance rule on its own (row-major 3x3): symmetric within
 /// kCovarianceSymmetryTolerance, PSD within kCovariancePsdTolerance, entries

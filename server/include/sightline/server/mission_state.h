@@ -60,6 +60,10 @@ struct MissionState {
   /// The latest acknowledgement of every command seen this run (not reloaded:
   /// the command table holds the lifecycle).
   std::map<api::CommandAckKey, api::CommandAck> command_acks;
+  /// A simulated mission's ground truth (sightline-sim), by sample index.
+  /// Not in the database: the simulator's transient-local writer hands a
+  /// restarted server the whole series again.
+  std::map<std::uint32_t, api::CoverageSample> coverage;
   /// Increases with every change (readers can tell snapshots apart).
   std::uint64_t revision = 0;
 };
@@ -107,6 +111,8 @@ class MissionFolder {
   /// Records the acknowledgement in the state; the command's lifecycle in
   /// the database is the caller's (MissionStore::transition_command, durable).
   void on_command_ack(const api::CommandAck& ack);
+  /// A sample of the simulator's ground truth (replaces one of the same index).
+  void on_coverage(const api::CoverageSample& sample);
 
   const MissionState& state() const { return state_; }
   const FoldStats& stats() const { return stats_; }

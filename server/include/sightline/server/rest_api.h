@@ -57,6 +57,9 @@ struct HttpResponse {
   std::string upgrade;
   /// For 429 and 503: the Retry-After header, seconds (0: none).
   int retry_after_s = 0;
+  /// The Cache-Control header (the API's answers are never cached; the
+  /// dashboard's files are revalidated).
+  std::string cache_control = "no-store";
 };
 
 /// Builds the JSON error body.

@@ -4,7 +4,8 @@
 // On connect a client gets one "snapshot" message (agents, alive frontiers,
 // the topometric map, viewpoint summaries, recent commands and events), then
 // "delta" messages with what changed since: agents, frontiers (upserted,
-// removed), topometric nodes and edges, viewpoints, commands, events.
+// removed), topometric nodes and edges, viewpoints, commands, events, and a
+// simulated mission's coverage samples.
 //
 // One hub thread compares consecutive MissionState snapshots at most
 // max_rate_hz times a second and queues each change for every client, keyed
@@ -16,12 +17,12 @@
 //
 //   {"type": "snapshot", "revision": 42, "agents": [...], "frontiers": [...],
 //    "topo_nodes": [...], "topo_edges": [...], "viewpoints": [...],
-//    "commands": [...], "events": [...]}
+//    "commands": [...], "events": [...], "coverage": [...]}
 //   {"type": "delta", "revision": 57, "agents": [...], "frontiers": [...],
 //    "frontiers_removed": [{"owner": 1, "uid": 7}], "topo_nodes": [...],
 //    "topo_nodes_removed": [...], "topo_edges": [...], "topo_edges_removed":
 //    [...], "viewpoints": [...], "viewpoints_removed": [...],
-//    "commands": [...], "events": [...]}
+//    "commands": [...], "events": [...], "coverage": [...]}
 //
 // (a delta carries only the lists that are not empty). Items are the REST
 // API's JSON forms (json_codec.h). The token is required even with
@@ -58,6 +59,9 @@ struct StreamOptions {
   /// Newest commands and events in a snapshot, [0, 10000].
   std::size_t snapshot_commands = 200;
   std::size_t snapshot_events = 200;
+  /// Newest coverage samples in a snapshot (older ones: GET
+  /// /api/v1/coverage), [0, 10^5].
+  std::size_t snapshot_coverage = 10000;
 };
 
 /// What the hub reads from. Every function is called from the hub's thread
