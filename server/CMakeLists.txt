@@ -19,6 +19,7 @@ add_library(sightline_server
   src/stream_hub.cpp
   src/static_files.cpp
   src/token.cpp
+  src/worker.cpp
   src/http_server.cpp
 )
 add_library(sightline::server ALIAS sightline_server)

@@ -155,11 +155,7 @@ AssignmentCycle Assigner::cycle() {
 }
 
 void Assigner::start() {
-  const std::lock_guard<std::mutex> lock(run_mutex_);
-  if (running_) return;
-  running_ = true;
-  stopping_ = false;
-  thread_ = std::thread([this] { run(); });
+  worker_.start([this] { run(); });
 }
 
 void Assigner::run() {
@@ -170,19 +166,16 @@ void Assigner::run() {
   std::uint64_t planned_revision = 0;
   auto last = clock::now() - to_duration(options_.period_s);
   for (;;) {
-    {
-      std::unique_lock<std::mutex> lock(run_mutex_);
-      // Wait for the next period, or, once min_cycle_s has passed, for a
-      // changed state (checked every min_cycle_s).
-      const auto earliest = last + to_duration(options_.min_cycle_s);
-      const auto latest = last + to_duration(options_.period_s);
-      if (run_cv_.wait_until(lock, earliest, [this] { return stopping_; })) return;
-      while (clock::now() < latest) {
-        const auto state = backend_.snapshot();
-        if (state && state->revision != planned_revision) break;
-        const auto next = std::min(latest, clock::now() + to_duration(options_.min_cycle_s));
-        if (run_cv_.wait_until(lock, next, [this] { return stopping_; })) return;
-      }
+    // Wait for the next period, or, once min_cycle_s has passed, for a
+    // changed state (checked every min_cycle_s).
+    const auto earliest = last + to_duration(options_.min_cycle_s);
+    const auto latest = last + to_duration(options_.period_s);
+    if (!worker_.sleep_until(earliest)) return;
+    while (clock::now() < latest) {
+      const auto state = backend_.snapshot();
+      if (state && state->revision != planned_revision) break;
+      const auto next = std::min(latest, clock::now() + to_duration(options_.min_cycle_s));
+      if (!worker_.sleep_until(next)) return;
     }
     last = clock::now();
     try {
@@ -193,17 +186,7 @@ void Assigner::run() {
   }
 }
 
-void Assigner::stop() {
-  {
-    const std::lock_guard<std::mutex> lock(run_mutex_);
-    if (!running_) return;
-    stopping_ = true;
-  }
-  run_cv_.notify_all();
-  thread_.join();
-  const std::lock_guard<std::mutex> lock(run_mutex_);
-  running_ = false;
-}
+void Assigner::stop() { worker_.stop(); }
 
 AssignerStats Assigner::stats() const {
   const std::lock_guard<std::mutex> lock(mutex_);

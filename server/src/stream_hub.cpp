@@ -493,11 +493,7 @@ void StreamHub::advance() {
 }
 
 void StreamHub::start() {
-  const std::lock_guard<std::mutex> lock(run_mutex_);
-  if (running_) return;
-  running_ = true;
-  stopping_ = false;
-  thread_ = std::thread([this] { run(); });
+  worker_.start([this] { run(); });
 }
 
 void StreamHub::run() {
@@ -512,22 +508,11 @@ void StreamHub::run() {
     }
     // Behind (a long tick): tick again at once, but never catch up in a burst.
     next = std::max(next + period, std::chrono::steady_clock::now());
-    std::unique_lock<std::mutex> lock(run_mutex_);
-    if (run_cv_.wait_until(lock, next, [this] { return stopping_; })) return;
+    if (!worker_.sleep_until(next)) return;
   }
 }
 
-void StreamHub::stop() {
-  {
-    const std::lock_guard<std::mutex> lock(run_mutex_);
-    if (!running_) return;
-    stopping_ = true;
-  }
-  run_cv_.notify_all();
-  thread_.join();
-  const std::lock_guard<std::mutex> lock(run_mutex_);
-  running_ = false;
-}
+void StreamHub::stop() { worker_.stop(); }
 
 StreamStats StreamHub::stats() const {
   StreamStats s;

@@ -19,7 +19,6 @@
 // agent is back to its onboard selection until the operator says otherwise
 // (the safe default).
 
-#include <condition_variable>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
@@ -28,12 +27,12 @@
 #include <mutex>
 #include <optional>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "sightline/core/result.h"
 #include "sightline/server/mission_state.h"
 #include "sightline/server/team_planner.h"
+#include "sightline/server/worker.h"
 #include "sightline/storage/records.h"
 
 namespace sightline::server {
@@ -127,11 +126,7 @@ class Assigner {
   std::mutex cycle_mutex_;  // one cycle at a time
   ViewpointIndexCache viewpoint_index_;
 
-  std::mutex run_mutex_;
-  std::condition_variable run_cv_;
-  bool running_ = false;
-  bool stopping_ = false;
-  std::thread thread_;
+  Worker worker_;
 };
 
 }  // namespace sightline::server

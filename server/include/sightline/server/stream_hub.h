@@ -29,7 +29,6 @@
 // --open-reads: as "Authorization: Bearer <token>", or, from a browser (whose
 // WebSocket API cannot set headers), as the subprotocol "bearer.<token>".
 
-#include <condition_variable>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
@@ -37,12 +36,12 @@
 #include <memory>
 #include <mutex>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "sightline/core/result.h"
 #include "sightline/server/http_server.h"
 #include "sightline/server/mission_state.h"
+#include "sightline/server/worker.h"
 #include "sightline/storage/records.h"
 
 namespace sightline::server {
@@ -149,11 +148,7 @@ class StreamHub {
   std::vector<std::shared_ptr<Client>> clients_;
   std::map<storage::CommandId, storage::CommandRecord> pending_commands_;
 
-  std::mutex run_mutex_;
-  std::condition_variable run_cv_;
-  bool running_ = false;
-  bool stopping_ = false;
-  std::thread thread_;
+  Worker worker_;
 };
 
 }  // namespace sightline::server
