@@ -140,3 +140,19 @@ if(SIGHTLINE_WITH_SIM)
     SIGHTLINE_SIM_BIN="$<TARGET_FILE:sightline-sim>")
 endif()
 gtest_discover_tests(sightline_server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+# The dashboard in a real browser (issue 7): node's test runner, playwright-core
+# (web/node_modules) driving Debian's chromium against sightline-server and a
+# short `sightline-sim run` mission. Screenshots go to test-artifacts/dashboard.
+# Needs what deploy/install-deps.sh installs (node, chromium, npm ci in web/):
+# without them the test fails and says so.
+if(SIGHTLINE_WITH_SIM)
+  find_program(SIGHTLINE_NODE node REQUIRED)
+  add_test(NAME Dashboard.InChromium
+    COMMAND ${SIGHTLINE_NODE} --test --test-reporter=spec
+            ${CMAKE_CURRENT_SOURCE_DIR}/web/dashboard.test.mjs)
+  set_tests_properties(Dashboard.InChromium PROPERTIES
+    TIMEOUT 420
+    ENVIRONMENT
+      "SIGHTLINE_SERVER_BIN=$<TARGET_FILE:sightline-server>;SIGHTLINE_SIM_BIN=$<TARGET_FILE:sightline-sim>;SIGHTLINE_WEB_ROOT=${PROJECT_SOURCE_DIR}/web;SIGHTLINE_ARTIFACTS=${CMAKE_BINARY_DIR}/test-artifacts/dashboard")
+endif()

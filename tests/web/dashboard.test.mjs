@@ -1,0 +1,163 @@
+// The operator dashboard in a real browser (issue 7): Debian's chromium,
+// driven by playwright-core, against a real sightline-server fed by a short
+// simulated mission (sightline-sim run over DDS on loopback). Checks that
+// agents and frontiers reach the 3D scene and the table, that a goto sent
+// from a frontier's row is acknowledged by the agent, and that the page
+// reconnects by itself when its WebSocket drops, both from the client side
+// and when the server restarts. Screenshots of the main views are saved to
+// $SIGHTLINE_ARTIFACTS.
+//
+// Run by ctest (tests/CMakeLists.txt) with the binaries in the environment:
+//   SIGHTLINE_SERVER_BIN, SIGHTLINE_SIM_BIN, SIGHTLINE_WEB_ROOT, SIGHTLINE_ARTIFACTS
+
+import assert from 'node:assert/strict';
+import { existsSync } from 'node:fs';
+import { createRequire } from 'node:module';
+import { join } from 'node:path';
+import { after, before, test } from 'node:test';
+
+import { Mission, launchChromium, waitFor } from './mission.mjs';
+
+const env = (name) => {
+  const v = process.env[name];
+  if (!v) throw new Error(`${name} is not set (run this through ctest)`);
+  return v;
+};
+const webRoot = env('SIGHTLINE_WEB_ROOT');
+const artifacts = env('SIGHTLINE_ARTIFACTS');
+const chromiumPath = process.env.SIGHTLINE_CHROMIUM || '/usr/bin/chromium';
+if (!existsSync(chromiumPath)) {
+  throw new Error(`no browser at ${chromiumPath}: run deploy/install-deps.sh (Debian's chromium)`);
+}
+// playwright-core as web/ installed it (npm ci, deploy/install-deps.sh).
+const { chromium } = createRequire(join(webRoot, 'package.json'))('playwright-core');
+
+const mission = new Mission({
+  serverBin: env('SIGHTLINE_SERVER_BIN'),
+  simBin: env('SIGHTLINE_SIM_BIN'),
+  webRoot,
+  world: 'office',
+  agents: 'ugv:2,uav:1',
+  duration: 900,
+  realtime: 2,
+  artifacts,
+});
+let browser;
+let page;
+const pageErrors = [];
+
+// What the page reports for tests (web/src/main.js).
+const state = () => page.evaluate(() => ({ ...window.sightline.state }));
+
+before(async () => {
+  await mission.startServer();
+  mission.startSim();
+  browser = await launchChromium(chromium);
+  page = await browser.newPage({ viewport: { width: 1600, height: 1000 } });
+  page.on('pageerror', (e) => pageErrors.push(String(e)));
+  page.on('console', (m) => {
+    if (m.type() === 'error') pageErrors.push(`console: ${m.text()}`);
+  });
+  await page.goto(`${mission.url}/#token=${mission.token}`);
+});
+
+after(async () => {
+  if (browser) await browser.close();
+  await mission.close();
+});
+
+test('agents and frontiers appear in the scene and in the table', async () => {
+  await page.waitForFunction(
+    () => {
+      const s = window.sightline?.state;
+      return s && s.connected && s.agents >= 3 && s.frontiersInScene > 0 && s.frontierRows > 0;
+    },
+    null,
+    { timeout: 120000 },
+  );
+  const s = await state();
+  assert.equal(s.webgl, true, 'WebGL (SwiftShader) renders the scene');
+  assert.equal(s.frontiersInScene, s.frontiers, 'one instance per frontier of the stream');
+  // The token left the address bar once read.
+  assert.ok(!page.url().includes('token='), page.url());
+  for (const id of [1, 2, 3]) {
+    const card = page.getByTestId(`agent-card-${id}`);
+    await card.waitFor();
+    assert.match(await card.getAttribute('data-link'), /^(up|down|unreachable)$/);
+  }
+  assert.equal(await page.getByTestId('agent-card-3').getAttribute('data-mode'), 'explore');
+  const rows = await page.locator('[data-testid^=frontier-row-]').count();
+  assert.equal(rows, s.frontierRows);
+  // The simulator's ground truth reaches the plot.
+  await page.waitForFunction(() => window.sightline.state.coverageSamples >= 2, null, {
+    timeout: 60000,
+  });
+  await page.getByTestId('coverage-panel').waitFor({ state: 'visible' });
+  await page.screenshot({ path: join(artifacts, 'dashboard.png') });
+  assert.deepEqual(pageErrors, []);
+});
+
+test('goto on a frontier asks first, names the robot, and the agent acknowledges', async () => {
+  // UGV 1 takes one of its own frontiers (a goto-frontier on the wire).
+  await page.getByTestId('agent-card-1').click();
+  await waitFor('the selected agent', async () => (await state()).selectedAgent === 1);
+  const own = page.locator('[data-testid^=frontier-goto-1-]').first();
+  await own.waitFor();
+  const frontier = (await own.getAttribute('data-testid')).replace('frontier-goto-', '');
+  await own.click();
+  const dialog = page.getByTestId('confirm-dialog');
+  await dialog.waitFor({ state: 'visible' });
+  const message = await page.getByTestId('confirm-message').textContent();
+  assert.match(message, /UGV 1/, message);
+  assert.match(message, new RegExp(frontier.replace('-', '/')), message);
+  await page.screenshot({ path: join(artifacts, 'dashboard-goto-confirm.png') });
+  const before = await mission.api('/api/v1/commands?limit=100');
+  await page.getByTestId('confirm-ok').click();
+  await dialog.waitFor({ state: 'hidden' });
+
+  // The new command, as the server has it.
+  const command = await waitFor('the goto command on the server', async () => {
+    const list = await mission.api('/api/v1/commands?limit=100');
+    return list.items.find(
+      (c) => c.agent === 1 && !before.items.some((b) => b.id === c.id) && c.kind === 'goto_frontier',
+    );
+  });
+  // Acknowledged by the agent, on the server and on the page.
+  await waitFor('the agent to acknowledge the goto', async () => {
+    const c = await mission.api(`/api/v1/commands/${command.id}`);
+    return ['accepted', 'completed'].includes(c.state);
+  }, 60000);
+  const entry = page.getByTestId(`command-${command.id}`);
+  await waitFor('the page to show the acknowledgement', async () =>
+    ['accepted', 'completed'].includes(await entry.getAttribute('data-state')), 30000);
+  assert.deepEqual(pageErrors, []);
+});
+
+test('a dropped WebSocket reconnects by itself', async () => {
+  // From the client side, as a network drop would.
+  const first = await state();
+  await page.evaluate(() => window.sightline.dropStream());
+  await waitFor('a reconnect after the drop', async () => {
+    const s = await state();
+    return s.connected && s.reconnects > first.reconnects && s.lastSnapshotAt > first.lastSnapshotAt;
+  });
+
+  // The server goes away and comes back on the same port and mission.
+  const port = mission.port;
+  await mission.stopServer();
+  await waitFor('the page to notice', async () => !(await state()).connected);
+  const down = await state();
+  assert.notEqual(down.streamState, 'unauthorized');
+  await page.screenshot({ path: join(artifacts, 'dashboard-reconnecting.png') });
+  await mission.startServer(port);
+  await waitFor('the page to reconnect to the restarted server', async () => {
+    const s = await state();
+    return s.connected && s.reconnects > down.reconnects && s.agents >= 3 && s.frontiersInScene > 0;
+  }, 60000);
+  // Errors while the server was away are expected (failed fetches); none after.
+  pageErrors.length = 0;
+  await page.waitForFunction(() => window.sightline.state.frontierRows > 0, null, {
+    timeout: 30000,
+  });
+  assert.deepEqual(pageErrors, []);
+});

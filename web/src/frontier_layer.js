@@ -1,0 +1,286 @@
+// Every alive frontier as one instance of one THREE.InstancedMesh (a unit
+// sphere mapped to the frontier's covariance ellipsoid, or a sphere sized by
+// reward): thousands of frontiers are one draw call. Deltas update the
+// touched instances only; a removal moves the last instance into the freed
+// slot; the buffers grow by doubling. Picking intersects the ray with each
+// instance's ellipsoid analytically (a few multiplications per frontier)
+// instead of with the sphere's triangles.
+
+import * as THREE from 'three';
+import { mergeVertices } from 'three/addons/utils/BufferGeometryUtils.js';
+import { ellipsoidMatrix, sphereMatrix } from './ellipsoid.js';
+import { frontierKey, num, vec3 } from './util.js';
+
+const INITIAL_CAPACITY = 1024;
+const MAGENTA = new THREE.Color('#ff2bd6');
+const SIGMAS = 2;                       // ellipsoid half-axes in standard deviations
+const HALF_AXIS_RANGE_M = [0.2, 1.8];   // clamp: visible, and no frontier fills a room
+const REWARD_RADIUS_RANGE_M = [0.25, 1.4];
+
+const _m = new THREE.Matrix4();
+const _inv = new THREE.Matrix4();
+const _c = new THREE.Color();
+
+export class FrontierLayer {
+  constructor() {
+    this.group = new THREE.Group();
+    this.baseGeometry = unitSphere();
+    this.material = new THREE.MeshLambertMaterial({
+      color: 0xffffff,
+      emissive: 0x2a0024,
+      transparent: true,
+      depthWrite: false,
+    });
+    // The height band: a frontier is shown whole or not at all, by its
+    // mean's height (cut by the clip planes, ellipsoids would show as rings).
+    this.band = { value: new THREE.Vector2(-1e6, 1e6) };
+    // Per-instance opacity (by reward): three's materials have one opacity,
+    // so an instanced attribute scales it in the fragment shader.
+    this.material.onBeforeCompile = (shader) => {
+      shader.uniforms.heightBand = this.band;
+      shader.vertexShader = `attribute float instanceOpacity;
+varying float vInstanceOpacity;
+varying float vCentreZ;
+${shader.vertexShader.replace('#include <begin_vertex>', `#include <begin_vertex>
+\tvInstanceOpacity = instanceOpacity;
+\tvCentreZ = (modelMatrix * instanceMatrix * vec4(0.0, 0.0, 0.0, 1.0)).z;`)}`;
+      shader.fragmentShader = `uniform vec2 heightBand;
+varying float vInstanceOpacity;
+varying float vCentreZ;
+${shader.fragmentShader.replace('vec4 diffuseColor = vec4( diffuse, opacity );',
+    `if (vCentreZ < heightBand.x || vCentreZ > heightBand.y) discard;
+\tvec4 diffuseColor = vec4( diffuse, opacity * vInstanceOpacity );`)}`;
+    };
+    this.sizeMode = 'ellipsoid';  // or 'reward'
+    this.rewardRef = 1;           // the reward drawn at full size and opacity
+    this.count = 0;
+    this.capacity = 0;
+    this.items = [];              // slot -> frontier JSON
+    this.slots = new Map();       // "owner/uid" -> slot
+    this.inverse = new Float32Array(0);  // slot -> 12 floats: unit-sphere space, row-major 3x4
+    this.mesh = null;
+    this.grow(INITIAL_CAPACITY);
+  }
+
+  /** Replaces every instance (a snapshot). */
+  reset(frontiers) {
+    this.count = 0;
+    this.items.length = 0;
+    this.slots.clear();
+    const list = [...frontiers];
+    if (list.length > this.capacity) this.grow(2 ** Math.ceil(Math.log2(list.length)));
+    this.rewardRef = rewardReference(list);
+    for (const f of list) this.upsert(f);
+    this.commit();
+  }
+
+  /** Applies a delta's upserts and removals (keys "owner/uid"). */
+  update(upserted, removedKeys) {
+    for (const key of removedKeys) this.remove(key);
+    let rescale = false;
+    for (const f of upserted) {
+      const r = num(f.reward, 0);
+      if (r > this.rewardRef * 1.25) { this.rewardRef = r; rescale = true; }
+      this.upsert(f);
+    }
+    if (rescale) this.reencode();
+    this.commit();
+  }
+
+  /** Shows only the frontiers whose mean lies in [zMin, zMax]. */
+  setBand(zMin, zMax) {
+    this.band.value.set(zMin, zMax);
+  }
+
+  setSizeMode(mode) {
+    this.sizeMode = mode;
+    this.reencode();
+    this.commit();
+  }
+
+  /** The frontier JSON of a key, if alive. */
+  get(key) {
+    const slot = this.slots.get(key);
+    return slot === undefined ? null : this.items[slot];
+  }
+
+  // Writes one frontier into its slot (a new one at the end); commit() uploads.
+  upsert(f) {
+    const mean = vec3(f.mean);
+    if (!mean) return;
+    const key = frontierKey(f.owner, f.uid);
+    let slot = this.slots.get(key);
+    if (slot === undefined) {
+      if (this.count === this.capacity) this.grow(this.capacity * 2);
+      slot = this.count;
+      this.count += 1;
+      this.slots.set(key, slot);
+    }
+    this.items[slot] = f;
+    this.encode(slot);
+  }
+
+  remove(key) {
+    const slot = this.slots.get(key);
+    if (slot === undefined) return;
+    const last = this.count - 1;
+    this.slots.delete(key);
+    if (slot !== last) {
+      const moved = this.items[last];
+      this.items[slot] = moved;
+      this.slots.set(frontierKey(moved.owner, moved.uid), slot);
+      this.copySlot(last, slot);
+    }
+    this.items.length = last;
+    this.count = last;
+  }
+
+  reencode() {
+    for (let i = 0; i < this.count; i += 1) this.encode(i);
+  }
+
+  // Writes slot's matrix, colour, opacity and picking inverse.
+  encode(slot) {
+    const f = this.items[slot];
+    const mean = vec3(f.mean);
+    const strength = Math.min(1, Math.max(0, num(f.reward, 0) / this.rewardRef));
+    let e = null;
+    if (this.sizeMode === 'ellipsoid') {
+      e = ellipsoidMatrix(mean, f.covariance, {
+        sigmas: SIGMAS, minHalfAxis: HALF_AXIS_RANGE_M[0], maxHalfAxis: HALF_AXIS_RANGE_M[1],
+      });
+    }
+    if (!e) {
+      // Sized by reward (also when the covariance is degenerate).
+      const [lo, hi] = REWARD_RADIUS_RANGE_M;
+      e = sphereMatrix(mean, lo + (hi - lo) * Math.sqrt(strength));
+    }
+    _m.fromArray(e);
+    this.mesh.setMatrixAt(slot, _m);
+    _inv.copy(_m).invert();
+    const t = _inv.elements;  // column-major
+    const o = slot * 12;
+    for (let r = 0; r < 3; r += 1) {
+      this.inverse[o + r * 4] = t[r];
+      this.inverse[o + r * 4 + 1] = t[4 + r];
+      this.inverse[o + r * 4 + 2] = t[8 + r];
+      this.inverse[o + r * 4 + 3] = t[12 + r];
+    }
+    _c.copy(MAGENTA).multiplyScalar(0.55 + 0.45 * strength);
+    this.mesh.setColorAt(slot, _c);
+    this.opacity.array[slot] = 0.12 + 0.5 * strength;
+  }
+
+  copySlot(from, to) {
+    const m = this.mesh.instanceMatrix.array;
+    m.copyWithin(to * 16, from * 16, from * 16 + 16);
+    const c = this.mesh.instanceColor.array;
+    c.copyWithin(to * 3, from * 3, from * 3 + 3);
+    this.opacity.array[to] = this.opacity.array[from];
+    this.inverse.copyWithin(to * 12, from * 12, from * 12 + 12);
+  }
+
+  // Uploads the buffers (whole: removals scatter changes over them; 5,000
+  // frontiers are 400 KB, well within a frame).
+  commit() {
+    this.mesh.count = this.count;
+    this.mesh.instanceMatrix.needsUpdate = true;
+    if (this.mesh.instanceColor) this.mesh.instanceColor.needsUpdate = true;
+    this.opacity.needsUpdate = true;
+  }
+
+  // A new InstancedMesh of `capacity`, the current instances copied in.
+  grow(capacity) {
+    const old = this.mesh;
+    const geometry = this.baseGeometry.clone();
+    const opacity = new THREE.InstancedBufferAttribute(new Float32Array(capacity), 1);
+    opacity.setUsage(THREE.DynamicDrawUsage);
+    geometry.setAttribute('instanceOpacity', opacity);
+    const mesh = new THREE.InstancedMesh(geometry, this.material, capacity);
+    mesh.instanceMatrix.setUsage(THREE.DynamicDrawUsage);
+    mesh.setColorAt(0, MAGENTA);  // creates instanceColor
+    mesh.instanceColor.setUsage(THREE.DynamicDrawUsage);
+    // The instances span the map and move: the whole-mesh bounding sphere
+    // would need recomputing on every change, for culling nothing.
+    mesh.frustumCulled = false;
+    mesh.renderOrder = 2;
+    const inverse = new Float32Array(capacity * 12);
+    if (old) {
+      mesh.instanceMatrix.array.set(old.instanceMatrix.array.subarray(0, this.count * 16));
+      mesh.instanceColor.array.set(old.instanceColor.array.subarray(0, this.count * 3));
+      opacity.array.set(this.opacity.array.subarray(0, this.count));
+      inverse.set(this.inverse.subarray(0, this.count * 12));
+      this.group.remove(old);
+      old.geometry.dispose();
+      old.dispose();
+    }
+    this.mesh = mesh;
+    this.opacity = opacity;
+    this.inverse = inverse;
+    this.capacity = capacity;
+    mesh.count = this.count;
+    this.group.add(mesh);
+  }
+
+  /**
+   * The nearest frontier the ray enters within the height band [zMin, zMax]
+   * (what the clip shows): {key, frontier, point, distance} or null.
+   */
+  pick(ray, zMin, zMax) {
+    if (!this.group.visible) return null;
+    const { origin: o, direction: d } = ray;
+    const inv = this.inverse;
+    let best = null;
+    for (let i = 0; i < this.count; i += 1) {
+      const k = i * 12;
+      // Ray in the unit sphere's space: o' = A^-1 o + b, d' = A^-1 d.
+      const ox = inv[k] * o.x + inv[k + 1] * o.y + inv[k + 2] * o.z + inv[k + 3];
+      const oy = inv[k + 4] * o.x + inv[k + 5] * o.y + inv[k + 6] * o.z + inv[k + 7];
+      const oz = inv[k + 8] * o.x + inv[k + 9] * o.y + inv[k + 10] * o.z + inv[k + 11];
+      const dx = inv[k] * d.x + inv[k + 1] * d.y + inv[k + 2] * d.z;
+      const dy = inv[k + 4] * d.x + inv[k + 5] * d.y + inv[k + 6] * d.z;
+      const dz = inv[k + 8] * d.x + inv[k + 9] * d.y + inv[k + 10] * d.z;
+      const a = dx * dx + dy * dy + dz * dz;
+      const b = ox * dx + oy * dy + oz * dz;
+      const c = ox * ox + oy * oy + oz * oz - 1;
+      const disc = b * b - a * c;
+      if (disc < 0 || a === 0) continue;
+      let t = (-b - Math.sqrt(disc)) / a;
+      if (t < 0) t = (-b + Math.sqrt(disc)) / a;  // the camera is inside it
+      if (t < 0 || (best && t >= best.distance)) continue;
+      const mean = vec3(this.items[i].mean);
+      if (mean[2] < zMin || mean[2] > zMax) continue;
+      best = { slot: i, distance: t };
+    }
+    if (!best) return null;
+    const f = this.items[best.slot];
+    const point = new THREE.Vector3().copy(d).multiplyScalar(best.distance).add(o);
+    return { key: frontierKey(f.owner, f.uid), frontier: f, point, distance: best.distance };
+  }
+
+  /** Calls fn(frontier, slot) for every instance (screen-space picking). */
+  forEach(fn) {
+    for (let i = 0; i < this.count; i += 1) fn(this.items[i], i);
+  }
+}
+
+// A geodesic unit sphere of 80 triangles on 42 shared vertices: round
+// enough under smooth shading at frontier sizes, and the draw cost is per
+// triangle (a software rasteriser draws 6,000 of these in about 0.5 s, twice
+// as fast as a 12x8 UV sphere).
+function unitSphere() {
+  const ico = new THREE.IcosahedronGeometry(1, 1);
+  ico.deleteAttribute('normal');
+  ico.deleteAttribute('uv');
+  const g = mergeVertices(ico);
+  g.computeVertexNormals();
+  ico.dispose();
+  return g;
+}
+
+// The 95th percentile of the rewards: one outlier does not dim the rest.
+function rewardReference(list) {
+  const rewards = list.map((f) => num(f.reward, 0)).filter((r) => r > 0).sort((a, b) => a - b);
+  if (!rewards.length) return 1;
+  return rewards[Math.min(rewards.length - 1, Math.floor(rewards.length * 0.95))];
+}
