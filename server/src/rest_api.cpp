@@ -733,6 +733,12 @@ HttpResponse RestApi::post_command(core::AgentId agent, const std::string& body,
       if (!it->second.observer) {
         return error_response(409, "conflict", name_of(key) + " has no observer to go to");
       }
+      const auto owner = state.agents.find(key.owner);
+      if (owner != state.agents.end() && !can_reach_observer(a->second.kind, owner->second.kind)) {
+        return error_response(409, "conflict",
+                              "agent " + std::to_string(agent) + " is a UGV and " + name_of(key) +
+                                  " is a UAV's frontier: its observer is airborne");
+      }
       c = goto_frontier_command(agent, it->second, params);
     }
   } else if (kind == "stop") {

@@ -92,6 +92,10 @@ std::size_t ViewpointIndexCache::size() const {
   return entries_.size();
 }
 
+bool can_reach_observer(storage::AgentKind agent, storage::AgentKind owner) {
+  return !(agent == storage::AgentKind::kUgv && owner == storage::AgentKind::kUav);
+}
+
 TeamPlanner::TeamPlanner(const TeamPlannerOptions& options)
     : options_(options), map_(options.topometric) {}
 
@@ -145,6 +149,7 @@ core::Result<TeamPlanner> TeamPlanner::build(const MissionState& state,
       continue;
     }
     if (a.status) place.goal = a.status->goal;
+    place.kind = a.kind;
     p.agents_.emplace(id, place);
   }
 
@@ -202,6 +207,9 @@ core::Result<TeamPlanner> TeamPlanner::build(const MissionState& state,
     FrontierEntry e;
     e.observed_by = observer_of(f);
     e.key = key;
+    if (const auto owner = state.agents.find(key.owner); owner != state.agents.end()) {
+      e.owner_kind = owner->second.kind;
+    }
     e.has_observer = f.observer.has_value();
     e.goal = f.observer ? *f.observer : f.gaussian.mean;
     e.reward = f.reward;
@@ -411,6 +419,7 @@ core::Result<AssignmentResult> TeamPlanner::assign(std::span<const core::AgentId
   // frontier node is one), searched on up to `threads` threads.
   struct Row {
     core::AgentId agent = 0;
+    storage::AgentKind kind = storage::AgentKind::kUnknown;
     core::TopoNodeId start = 0;
     double lead = 0.0;             // from the agent to its start node
     std::vector<double> distance;  // per junction, metres from the agent
@@ -423,7 +432,8 @@ core::Result<AssignmentResult> TeamPlanner::assign(std::span<const core::AgentId
       out.agents_not_on_map.push_back(a);
       continue;
     }
-    rows.push_back(Row{a, *node, (it->second.position - map_.node(*node).position).norm(), {}});
+    rows.push_back(Row{
+        a, it->second.kind, *node, (it->second.position - map_.node(*node).position).norm(), {}});
   }
   const std::size_t hardware = std::max(1U, std::thread::hardware_concurrency());
   const std::size_t workers = std::min(
@@ -484,6 +494,7 @@ core::Result<AssignmentResult> TeamPlanner::assign(std::span<const core::AgentId
   core::CostMatrix costs(rows.size(), cols.size(), inf);
   for (std::size_t i = 0; i < rows.size(); ++i) {
     for (std::size_t j = 0; j < cols.size(); ++j) {
+      if (!can_reach_observer(rows[i].kind, cols[j]->owner_kind)) continue;  // forbidden
       const double dist = distance(rows[i], cols[j]->node);
       if (!std::isfinite(dist)) continue;  // not connected: forbidden
       const double utility =

@@ -383,7 +383,7 @@ TEST_F(Rest, CommandsAreCreatedSentAndListedWithTheirLifecycle) {
   EXPECT_EQ(one.at("transitions").at(2).at("to"), "accepted");
 
   // goto: a point as given; the agent's own frontier as a frontier; a
-  // teammate's frontier as the point of its observer.
+  // teammate UGV's frontier as the point of its observer; not a UAV's.
   ASSERT_EQ(post(port_, "/api/v1/agents/1/commands", R"({"kind":"goto","point":[1,2,0.5]})").status,
             201);
   EXPECT_EQ(sent_.back().kind, api::CommandKind::kGotoPoint);
@@ -394,8 +394,17 @@ TEST_F(Rest, CommandsAreCreatedSentAndListedWithTheirLifecycle) {
       201);
   EXPECT_EQ(sent_.back().kind, api::CommandKind::kGotoFrontier);
   EXPECT_EQ(sent_.back().frontier, (core::FrontierKey{1, 2}));
-  const Reply team =
-      post(port_, "/api/v1/agents/1/commands", R"({"kind":"goto","frontier":{"owner":2,"uid":1}})");
+  const std::string teammates = R"({"kind":"goto","frontier":{"owner":2,"uid":1}})";
+  const Reply airborne = post(port_, "/api/v1/agents/1/commands", teammates);
+  EXPECT_EQ(airborne.status, 409) << airborne.body;
+  EXPECT_NE(airborne.body.find("airborne"), std::string::npos) << airborne.body;
+  {
+    auto s = std::make_shared<MissionState>(*state_);
+    s->agents[2].kind = storage::AgentKind::kUgv;
+    ++s->revision;
+    state_ = s;
+  }
+  const Reply team = post(port_, "/api/v1/agents/1/commands", teammates);
   ASSERT_EQ(team.status, 201) << team.body;
   EXPECT_EQ(sent_.back().kind, api::CommandKind::kGotoPoint);
   EXPECT_EQ(sent_.back().target_point, core::Vec3(-51, 40, 0));

@@ -123,6 +123,35 @@ TEST(TeamPlanner, AssignmentBeatsGreedyChoiceOnAHandBuiltCorridor) {
   EXPECT_NEAR(a->tasks[1].distance_m, 11.0, 0.2);
 }
 
+TEST(TeamPlanner, NoUgvIsSentToAUavsAirborneObserver) {
+  MissionState s;
+  drive(s, 1, Vec3(-10, 0, 0), Vec3(30, 0, 0), 1.0);
+  put_agent(s, 1, Vec3(0, 0, 0));   // a UGV
+  put_agent(s, 2, Vec3(20, 0, 0));  // a UAV
+  put_agent(s, 3, Vec3(10, 0, 0));  // kind not heard yet
+  s.agents[1].kind = storage::AgentKind::kUgv;
+  s.agents[2].kind = storage::AgentKind::kUav;
+  // The UAV's frontier is next to the UGV (and far from the UAV): the UGV
+  // would take it, were its observer not airborne.
+  const auto uav_frontier = frontier(s, 2, 1, Vec3(1, 0, 0), 10.0, 11.0);
+  const TeamPlanner p = must_build(s);
+  const std::vector<core::AgentId> ugv{1};
+  auto a = p.assign(ugv);
+  ASSERT_TRUE(a.ok()) << a.error().message;
+  EXPECT_TRUE(a->tasks.empty()) << "frontier " << a->tasks[0].frontier.owner << "/"
+                                << a->tasks[0].frontier.uid;
+  const std::vector<core::AgentId> team{1, 2, 3};
+  a = p.assign(team);
+  ASSERT_TRUE(a.ok()) << a.error().message;
+  ASSERT_EQ(a->tasks.size(), 1u);
+  EXPECT_EQ(a->tasks[0].frontier, uav_frontier);
+  EXPECT_EQ(a->tasks[0].agent, 3u) << "the nearest agent that may take it";
+  EXPECT_FALSE(can_reach_observer(storage::AgentKind::kUgv, storage::AgentKind::kUav));
+  EXPECT_TRUE(can_reach_observer(storage::AgentKind::kUav, storage::AgentKind::kUgv));
+  EXPECT_TRUE(can_reach_observer(storage::AgentKind::kUgv, storage::AgentKind::kUgv));
+  EXPECT_TRUE(can_reach_observer(storage::AgentKind::kUgv, storage::AgentKind::kUnknown));
+}
+
 // Random small teams: the assignment is the best over every injective
 // choice (brute force), never gives a frontier to two agents, and is never
 // worse than sequential greedy choice.

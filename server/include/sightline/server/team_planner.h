@@ -96,6 +96,13 @@ class ViewpointIndexCache {
 
 core::Status validate(const TeamPlannerOptions& options);
 
+/// Whether an agent of kind `agent` can go to the observer of a frontier
+/// that an agent of kind `owner` reported. A UAV's observers are sampled in
+/// free space, metres above any floor, so no UGV reaches them; every other
+/// pair can (a UAV flies to a UGV's observer, which lies above the floor;
+/// an unknown kind is not held against anyone).
+bool can_reach_observer(storage::AgentKind agent, storage::AgentKind owner);
+
 /// A place a route starts or ends at: an agent (its latest position), a
 /// point (world, metres) or a frontier (its observer).
 using RouteEnd = std::variant<core::AgentId, core::Vec3, core::FrontierKey>;
@@ -164,9 +171,11 @@ class TeamPlanner {
   struct AgentPlace {
     core::Vec3 position = core::Vec3::Zero();
     std::optional<core::Vec3> goal;
+    storage::AgentKind kind = storage::AgentKind::kUnknown;
   };
   struct FrontierEntry {
     core::FrontierKey key;
+    storage::AgentKind owner_kind = storage::AgentKind::kUnknown;
     core::Vec3 goal = core::Vec3::Zero();
     bool has_observer = false;
     double reward = 0.0;
