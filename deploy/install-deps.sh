@@ -37,6 +37,14 @@ else
   $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
 fi
 
+# playwright-core (the browser test) needs Node.js 20 or newer; Debian 12's
+# own is 18. The dashboard itself (three.js, served as files) needs none.
+node_major=$(node -p 'process.versions.node.split(".")[0]' 2>/dev/null || echo 0)
+if [ "$node_major" -lt 20 ]; then
+  echo "install-deps: warning: Node.js $node_major is too old for the browser test" \
+    "(Dashboard.InChromium needs 20 or newer, e.g. NodeSource's nodejs)" >&2
+fi
+
 # The web packages, exactly as web/package-lock.json pins them; again only
 # when the lock changed since the last install.
 web="$(dirname "$0")/../web"

@@ -15,11 +15,16 @@
 # --speed    simulated seconds per wall second (the machine may manage less).
 # --duration simulated seconds; the server keeps serving after the team stops.
 set -euo pipefail
-cd "$(dirname "$0")/.."
 
 world=garage team=ugv:5,uav:2 speed=1 port=8080 duration=7200 seed=1 domain=42 out=out
-usage() { sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; }
+# Paths given relative to where the command was typed.
+absolute() { case "$1" in /*) echo "$1" ;; *) echo "$PWD/$1" ;; esac; }
 while [ $# -gt 0 ]; do
+  if [ "$1" != -h ] && [ "$1" != --help ] && [ $# -lt 2 ]; then
+    echo "run.sh: $1 needs a value (see --help)" >&2
+    exit 2
+  fi
   case "$1" in
     --world) world=$2 ;;
     --team) team=$2 ;;
@@ -28,11 +33,10 @@ while [ $# -gt 0 ]; do
     --duration) duration=$2 ;;
     --seed) seed=$2 ;;
     --domain) domain=$2 ;;
-    --out) out=$2 ;;
+    --out) out=$(absolute "$2") ;;
     -h | --help) usage && exit 0 ;;
     *) echo "run.sh: unknown option '$1' (see --help)" >&2 && exit 2 ;;
   esac
-  [ $# -ge 2 ] || { echo "run.sh: $1 needs a value" >&2 && exit 2; }
   shift 2
 done
 
@@ -40,8 +44,13 @@ world_args=(--world "$world" --seed "$seed")
 case "$world" in
   garage) world_args=(--world tests/data/worlds/parking_garage.dae) ;;
   building | mine | office) ;;
-  *) [ -f "$world" ] || { echo "run.sh: no world '$world'" >&2 && exit 2; } ;;
+  *)
+    world_args=(--world "$(absolute "$world")")
+    [ -f "${world_args[1]}" ] || { echo "run.sh: no world '$world'" >&2 && exit 2; }
+    ;;
 esac
+[ "$out" = out ] && out="$PWD/out"
+cd "$(dirname "$0")/.."
 
 ./deploy/install-deps.sh
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
@@ -54,14 +63,26 @@ token=$(od -An -tx1 -N16 /dev/urandom | tr -d ' \n')
 server_log="$out/server.log" sim_log="$out/sim.log"
 
 pids=()
+# Stops the children (TERM, then KILL after 20 s) and exits with `rc`.
 stop() {
-  trap - INT TERM EXIT
+  local rc=$1
+  trap - INT TERM HUP EXIT
   for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null || true; done
+  for _ in $(seq 200); do
+    local alive=false
+    for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && alive=true; done
+    $alive || break
+    sleep 0.1
+  done
+  for pid in "${pids[@]}"; do kill -KILL "$pid" 2>/dev/null || true; done
   for pid in "${pids[@]}"; do wait "$pid" 2>/dev/null || true; done
   echo "stopped; the mission is in $db"
-  exit 0
+  exit "$rc"
 }
-trap stop INT TERM EXIT
+trap 'stop 130' INT
+trap 'stop 143' TERM
+trap 'stop 129' HUP
+trap 'stop $?' EXIT
 
 server_out="$out/server.out"
 SIGHTLINE_TOKEN=$token ./build/server/sightline-server --db "$db" --domain "$domain" \
@@ -95,4 +116,6 @@ the garage). Ctrl-C stops the mission.
 EOF
 wait "${pids[1]}" || echo "sightline-sim ended with an error (see $sim_log)"
 echo "the team's run is over; the server keeps serving until Ctrl-C"
-wait "${pids[0]}"
+wait "${pids[0]}"  # returns only if the server ends by itself: a failure
+echo "sightline-server ended (see $server_log)" >&2
+exit 1

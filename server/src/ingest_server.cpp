@@ -265,7 +265,7 @@ void IngestServer::Impl::log_rejections(bool final_report) {
   const auto period = std::chrono::duration<double>(options.rejection_log_period_s);
   const std::vector<TopicCounters> counters = topic_counters();
   for (std::size_t i = 0; i < counters.size(); ++i) {
-    RejectionLog& log = rejection_logs[i];
+    RejectionLog& log = rejection_logs.at(i);  // one per subscription
     const TopicCounters& c = counters[i];
     if (c.rejected == log.logged) continue;
     if (!final_report && now - log.last < period) continue;

@@ -141,6 +141,28 @@ int main(int argc, char** argv) {
   sigaddset(&signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
+  // The dashboard's files: a bad --web-root fails before anything starts.
+  std::optional<sightline::server::StaticFiles> files;
+  if (!no_http && !no_web) {
+    const bool given_root = !web_root.empty();
+    auto opened = sightline::server::StaticFiles::open(
+        {.root = given_root ? web_root : std::string(SIGHTLINE_DEFAULT_WEB_ROOT)});
+    if (opened) {
+      files = std::move(*opened);
+      if (!files->has_three()) {
+        spdlog::warn("dashboard: {}/node_modules/three is missing (run npm ci in it)",
+                     files->root().string());
+      }
+    } else if (given_root) {
+      spdlog::error("--web-root: {}", opened.error().message);
+      return 1;
+    } else {
+      spdlog::warn("no dashboard: {}", opened.error().message);
+    }
+  } else if (!web_root.empty()) {
+    spdlog::warn("--web-root ignored: {}", no_http ? "--no-http" : "--no-web");
+  }
+
   if (progress) {
     options.on_commit = [](const sightline::storage::StoreStats& s) {
       std::printf("committed %llu\n", static_cast<unsigned long long>(s.committed_ops));
@@ -163,7 +185,16 @@ int main(int argc, char** argv) {
   std::atomic<sightline::server::HttpServer*> http_ptr{nullptr};  // for /metrics
   std::unique_ptr<sightline::server::RestApi> rest;
   std::unique_ptr<sightline::server::StreamHub> hub;
-  std::optional<sightline::server::StaticFiles> files;  // the dashboard
+  // On every return from here on, first the ingest thread stops (it calls
+  // into the hub through hub_ptr), then the hub and the rest go.
+  struct IngestFirst {
+    std::atomic<sightline::server::StreamHub*>& hub;
+    sightline::server::IngestServer& ingest;
+    ~IngestFirst() {
+      (void)ingest.stop();
+      hub = nullptr;
+    }
+  } ingest_first{hub_ptr, **server};
   std::unique_ptr<sightline::server::Assigner> assigner;
   if (!no_http) {
     std::optional<std::string> given;
@@ -230,23 +261,6 @@ int main(int argc, char** argv) {
     hub = std::move(*created);
     hub_ptr = hub.get();
     hub->start();
-    if (!no_web) {
-      const bool given_root = !web_root.empty();
-      auto opened = sightline::server::StaticFiles::open(
-          {.root = given_root ? web_root : std::string(SIGHTLINE_DEFAULT_WEB_ROOT)});
-      if (opened) {
-        files = std::move(*opened);
-        if (!files->has_three()) {
-          spdlog::warn("dashboard: {}/node_modules/three is missing (run npm ci in it)",
-                       files->root().string());
-        }
-      } else if (given_root) {
-        spdlog::error("--web-root: {}", opened.error().message);
-        return 1;
-      } else {
-        spdlog::warn("no dashboard: {}", opened.error().message);
-      }
-    }
     auto h = sightline::server::HttpServer::start(
         http_options,
         [&api = *rest, &files](const sightline::server::HttpRequest& r) {

@@ -9,16 +9,25 @@ import { mkdtempSync, mkdirSync, openSync, readFileSync, rmSync } from 'node:fs'
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 
-/** Polls `check` (sync or async) until it returns a truthy value or `ms` pass. */
+/**
+ * Polls `check` (sync or async) until it returns a truthy value or `ms`
+ * pass; a single check that hangs counts against the same deadline.
+ */
 export async function waitFor(what, check, ms = 30000, everyMs = 100) {
   const deadline = Date.now() + ms;
   let last;
   for (;;) {
+    let timer;
+    const hung = new Promise((_, reject) => {
+      timer = setTimeout(() => reject(new Error('a check hung')), Math.max(1, deadline - Date.now()));
+    });
     try {
-      last = await check();
+      last = await Promise.race([Promise.resolve().then(check), hung]);
       if (last) return last;
     } catch (e) {
       last = e;
+    } finally {
+      clearTimeout(timer);
     }
     if (Date.now() > deadline) {
       throw new Error(`timed out after ${ms} ms waiting for ${what} (last: ${last})`);
@@ -71,12 +80,13 @@ export class Mission {
   /** Starts the server (on `port`, 0: any) and waits until it is ready. */
   async startServer(port = 0) {
     const logPath = join(this.opts.artifacts, 'server.log');
+    let started = 0;  // where this start's lines begin (the log is appended to)
+    try { started = readFileSync(logPath, 'utf8').length; } catch { /* a new log */ }
     this.server = new Child('sightline-server', this.opts.serverBin, [
       '--db', this.db, '--domain', String(this.domain), '--partition', this.partition,
       '--http-port', String(port), '--token', this.token, '--web-root', this.opts.webRoot,
       '--progress',
     ], logPath);
-    const started = this.server.log().length;
     const line = await waitFor('sightline-server to be ready', () => {
       if (!this.server.running) throw new Error(`sightline-server exited:\n${this.server.log()}`);
       const text = this.server.log().slice(started);

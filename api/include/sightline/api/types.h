@@ -155,7 +155,7 @@ struct CommandAck {
 /// per sample.
 struct CoverageSample {
   std::uint32_t index = 0;   ///< 0, 1, 2, ... in time order
-  double stamp_s = 0.0;      ///< mission clock
+  double stamp_s = 0.0;      ///< the simulator's clock (its agents' stamps)
   double explored_m3 = 0.0;  ///< observed reachable free volume
   double reachable_m3 = 0.0;
   double distance_m = 0.0;  ///< the team's, so far

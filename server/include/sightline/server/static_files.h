@@ -8,6 +8,8 @@
 //   /src/PATH             -> ROOT/src/PATH
 //   /vendor/three/PATH    -> ROOT/node_modules/three/PATH, PATH under build/
 //                            or examples/jsm/ only
+//   /favicon.ico          -> 404 (the page embeds its icon; a browser's
+//                            guess must not reach the API and its 401)
 //
 // Nothing else under ROOT is reachable (not package.json, not the rest of
 // node_modules). Paths are checked before the file system sees them: only
