@@ -21,28 +21,48 @@ export class Auth extends EventTarget {
     });
   }
 
-  /** The token at start-up, or null when the login form must ask for it. */
+  /**
+   * The token at start-up, or null when there is none: the login form then
+   * asks for it.
+   */
   initial() {
     // A link with a token opened in this tab later replaces the token.
     window.addEventListener('hashchange', () => {
-      if (this.fromFragment()) this.form.hidden = true;
+      if (this.fromFragment() === 'set') this.form.hidden = true;
     });
-    if (this.fromFragment()) return this.token;
+    const fragment = this.fromFragment();
+    if (fragment === 'set') return this.token;
+    if (fragment === 'unusable') return null;  // the form is up, saying why
     try {
       this.token = sessionStorage.getItem(STORAGE_KEY);
     } catch {
       this.token = null;  // storage disabled: the form asks every load
     }
+    if (!this.token) {
+      this.ask('Enter the operator token (printed by sightline-server at the mission\'s first start).');
+    }
     return this.token;
   }
 
-  // Takes #token=... from the address (and removes it); true if there was one.
+  /**
+   * Takes #token=... from the address (and removes it): 'none' when there
+   * was none, 'set' when its token is now the one in use, 'unusable' when
+   * it could not be decoded (a malformed %-escape such as "%zz"; the login
+   * form then asks for the token).
+   */
   fromFragment() {
     const match = /(?:^|[#&])token=([^&]+)/.exec(location.hash);
-    if (!match) return false;
+    if (!match) return 'none';
     history.replaceState(null, '', location.pathname + location.search);
-    this.set(decodeURIComponent(match[1]));
-    return true;
+    let token;
+    try {
+      token = decodeURIComponent(match[1]);
+    } catch {
+      this.ask('That token cannot be used: the link\'s #token= is not a valid URL escape. Enter the token.');
+      return 'unusable';
+    }
+    this.set(token);
+    return 'set';
   }
 
   set(token) {

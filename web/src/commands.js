@@ -4,10 +4,13 @@
 // on with the stream's "commands" deltas, or with GET /api/v1/commands/ID
 // for a command that has been quiet a while (e.g. during a reconnect).
 
+import { FINAL_COMMAND_STATES } from './store.js';
 import { agentName, arr, el, fmtClock, fmtPoint, num, setText, str, uint } from './util.js';
 
-const TERMINAL = new Set(['completed', 'failed', 'rejected']);
 const MAX_LISTED = 200;
+// Refused POSTs stay listed (the server has no record of them) up to this
+// many, the newest; STOP ALL with unreachable agents adds one per agent.
+const MAX_REFUSED = 20;
 const POLL_MS = 3000;
 const QUIET_S = 5;      // a non-terminal command unchanged this long is fetched
 const WATCH_S = 600;    // ... unless it is older than this (an agent that never answers)
@@ -45,6 +48,7 @@ export class CommandCenter {
     this.toast = toast;
     this.entries = new Map();  // command id -> element
     this.localSeq = 0;
+    this.refused = [];         // the local "refused" elements, oldest first
     store.addEventListener('reset', () => this.renderAll());
     store.addEventListener('change', (e) => {
       for (const c of e.detail.commands) this.renderOne(this.store.commands.get(c.id) || c);
@@ -74,6 +78,8 @@ export class CommandCenter {
       local.dataset.state = 'error';
       setText(local.querySelector('.cmd-state'), 'refused');
       setText(local.querySelector('.cmd-detail'), e.message);
+      this.refused.push(local);
+      while (this.refused.length > MAX_REFUSED) this.refused.shift().remove();
       this.toast(`${name}: ${describeCommand(body.kind, body)} refused: ${e.message}`, 'error');
       return null;
     }
@@ -201,7 +207,7 @@ export class CommandCenter {
     const now = Date.now() / 1000;
     const quiet = [...this.entries.keys()]
       .map((id) => this.store.commands.get(id))
-      .filter((c) => c && !TERMINAL.has(c.state) && now - num(c.updated_s, 0) > QUIET_S
+      .filter((c) => c && !FINAL_COMMAND_STATES.has(c.state) && now - num(c.updated_s, 0) > QUIET_S
         && now - num(c.created_s, 0) < WATCH_S)
       .slice(0, POLL_BATCH);
     for (const c of quiet) {

@@ -1,7 +1,10 @@
 // The goto flow: arm it for an agent, pick a target (a point in the 3D view
 // or a frontier, there or in the table), see the preview (a marker and the
 // route the merged map suggests), then confirm in a dialog that names the
-// robot; only Confirm sends. Cancel or Escape clears everything.
+// robot; only Confirm sends (the dialog opens with Cancel focused, so a
+// stray Enter or Space does not send a robot). Cancel or Escape clears
+// everything. A pair the server would refuse is shown as such, Confirm
+// disabled (refusal()).
 
 import { agentName, fmtNum, fmtPoint, setText, vec3 } from './util.js';
 
@@ -18,12 +21,33 @@ export class GotoFlow {
     this.armedFor = null;  // agent id while picking
     this.pending = null;   // {agent, target} awaiting confirmation
     this.seq = 0;          // drops previews of an abandoned proposal
-    dialog.querySelector('[data-testid=confirm-ok]').addEventListener('click', () => this.confirm());
-    dialog.querySelector('[data-testid=confirm-cancel]').addEventListener('click', () => this.cancel());
+    this.okButton = dialog.querySelector('[data-testid=confirm-ok]');
+    this.cancelButton = dialog.querySelector('[data-testid=confirm-cancel]');
+    this.warning = dialog.querySelector('[data-testid=confirm-warning]');
+    this.okButton.addEventListener('click', () => this.confirm());
+    this.cancelButton.addEventListener('click', () => this.cancel());
     banner.querySelector('button').addEventListener('click', () => this.cancel());
     document.addEventListener('keydown', (e) => {
       if (e.key === 'Escape' && (this.armedFor !== null || this.pending)) this.cancel();
     });
+    // An agent's kind arrives with its first status: the refusal may change.
+    store.addEventListener('change', (e) => { if (this.pending && e.detail.agents.size) this.showRefusal(); });
+  }
+
+  /**
+   * Why the server would refuse agent `id` a goto to `target`, or null. It
+   * refuses (409) a UGV a UAV's frontier: a goto to a frontier leads to its
+   * observer, which for a UAV's frontier is in the air (can_reach_observer
+   * in server/src/team_planner.cpp). An agent of unknown kind is not refused.
+   */
+  refusal(id, target) {
+    const frontier = target && target.frontier;
+    if (!frontier) return null;
+    const agent = this.store.agents.get(id);
+    const owner = this.store.agents.get(frontier.owner);
+    if (!agent || !owner || agent.kind !== 'ugv' || owner.kind !== 'uav') return null;
+    return `${agentName(agent)} cannot go to frontier ${frontier.owner}/${frontier.uid}: `
+      + `it is ${agentName(owner)}'s, and its observer is airborne.`;
   }
 
   get armed() {
@@ -81,8 +105,12 @@ export class GotoFlow {
     this.dialog.dataset.target = target.frontier ? `frontier:${target.frontier.owner}/${target.frontier.uid}`
       : `point:${target.point.map((c) => c.toFixed(2)).join(',')}`;
     this.dialog.hidden = false;
-    this.dialog.querySelector('[data-testid=confirm-ok]').focus();
+    this.cancelButton.focus();
     this.scene.setPreview(target.point, null);
+    if (this.showRefusal()) {
+      setText(this.dialog.querySelector('.confirm-detail'), 'Choose another target, or send an agent that can reach it.');
+      return;
+    }
 
     const route = await this.routes.preview(id, target);
     if (seq !== this.seq) return;
@@ -90,6 +118,17 @@ export class GotoFlow {
     setText(this.dialog.querySelector('.confirm-detail'), route
       ? `Route on the merged map: ${fmtNum(route.length_m)} m (dashed amber)`
       : 'No route known on the merged map; the robot plans its own way.');
+  }
+
+  // Shows (and returns) why the pending goto would be refused, Confirm
+  // disabled; clears both when it would not.
+  showRefusal() {
+    const why = this.refusal(this.pending.agent, this.pending.target);
+    this.warning.hidden = !why;
+    setText(this.warning, why || '');
+    this.okButton.disabled = !!why;
+    this.okButton.title = why || '';
+    return why;
   }
 
   async confirm() {

@@ -181,8 +181,8 @@ auth.addEventListener('unauthorized', () => {
   document.body.classList.add('offline');
 });
 
+// Without a token at start-up the login form is up (initial() asked).
 if (auth.initial()) stream.start();
-else auth.ask('Enter the operator token (printed by sightline-server at the mission\'s first start).');
 
 // A token from the form (initial() has run: this is a new one): start over.
 auth.addEventListener('token', () => {

@@ -125,6 +125,8 @@ export class TrajectoryLayer {
   }
 }
 
+const viewpointKey = (v) => `${v.agent}/${v.id}`;
+
 const MAX_MESHES = 60;     // newest viewpoints drawn; each is up to 40,000 triangles
 const MAX_IN_FLIGHT = 2;   // mesh requests at once
 
@@ -138,8 +140,9 @@ export class ViewpointLayer {
       depthWrite: false, clippingPlanes,
     });
     this.meshes = new Map();   // "agent/id" -> {mesh, stamp}
+    this.wanted = new Map();   // "agent/id" -> summary: the newest MAX_MESHES viewpoints
     this.queue = [];           // viewpoint summaries to fetch
-    this.inFlight = 0;
+    this.inFlight = new Set(); // "agent/id" of the requests out (this generation's)
     this.enabled = false;
     this.group.visible = false;
     this.generation = 0;       // bumped on disable: late answers are dropped
@@ -153,6 +156,10 @@ export class ViewpointLayer {
     } else {
       this.generation += 1;
       this.queue = [];
+      this.wanted.clear();
+      // The requests out finish on their own (and are dropped): a new
+      // generation does not wait for them.
+      this.inFlight = new Set();
       for (const key of [...this.meshes.keys()]) this.drop(key);
     }
   }
@@ -160,16 +167,20 @@ export class ViewpointLayer {
   /** Brings the meshes in line with the newest MAX_MESHES viewpoints. */
   sync(store) {
     if (!this.enabled) return;
-    const wanted = [...store.viewpoints.values()]
+    const newest = [...store.viewpoints.values()]
       .sort((a, b) => num(b.stamp_s, 0) - num(a.stamp_s, 0))
       .slice(0, MAX_MESHES);
-    const keys = new Set(wanted.map((v) => `${v.agent}/${v.id}`));
-    for (const key of [...this.meshes.keys()]) if (!keys.has(key)) this.drop(key);
-    this.queue = wanted.filter((v) => {
-      const have = this.meshes.get(`${v.agent}/${v.id}`);
-      return !have || have.stamp !== v.stamp_s;
-    });
+    this.wanted = new Map(newest.map((v) => [viewpointKey(v), v]));
+    for (const key of [...this.meshes.keys()]) if (!this.wanted.has(key)) this.drop(key);
+    // Not the ones out already: their answers come (and are checked) anyway.
+    this.queue = newest.filter((v) => !this.inFlight.has(viewpointKey(v)) && this.stale(v));
     this.pump();
+  }
+
+  // True when viewpoint summary `v` has no mesh, or one of an older stamp.
+  stale(v) {
+    const have = this.meshes.get(viewpointKey(v));
+    return !have || have.stamp !== v.stamp_s;
   }
 
   drop(key) {
@@ -181,22 +192,33 @@ export class ViewpointLayer {
   }
 
   pump() {
-    while (this.inFlight < MAX_IN_FLIGHT && this.queue.length) {
+    while (this.inFlight.size < MAX_IN_FLIGHT && this.queue.length) {
       const v = this.queue.shift();
-      const generation = this.generation;
-      this.inFlight += 1;
+      const key = viewpointKey(v);
+      const { generation, inFlight } = this;
+      inFlight.add(key);
       this.api.get(`/viewpoints/${v.agent}/${v.id}`)
-        .then((full) => { if (generation === this.generation) this.add(v, full); })
+        .then((full) => this.arrived(generation, v, full))
         .catch(() => {})  // evicted meanwhile (404) or offline: the next sync asks again
-        .finally(() => { this.inFlight -= 1; this.pump(); });
+        .finally(() => { inFlight.delete(key); this.pump(); });
     }
+  }
+
+  // A mesh answer: kept only if still wanted (the cap holds), and asked
+  // again when the viewpoint changed while it was out.
+  arrived(generation, v, full) {
+    if (generation !== this.generation) return;
+    const want = this.wanted.get(viewpointKey(v));
+    if (!want) return;
+    this.add(v, full);
+    if (want.stamp_s !== v.stamp_s) this.queue.push(want);  // pumped when this request ends
   }
 
   add(summary, full) {
     const vertices = arr(full && full.vertices);
     const triangles = arr(full && full.triangles);
     if (vertices.length < 9 || triangles.length < 3) return;
-    const key = `${summary.agent}/${summary.id}`;
+    const key = viewpointKey(summary);
     this.drop(key);
     const geometry = new THREE.BufferGeometry();
     geometry.setAttribute('position', new THREE.BufferAttribute(Float32Array.from(vertices, (x) => num(x, 0)), 3));

@@ -76,6 +76,10 @@ export class RouteTracker extends EventTarget {
       this.publish({ agent: id, length_m: null, error: e.status === 404 ? 'no route on the merged map' : e.message });
     } finally {
       this.inFlight = false;
+      // A change meanwhile was turned away by check() (in flight) and this
+      // answer was dropped: ask for the current route now, not at the next
+      // refresh (the previous agent's path would stay up until then).
+      if (this.currentKey() !== key) this.check(true);
     }
   }
 

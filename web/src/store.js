@@ -13,6 +13,12 @@
 import { arr, frontierKey, num, uint } from './util.js';
 
 const MAX_EVENTS = 2000;
+// Commands kept: the newest MAX_COMMANDS, and any older one still open
+// (an agent may yet answer it).
+const MAX_COMMANDS = 2000;
+
+/** The states a command does not leave (storage/src/records.cpp is_terminal). */
+export const FINAL_COMMAND_STATES = new Set(['rejected', 'completed', 'failed']);
 
 const nodeKey = (n) => `${n.agent}/${n.id}`;
 const edgeKey = (e) => `${e.agent}/${e.from}/${e.to}`;
@@ -42,7 +48,7 @@ export class MissionStore extends EventTarget {
     this.nodes = new Map();       // "agent/id" -> topometric node
     this.edges = new Map();       // "agent/from/to" -> edge
     this.viewpoints = new Map();  // "agent/id" -> viewpoint summary
-    this.commands = new Map();    // id -> command
+    this.commands = new Map();    // id -> command (MAX_COMMANDS and the open ones)
     this.events = new Map();      // id -> event (the newest MAX_EVENTS)
     this.coverage = [];           // coverage samples by index (time order)
   }
@@ -68,9 +74,10 @@ export class MissionStore extends EventTarget {
       if (hasKeys(v, 'agent', 'id')) this.viewpoints.set(viewpointKey(v), v);
     }
     for (const c of arr(msg.commands)) if (hasKeys(c, 'id')) this.commands.set(c.id, c);
+    this.trimCommands();
     for (const e of arr(msg.events)) if (hasKeys(e, 'id')) this.events.set(e.id, e);
     this.trimEvents();
-    for (const c of arr(msg.coverage)) this.putCoverage(c);
+    this.mergeCoverage(msg.coverage);
     this.dispatchEvent(new Event('reset'));
   }
 
@@ -115,13 +122,14 @@ export class MissionStore extends EventTarget {
       if (this.viewpoints.delete(key)) ch.viewpointsRemoved.push(key);
     }
     for (const c of arr(msg.commands)) if (this.putCommand(c)) ch.commands.push(c);
+    this.trimCommands();
     for (const e of arr(msg.events)) {
       if (!hasKeys(e, 'id')) continue;
       this.events.set(e.id, e);
       ch.events.push(e);
     }
     this.trimEvents();
-    for (const c of arr(msg.coverage)) if (this.putCoverage(c)) ch.coverage.push(c);
+    ch.coverage = this.mergeCoverage(msg.coverage);
     this.dispatchEvent(new CustomEvent('change', { detail: ch }));
   }
 
@@ -140,6 +148,7 @@ export class MissionStore extends EventTarget {
   /** A command from a REST answer (POST, GET /commands/ID). */
   upsertCommand(c) {
     if (!this.putCommand(c)) return;
+    this.trimCommands();
     const ch = emptyChange();
     ch.commands.push(c);
     this.dispatchEvent(new CustomEvent('change', { detail: ch }));
@@ -158,32 +167,52 @@ export class MissionStore extends EventTarget {
   /** Older coverage samples from GET /api/v1/coverage (the snapshot holds the newest). */
   addCoverage(samples) {
     const ch = emptyChange();
-    for (const c of arr(samples)) if (this.putCoverage(c)) ch.coverage.push(c);
+    ch.coverage = this.mergeCoverage(samples);
     if (ch.coverage.length) this.dispatchEvent(new CustomEvent('change', { detail: ch }));
   }
 
-  // Inserts or replaces a sample by its index (a delta may revise one);
-  // true when it was usable.
-  putCoverage(c) {
-    if (!c || typeof c !== 'object' || num(c.t_s) === null || num(c.explored_m3) === null) return false;
+  /**
+   * Merges samples into this.coverage (sorted by index; a sample replaces
+   * the one of its index: a delta may revise one) and returns the usable
+   * ones. One pass over the stored samples from the first incoming index
+   * on: a delta's samples at the end cost only themselves, a backfill's
+   * older page one pass over the whole series.
+   */
+  mergeCoverage(samples) {
+    const incoming = arr(samples).filter((c) => c && typeof c === 'object' && uint(c.index) !== null
+      && num(c.t_s) !== null && num(c.explored_m3) !== null);
+    if (!incoming.length) return incoming;
+    // Stable: of two samples with one index the later (newer) stays last.
+    incoming.sort((a, b) => a.index - b.index);
     const list = this.coverage;
-    const index = uint(c.index);
-    if (index === null) {
-      // No index: kept only as the newest.
-      if (list.length && c.t_s <= list[list.length - 1].t_s) return false;
-      list.push(c);
-      return true;
-    }
+    // The first stored sample not before the incoming ones (binary search).
     let lo = 0;
     let hi = list.length;
     while (lo < hi) {
       const mid = (lo + hi) >> 1;
-      if (uint(list[mid].index, -1) < index) lo = mid + 1;
+      if (list[mid].index < incoming[0].index) lo = mid + 1;
       else hi = mid;
     }
-    if (lo < list.length && list[lo].index === index) list[lo] = c;
-    else list.splice(lo, 0, c);
-    return true;
+    const tail = list.splice(lo);
+    let i = 0;
+    for (let j = 0; j < incoming.length; j += 1) {
+      const c = incoming[j];
+      if (j + 1 < incoming.length && incoming[j + 1].index === c.index) continue;  // revised in this batch
+      while (i < tail.length && tail[i].index < c.index) list.push(tail[i++]);
+      if (i < tail.length && tail[i].index === c.index) i += 1;  // replaced
+      list.push(c);
+    }
+    while (i < tail.length) list.push(tail[i++]);
+    return incoming;
+  }
+
+  // Drops the oldest closed commands beyond the newest MAX_COMMANDS.
+  trimCommands() {
+    if (this.commands.size <= MAX_COMMANDS) return;
+    const ids = [...this.commands.keys()].sort((a, b) => b - a);
+    for (const id of ids.slice(MAX_COMMANDS)) {
+      if (FINAL_COMMAND_STATES.has(this.commands.get(id).state)) this.commands.delete(id);
+    }
   }
 
   trimEvents() {
