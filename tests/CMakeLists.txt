@@ -112,6 +112,7 @@ gtest_discover_tests(sightline_storage_tests DISCOVERY_TIMEOUT 60)
 # partition over loopback (tests/api/dds_test_support.h).
 add_executable(sightline_server_tests
   api/dds_test_support.cpp
+  server/agent_node_test.cpp
   server/agent_process_test.cpp
   server/assigner_test.cpp
   server/ingest_test.cpp
@@ -128,8 +129,8 @@ sightline_compile_light(sightline_server_tests)
 find_package(Boost 1.74 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 target_link_libraries(sightline_server_tests PRIVATE
-  sightline::server sightline::io Boost::boost nlohmann_json::nlohmann_json GTest::gtest_main
-  sightline_warnings)
+  sightline::server sightline::io sightline_agent_node Boost::boost nlohmann_json::nlohmann_json
+  GTest::gtest_main sightline_warnings)
 add_dependencies(sightline_server_tests sightline-server sightline-agent)
 target_compile_definitions(sightline_server_tests PRIVATE
   SIGHTLINE_SERVER_BIN="$<TARGET_FILE:sightline-server>"

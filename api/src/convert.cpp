@@ -293,6 +293,7 @@ msg::Command to_msg(const Command& v) {
   m.kind = enum_to_wire(v.kind);
   m.duration_s = v.duration_s;
   put(v.target_point, m.target_point);
+  m.explore_after = v.explore_after;
   m.frontier_owner = v.frontier.owner;
   m.frontier_uid = v.frontier.uid;
   m.node_agent = v.node.agent;
@@ -309,6 +310,7 @@ Command from_msg(const msg::Command& m) {
       enum_from_wire<CommandKind>(m.kind, sightline_msg_dds__Command_Constants_KIND_RETURN_HOME);
   v.duration_s = m.duration_s;
   v.target_point = get(m.target_point);
+  v.explore_after = m.explore_after;
   v.frontier = core::FrontierKey{m.frontier_owner, m.frontier_uid};
   v.node = TopoNodeRef{m.node_agent, m.node_id};
   v.issued_s = m.issued_s;

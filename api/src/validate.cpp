@@ -337,6 +337,7 @@ core::Status validate(const msg::Command& m) {
   c.enumeration("kind", m.kind, sightline_msg_dds__Command_Constants_KIND_RETURN_HOME);
   c.finite("duration_s", m.duration_s);
   c.finite("target_point", m.target_point);
+  c.flag("explore_after", m.explore_after);
   c.stamp("issued_s", m.issued_s);
   if (!c.ok()) return std::move(c).status();
   if (m.kind == sightline_msg_dds__Command_Constants_KIND_EXPLORE_SYNC &&

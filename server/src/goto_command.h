@@ -12,8 +12,10 @@
 namespace sightline::server {
 
 /// Agents know only their own frontiers: an agent's own goes as
-/// goto-frontier, a teammate's as goto-point to its observer. `f` must have
-/// an observer. Adds "frontier" (and "point") to `params`.
+/// goto-frontier, a teammate's as goto-point to its observer with
+/// explore_after (the agent explores from there, as from its own frontier).
+/// `f` must have an observer. Adds "frontier" (and "point",
+/// "explore_after") to `params`.
 inline api::Command goto_frontier_command(core::AgentId agent, const core::FrontierSummary& f,
                                           nlohmann::json& params) {
   api::Command c;
@@ -26,7 +28,9 @@ inline api::Command goto_frontier_command(core::AgentId agent, const core::Front
   } else {
     c.kind = api::CommandKind::kGotoPoint;
     c.target_point = *f.observer;
+    c.explore_after = true;
     params["point"] = codec::vec(c.target_point);
+    params["explore_after"] = true;
   }
   return c;
 }

@@ -90,6 +90,7 @@ inline void expect_equal(const Command& a, const Command& b) {
   EXPECT_EQ(a.kind, b.kind);
   EXPECT_EQ(a.duration_s, b.duration_s);
   EXPECT_EQ(a.target_point, b.target_point);
+  EXPECT_EQ(a.explore_after, b.explore_after);
   EXPECT_EQ(a.frontier, b.frontier);
   EXPECT_EQ(a.node, b.node);
   EXPECT_EQ(a.issued_s, b.issued_s);

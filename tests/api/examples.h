@@ -114,6 +114,7 @@ inline Command example_command(core::AgentId target = 2, std::uint64_t id = 1001
   c.kind = CommandKind::kExploreSync;
   c.duration_s = 180.0;
   c.target_point = core::Vec3(1.0, 2.0, 3.0);
+  c.explore_after = true;
   c.frontier = core::FrontierKey{3, 17};
   c.node = TopoNodeRef{4, 12};
   c.issued_s = 99.0;

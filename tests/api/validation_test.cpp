@@ -122,6 +122,9 @@ TEST(Validation, RejectsBooleansThatAreNeitherZeroNorOne) {
   auto s = to_msg(testing::example_status());
   std::memcpy(&s.has_goal_frontier, &two, 1);
   expect_rejected(s, core::ErrorCode::kInvalidArgument, "has_goal_frontier");
+  auto c = to_msg(testing::example_command());
+  std::memcpy(&c.explore_after, &two, 1);
+  expect_rejected(c, core::ErrorCode::kInvalidArgument, "explore_after = 2");
 }
 
 TEST(Validation, RejectsAnAsymmetricCovariance) {

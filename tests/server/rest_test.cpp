@@ -388,6 +388,7 @@ TEST_F(Rest, CommandsAreCreatedSentAndListedWithTheirLifecycle) {
             201);
   EXPECT_EQ(sent_.back().kind, api::CommandKind::kGotoPoint);
   EXPECT_EQ(sent_.back().target_point, core::Vec3(1, 2, 0.5));
+  EXPECT_FALSE(sent_.back().explore_after) << "the operator's point: it waits there";
   ASSERT_EQ(
       post(port_, "/api/v1/agents/1/commands", R"({"kind":"goto","frontier":{"owner":1,"uid":2}})")
           .status,
@@ -406,6 +407,8 @@ TEST_F(Rest, CommandsAreCreatedSentAndListedWithTheirLifecycle) {
   }
   const Reply team = post(port_, "/api/v1/agents/1/commands", teammates);
   ASSERT_EQ(team.status, 201) << team.body;
+  EXPECT_TRUE(sent_.back().explore_after) << "it explores from there, as from its own";
+  EXPECT_EQ(team.doc().at("params").at("explore_after"), true);
   EXPECT_EQ(sent_.back().kind, api::CommandKind::kGotoPoint);
   EXPECT_EQ(sent_.back().target_point, core::Vec3(-51, 40, 0));
   EXPECT_EQ(team.doc().at("params").at("frontier").at("owner"), 2);

@@ -54,6 +54,7 @@ struct ActiveCommand {
   std::uint64_t id = 0;
   api::CommandKind kind = api::CommandKind::kStop;
   core::Vec3 target = core::Vec3::Zero();
+  bool explore_after = false;  ///< on arrival (goto frontier always)
 };
 
 }  // namespace
@@ -361,7 +362,8 @@ void AgentNode::Impl::execute(const api::Command& c, double time_s) {
   };
   auto accept_and_watch = [&](const core::Vec3& target) {
     accept();
-    active = ActiveCommand{c.command_id, c.kind, target};
+    active = ActiveCommand{c.command_id, c.kind, target,
+                           c.kind == api::CommandKind::kGotoFrontier || c.explore_after};
   };
   switch (c.kind) {
     case api::CommandKind::kExplore:
@@ -431,9 +433,10 @@ void AgentNode::Impl::watch_active(double time_s) {
   if (near) {
     ack(active->id, api::AckState::kCompleted, {}, time_s);
     // A frontier reached (the base station's assignment or the operator's
-    // pick) is explored from: the agent goes on with its own selection, so
-    // that one out of contact afterwards keeps exploring instead of idling.
-    if (active->kind == api::CommandKind::kGotoFrontier) agent.explore();
+    // pick; a teammate's comes as its observer point with explore_after) is
+    // explored from: the agent goes on with its own selection, so that one
+    // out of contact afterwards keeps exploring instead of idling.
+    if (active->explore_after) agent.explore();
     active.reset();
   } else if (agent.mode() != expected) {
     ack(active->id, api::AckState::kFailed, "goal abandoned (no path or blocked)", time_s);

@@ -137,6 +137,7 @@ struct Command {
   CommandKind kind = CommandKind::kStop;
   double duration_s = 0.0;                       ///< kExploreSync
   core::Vec3 target_point = core::Vec3::Zero();  ///< kGotoPoint, world, metres
+  bool explore_after = false;                    ///< kGotoPoint: explore once there
   core::FrontierKey frontier;                    ///< kGotoFrontier
   TopoNodeRef node;                              ///< kGotoNode
   double issued_s = 0.0;                         ///< mission clock

@@ -1,0 +1,61 @@
+// AgentNode's command handling without a process around it: commands over
+// real DDS (own domain and partition), positions fed by hand.
+
+#include "agent_node.h"
+
+#include <gtest/gtest.h>
+
+#include "../api/dds_test_support.h"
+#include "sightline/api/publication.h"
+
+namespace sightline::tools {
+namespace {
+
+using api::testing::kWaitLimit;
+using api::testing::must;
+
+// Serves commands until the node has received `count` in all.
+void serve_until(AgentNode& node, std::size_t count, double time_s) {
+  const auto deadline = api::deadline_in(kWaitLimit);
+  while (node.stats().commands_received < count && std::chrono::steady_clock::now() < deadline) {
+    node.serve_commands(time_s, std::chrono::steady_clock::now() + std::chrono::milliseconds(100));
+  }
+  ASSERT_EQ(node.stats().commands_received, count);
+}
+
+TEST(AgentNode, AGotoPointWithExploreAfterExploresOnArrivalAndAPlainOneDoesNot) {
+  const api::ParticipantOptions scope = api::testing::unique_scope();
+  agent::Agent agent(5, agent::AgentOptions{}, core::Vec3::Zero());
+  AgentNodeOptions o;
+  o.domain_id = scope.domain_id;
+  o.partition = scope.partition;
+  auto node = must(AgentNode::create(agent, o));
+  node->set_link(0.0, true);
+  node->after_scan(0.0, core::Vec3::Zero(), 0.0);
+  auto base = must(api::Participant::create(scope));
+  auto commands = must(api::Publication<api::msg::Command>::create(base));
+
+  // The operator's point: the agent waits there.
+  api::Command go;
+  go.command_id = 1;
+  go.target = 5;
+  go.kind = api::CommandKind::kGotoPoint;
+  go.target_point = core::Vec3(0.5, 0, 0);
+  SIGHTLINE_EXPECT_OK(commands.publish(go));
+  serve_until(*node, 1, 1.0);
+  node->after_scan(2.0, core::Vec3(0.5, 0, 0), 0.0);  // arrived
+  EXPECT_NE(agent.mode(), agent::Mode::kExplore);
+
+  // A teammate's frontier, as its observer point: explored from on arrival.
+  go.command_id = 2;
+  go.target_point = core::Vec3(0.8, 0, 0);
+  go.explore_after = true;
+  SIGHTLINE_EXPECT_OK(commands.publish(go));
+  serve_until(*node, 2, 3.0);
+  EXPECT_NE(agent.mode(), agent::Mode::kExplore) << "not before it is there";
+  node->after_scan(4.0, core::Vec3(0.8, 0, 0), 0.0);
+  EXPECT_EQ(agent.mode(), agent::Mode::kExplore);
+}
+
+}  // namespace
+}  // namespace sightline::tools
