@@ -293,9 +293,12 @@ HttpResponse RestApi::handle(const HttpRequest& request) const {
     return ok_json({{"status", "ok"}});
   }
 
-  // Authorisation: the bearer token, except reads behind open_reads.
+  // Authorisation: the bearer token, except reads behind open_reads. The
+  // stream needs it always (stream_hub.h), and so does its plain GET (426
+  // with the token, 401 without), so a page can check its token with it.
   const bool read = request.method == "GET";
-  if (!(read && options_.open_reads) && !token_ok(request.authorization)) {
+  const bool stream = seg.size() == 3 && seg[0] == "api" && seg[2] == "stream";
+  if (!(read && options_.open_reads && !stream) && !token_ok(request.authorization)) {
     return error_response(401, "unauthorized",
                           request.authorization.empty()
                               ? "this request needs 'Authorization: Bearer <token>'"

@@ -175,6 +175,11 @@ TEST_F(Rest, OpenReadsAllowGetsWithoutTheTokenButNotWrites) {
   EXPECT_EQ(get(port_, "/api/v1/agents", std::nullopt).status, 200);
   const Reply post = request(port_, test::Method::kPost, "/api/v1/agents", std::nullopt, "{}");
   EXPECT_EQ(post.status, 401);
+  // The stream needs the token always, and its plain GET tells a page
+  // whether its token is good (426: upgrade, with it) or not (401).
+  EXPECT_EQ(get(port_, "/api/v1/stream", std::nullopt).status, 401);
+  EXPECT_EQ(get(port_, "/api/v1/stream", "wrong-token-0123456789").status, 401);
+  EXPECT_EQ(get(port_, "/api/v1/stream").status, 426);
 }
 
 TEST_F(Rest, AgentsListAndOne) {

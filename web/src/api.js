@@ -37,9 +37,11 @@ export class Api {
     if (!token) throw new ApiError(401, 'unauthorized', 'no token yet');
     const headers = { Accept: 'application/json', Authorization: `Bearer ${token}` };
     if (body !== undefined) headers['Content-Type'] = 'application/json';
+    // The timeout covers the body too: headers can arrive and the body stall.
     const abort = new AbortController();
     const timer = setTimeout(() => abort.abort(), TIMEOUT_MS);
     let response;
+    let text;
     try {
       response = await fetch(url, {
         method,
@@ -48,15 +50,16 @@ export class Api {
         signal: abort.signal,
         cache: 'no-store',
       });
-    } catch (e) {
+      text = await response.text();
+    } catch {
       throw new ApiError(0, 'network', abort.signal.aborted ? 'the server did not answer in time'
         : 'the server is not reachable');
     } finally {
       clearTimeout(timer);
     }
-    let json = null;
+    let json;
     try {
-      json = await response.json();
+      json = JSON.parse(text);
     } catch {
       json = null;  // not JSON (a proxy's error page): reported by status below
     }

@@ -2,11 +2,18 @@
 // stream's new ones on top, and older pages from GET /api/v1/events
 // (before=<oldest id>) at the bottom on request. Severity colours the
 // entry; a severity filter hides the lesser ones.
+//
+// Only live appends trim, from the bottom: to MAX_LIVE entries, or to
+// MAX_HISTORY once the operator loaded older pages (which stop there), so
+// what was just loaded stays. A trim moves the bottom: the next older page
+// then starts from the oldest entry listed (no gap). A page asked for
+// before a snapshot reset is dropped.
 
 import { el, fmtClock, str, uint } from './util.js';
 
 const RANK = { debug: 0, info: 1, warning: 2, error: 3 };
-const MAX_LISTED = 2000;
+const MAX_LIVE = 2000;      // entries kept by live appends alone (the store keeps as many)
+const MAX_HISTORY = 10000;  // entries kept with older pages loaded
 const OLDER_PAGE = 100;
 
 export class EventTimeline {
@@ -17,8 +24,11 @@ export class EventTimeline {
     this.api = api;
     this.store = store;
     this.entries = new Map();  // id -> li
+    this.cap = MAX_LIVE;       // entries live appends keep: MAX_HISTORY once older pages are loaded
     this.olderCursor = null;   // where the next older page starts; null: from the oldest listed
-    this.exhausted = false;
+    this.exhausted = false;    // the server has nothing older than the oldest listed
+    this.loading = false;
+    this.generation = 0;       // bumped by a reset: an older page asked for before is dropped
     store.addEventListener('reset', () => this.renderAll());
     store.addEventListener('change', (e) => {
       for (const ev of e.detail.events) this.add(ev);
@@ -28,14 +38,16 @@ export class EventTimeline {
   }
 
   renderAll() {
+    this.generation += 1;
+    this.loading = false;
     this.list.replaceChildren();
     this.entries.clear();
+    this.cap = MAX_LIVE;
     this.olderCursor = null;
     this.exhausted = false;
-    this.more.disabled = false;
-    this.more.textContent = 'Load older events';
     const events = [...this.store.events.values()].sort((a, b) => b.id - a.id);
     this.list.append(...events.map((ev) => this.entry(ev)));
+    this.updateMore();
   }
 
   entry(ev) {
@@ -61,41 +73,65 @@ export class EventTimeline {
     const li = this.entry(ev);
     let before = null;
     for (const child of this.list.children) {
-      if (Number(child.dataset.testid.slice(6)) < ev.id) { before = child; break; }
+      if (idOf(child) < ev.id) { before = child; break; }
     }
     this.list.insertBefore(li, before);
     this.trim();
   }
 
+  // Drops the oldest entries beyond the cap; the next older page then
+  // starts from the new bottom (what was dropped can be loaded again).
+  // While an older page is out the bottom stays: the page joins it there,
+  // and its arrival raises the cap.
   trim() {
-    while (this.entries.size > MAX_LISTED) {
+    if (this.loading || this.entries.size <= this.cap) return;  // the cursor stays
+    while (this.entries.size > this.cap) {
       const last = this.list.lastElementChild;
-      this.entries.delete(Number(last.dataset.testid.slice(6)));
+      this.entries.delete(idOf(last));
       last.remove();
-      this.exhausted = false;
     }
+    this.olderCursor = null;
+    this.exhausted = false;
+    this.updateMore();
   }
 
   async loadOlder() {
-    if (this.exhausted) return;
-    const ids = [...this.entries.keys()];
-    const before = this.olderCursor ?? (ids.length ? Math.min(...ids) : 0);
-    this.more.disabled = true;
+    if (this.exhausted || this.loading || this.entries.size >= MAX_HISTORY) return;
+    const oldest = this.list.lastElementChild;
+    const before = this.olderCursor ?? (oldest ? idOf(oldest) : 0);
+    const generation = this.generation;
+    this.loading = true;
+    this.updateMore();
     try {
-      const page = await this.api.get('/events', { before, limit: OLDER_PAGE });
+      const limit = Math.min(OLDER_PAGE, MAX_HISTORY - this.entries.size);
+      const page = await this.api.get('/events', { before, limit });
+      if (generation !== this.generation) return;  // a snapshot reset the list meanwhile
       const items = Array.isArray(page && page.items) ? page.items : [];
+      // Newest first, all older than the bottom entry: appended in order.
       for (const ev of items) {
         if (uint(ev.id) === null || this.entries.has(ev.id)) continue;
         this.list.append(this.entry(ev));
       }
+      this.cap = MAX_HISTORY;
       this.olderCursor = uint(page && page.next_cursor);
       this.exhausted = this.olderCursor === null || !items.length;
-      this.more.textContent = this.exhausted ? 'No older events' : 'Load older events';
+      this.loading = false;
+      this.updateMore();
     } catch (e) {
-      this.more.textContent = `Older events unavailable (${e.message}); retry`;
-    } finally {
-      this.more.disabled = this.exhausted;
+      if (generation !== this.generation) return;
+      this.loading = false;
+      this.trim();  // what live appends added meanwhile
+      this.updateMore(`Older events unavailable (${e.message}); retry`);
     }
+  }
+
+  // The "Load older" button's state; `text` overrides its label.
+  updateMore(text) {
+    const full = this.entries.size >= MAX_HISTORY;
+    this.more.disabled = this.loading || this.exhausted || full;
+    this.more.textContent = text || (this.loading ? 'Loading older events…'
+      : this.exhausted ? 'No older events'
+        : full ? `Showing the most events kept (${MAX_HISTORY})` : 'Load older events');
   }
 
   minRank() {
@@ -106,4 +142,9 @@ export class EventTimeline {
     const min = this.minRank();
     for (const li of this.entries.values()) li.hidden = (RANK[li.dataset.severity] ?? 1) < min;
   }
+}
+
+// The event id of a list entry (data-testid "event-<id>").
+function idOf(li) {
+  return Number(li.dataset.testid.slice(6));
 }

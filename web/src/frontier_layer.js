@@ -16,6 +16,12 @@ const MAGENTA = new THREE.Color('#ff2bd6');
 const SIGMAS = 2;                       // ellipsoid half-axes in standard deviations
 const HALF_AXIS_RANGE_M = [0.2, 1.8];   // clamp: visible, and no frontier fills a room
 const REWARD_RADIUS_RANGE_M = [0.25, 1.4];
+// The reward reference follows the frontiers: recomputed at most this
+// often, or at once when the count moved by REF_COUNT_CHANGE of it; the
+// instances are re-encoded only when it moved by more than REF_TOLERANCE.
+const REF_INTERVAL_MS = 1000;
+const REF_COUNT_CHANGE = 0.1;
+const REF_TOLERANCE = 0.05;
 
 const _m = new THREE.Matrix4();
 const _inv = new THREE.Matrix4();
@@ -53,6 +59,8 @@ ${shader.fragmentShader.replace('vec4 diffuseColor = vec4( diffuse, opacity );',
     };
     this.sizeMode = 'ellipsoid';  // or 'reward'
     this.rewardRef = 1;           // the reward drawn at full size and opacity
+    this.refAt = -Infinity;       // performance.now() of its computation
+    this.refCount = 0;            // the instance count it was computed over
     this.count = 0;
     this.capacity = 0;
     this.items = [];              // slot -> frontier JSON
@@ -69,7 +77,7 @@ ${shader.fragmentShader.replace('vec4 diffuseColor = vec4( diffuse, opacity );',
     this.slots.clear();
     const list = [...frontiers];
     if (list.length > this.capacity) this.grow(2 ** Math.ceil(Math.log2(list.length)));
-    this.rewardRef = rewardReference(list);
+    this.setRewardRef(list);
     for (const f of list) this.upsert(f);
     this.commit();
   }
@@ -77,14 +85,29 @@ ${shader.fragmentShader.replace('vec4 diffuseColor = vec4( diffuse, opacity );',
   /** Applies a delta's upserts and removals (keys "owner/uid"). */
   update(upserted, removedKeys) {
     for (const key of removedKeys) this.remove(key);
-    let rescale = false;
-    for (const f of upserted) {
-      const r = num(f.reward, 0);
-      if (r > this.rewardRef * 1.25) { this.rewardRef = r; rescale = true; }
-      this.upsert(f);
-    }
-    if (rescale) this.reencode();
+    for (const f of upserted) this.upsert(f);
+    this.refreshRewardRef();
     this.commit();
+  }
+
+  // The reference from `list` (the 95th percentile of its rewards).
+  setRewardRef(list) {
+    this.rewardRef = rewardReference(list);
+    this.refAt = performance.now();
+    this.refCount = list.length;
+  }
+
+  // Recomputes the reference from the current frontiers when due (a
+  // reference kept from earlier would let one outlier dim everything) and
+  // re-encodes the instances when it moved. Meanwhile a reward above it
+  // just shows at full strength.
+  refreshRewardRef() {
+    const due = performance.now() - this.refAt >= REF_INTERVAL_MS
+      || Math.abs(this.count - this.refCount) >= REF_COUNT_CHANGE * this.refCount;
+    if (!due) return;
+    const before = this.rewardRef;
+    this.setRewardRef(this.items);
+    if (Math.abs(this.rewardRef - before) > REF_TOLERANCE * before) this.reencode();
   }
 
   /** Shows only the frontiers whose mean lies in [zMin, zMax]. */

@@ -4,7 +4,8 @@
 // server lists in (owner, uid) order only, so sorting by a column happens
 // here, over everything fetched; the table shows one page of it. A row
 // selects its frontier and flies the view there; its Goto button proposes
-// it to the selected agent.
+// it to the selected agent (disabled, the reason as its title, for a pair
+// the server refuses: GotoFlow.refusal).
 
 import { agentName, el, fmtNum, fmtPoint, frontierKey, num, setText, uint, vec3 } from './util.js';
 
@@ -110,19 +111,24 @@ export class FrontierTable {
     this.lastFetch = performance.now();
     const generation = this.generation;
     const filters = this.filters();
-    const rows = [];
+    // By key: pages are read at successive state revisions, so a frontier
+    // can shift across a page boundary and come twice (the later copy,
+    // the newer, stays).
+    const rows = new Map();
     let total = 0;
     try {
       for (let offset = 0; offset < MAX_FETCHED;) {
         const page = await this.api.get('/frontiers', { ...filters, limit: FETCH_PAGE, offset });
         const items = Array.isArray(page && page.items) ? page.items : [];
-        total = uint(page && page.total, rows.length + items.length);
-        for (const f of items) if (uint(f.owner) !== null && uint(f.uid) !== null) rows.push(f);
+        total = uint(page && page.total, rows.size + items.length);
+        for (const f of items) {
+          if (uint(f.owner) !== null && uint(f.uid) !== null) rows.set(frontierKey(f.owner, f.uid), f);
+        }
         offset += items.length;
         if (!items.length || offset >= total) break;
       }
       if (generation === this.generation) {
-        this.rows = rows;
+        this.rows = [...rows.values()];
         this.total = total;
         this.applySort();
         this.panel.dataset.error = '';
@@ -242,8 +248,10 @@ export class FrontierTable {
       fmtNum(f.updated_s, 1), fmtPoint(f.mean), f.observer ? fmtPoint(f.observer) : 'none'];
     text.forEach((t, i) => setText(row.cells[i], t));
     row.tr.classList.toggle('selected', key === this.selection.frontier);
-    row.gotoButton.disabled = !agent;
-    row.gotoButton.title = agent ? `Send ${agentName(agent)} here (asks first)` : 'Select an agent first';
+    const refusal = agent && this.goto.refusal(agent.id, { frontier: f });
+    row.gotoButton.disabled = !agent || !!refusal;
+    row.gotoButton.title = !agent ? 'Select an agent first'
+      : refusal || `Send ${agentName(agent)} here (asks first)`;
     return row.tr;
   }
 

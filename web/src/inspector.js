@@ -1,5 +1,6 @@
 // The selected frontier's details over the 3D view, with goto for the
-// selected agent (through the confirm step) and a close button.
+// selected agent (through the confirm step; disabled, the reason as its
+// title, for a pair the server refuses) and a close button.
 
 import { agentName, fmtNum, fmtPoint, setText, vec3 } from './util.js';
 
@@ -8,6 +9,7 @@ export class FrontierInspector {
     this.root = root;
     this.store = store;
     this.selection = selection;
+    this.goto = goto;
     this.fields = {
       title: root.querySelector('.title'),
       reward: root.querySelector('[data-field=reward]'),
@@ -44,7 +46,9 @@ export class FrontierInspector {
     setText(this.fields.observer, f.observer ? fmtPoint(f.observer) : 'none');
     setText(this.fields.updated, `${fmtNum(f.updated_s, 1)} s`);
     const agent = this.store.agents.get(this.selection.agent);
-    this.gotoButton.disabled = !agent;
+    const refusal = agent && this.goto.refusal(agent.id, { frontier: f });
+    this.gotoButton.disabled = !agent || !!refusal;
+    this.gotoButton.title = refusal || '';
     setText(this.gotoButton, agent ? `Send ${agentName(agent)} here…` : 'Select an agent to send');
   }
 }

@@ -8,6 +8,7 @@ import * as THREE from 'three';
 import { Line2 } from 'three/addons/lines/Line2.js';
 import { LineGeometry } from 'three/addons/lines/LineGeometry.js';
 import { LineMaterial } from 'three/addons/lines/LineMaterial.js';
+import { viewpointKey } from './store.js';
 import { agentColour, arr, num, uint, vec3 } from './util.js';
 
 export class GraphLayer {
@@ -124,8 +125,6 @@ export class TrajectoryLayer {
     }
   }
 }
-
-const viewpointKey = (v) => `${v.agent}/${v.id}`;
 
 const MAX_MESHES = 60;     // newest viewpoints drawn; each is up to 40,000 triangles
 const MAX_IN_FLIGHT = 2;   // mesh requests at once

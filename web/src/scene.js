@@ -17,7 +17,7 @@ import { LineMaterial } from 'three/addons/lines/LineMaterial.js';
 import { AgentLayer } from './agent_layer.js';
 import { FrontierLayer } from './frontier_layer.js';
 import { GraphLayer, TrajectoryLayer, ViewpointLayer } from './map_layers.js';
-import { vec3 } from './util.js';
+import { frontierKey, vec3 } from './util.js';
 
 const REBUILD_INTERVAL_MS = 300;  // graph and trajectories at most this often
 const CLICK_SLOP_PX = 5;          // a pointer that moved more was a drag
@@ -252,7 +252,7 @@ export class SceneView extends EventTarget {
     const key = `${span}/${cx}/${cy}/${b.min.z.toFixed(1)}`;
     if (key === this.gridKey) return;
     this.gridKey = key;
-    for (const g of this.grid.children) g.geometry.dispose();
+    for (const g of this.grid.children) g.dispose();  // GridHelper: its geometry and material
     this.grid.clear();
     const minor = new THREE.GridHelper(span, span, 0x18212b, 0x18212b);
     const major = new THREE.GridHelper(span, span / 10, 0x2b3a4a, 0x2b3a4a);
@@ -407,7 +407,7 @@ export class SceneView extends EventTarget {
       const near = this.nearestOnScreen(clientX, clientY, rect, (visit) => {
         this.frontiers.forEach((fr) => visit(fr.mean, fr));
       });
-      if (near) f = { key: `${near.item.owner}/${near.item.uid}`, frontier: near.item };
+      if (near) f = { key: frontierKey(near.item.owner, near.item.uid), frontier: near.item };
     }
     if (f) out.frontier = { key: f.key, frontier: f.frontier };
 

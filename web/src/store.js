@@ -22,7 +22,8 @@ export const FINAL_COMMAND_STATES = new Set(['rejected', 'completed', 'failed'])
 
 const nodeKey = (n) => `${n.agent}/${n.id}`;
 const edgeKey = (e) => `${e.agent}/${e.from}/${e.to}`;
-const viewpointKey = (v) => `${v.agent}/${v.id}`;
+/** A viewpoint's key in the store ("agent/id"). */
+export const viewpointKey = (v) => `${v.agent}/${v.id}`;
 
 function hasKeys(item, ...names) {
   return item && typeof item === 'object' && names.every((n) => uint(item[n]) !== null);

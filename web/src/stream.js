@@ -110,9 +110,10 @@ export class Stream extends EventTarget {
     this.timer = setTimeout(() => this.connect(), delay);
   }
 
-  // A refused handshake looks like any network failure from a browser;
-  // one REST request tells a wrong token (401, which asks for it) apart.
+  // A refused handshake looks like any network failure from a browser; one
+  // plain GET of the stream tells a wrong token apart: 401 (which asks for
+  // it) without it, 426 (ignored) with it, also on a server with open reads.
   checkToken() {
-    this.api.get('/agents').catch(() => {});
+    this.api.get('/stream').catch(() => {});
   }
 }
