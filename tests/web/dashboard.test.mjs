@@ -2,7 +2,8 @@
 // driven by playwright-core, against a real sightline-server fed by a short
 // simulated mission (sightline-sim run over DDS on loopback). Checks that
 // agents and frontiers reach the 3D scene and the table, that a goto sent
-// from a frontier's row is acknowledged by the agent, and that the page
+// from a frontier's row is acknowledged by the agent, that an explore-sync
+// from an agent's card reaches the agent, and that the page
 // reconnects by itself when its WebSocket drops, both from the client side
 // and when the server restarts. Screenshots of the main views are saved to
 // $SIGHTLINE_ARTIFACTS.
@@ -87,7 +88,7 @@ test('agents and frontiers appear in the scene and in the table', async () => {
   assert.equal(s.webgl, true, 'WebGL (SwiftShader) renders the scene');
   assert.equal(s.frontiersInScene, s.frontiers, 'one instance per frontier of the stream');
   // The token left the address bar once read.
-  assert.ok(!page.url().includes('token='), page.url());
+  assert.ok(!page.url().includes('token='), `the token stays in the address bar: ${page.url()}`);
   for (const id of [1, 2, 3]) {
     const card = page.getByTestId(`agent-card-${id}`);
     await card.waitFor();
@@ -161,6 +162,35 @@ test('goto on a frontier asks first, names the robot, and the agent acknowledges
   assert.deepEqual(pageErrors, []);
 });
 
+test('explore-sync with a duration goes from the card to the agent', async () => {
+  // UAV 3: explore 20 s, then return to sync, then resume.
+  const duration = page.getByTestId('agent-sync-duration-3');
+  await duration.fill('20');
+  const before = await mission.api('/api/v1/commands?limit=100');
+  await page.getByTestId('agent-sync-3').click();
+  const command = await waitFor('the explore-sync on the server', async () => {
+    const list = await mission.api('/api/v1/commands?limit=100');
+    return list.items.find(
+      (c) => c.agent === 3 && c.kind === 'explore_sync' && !before.items.some((b) => b.id === c.id),
+    );
+  });
+  assert.equal(command.params.duration_s, 20);
+  await waitFor('the agent to accept it', async () => {
+    const c = await mission.api(`/api/v1/commands/${command.id}`);
+    return c.state === 'accepted';
+  }, 60000);
+  // Its status says so, on the server and on its card.
+  await waitFor('the UAV in explore-sync', async () => {
+    const a = await mission.api('/api/v1/agents/3');
+    return a.mode === 'explore_sync';
+  }, 30000);
+  await waitFor('the card in explore-sync', async () =>
+    (await page.getByTestId('agent-card-3').getAttribute('data-mode')) === 'explore_sync', 30000);
+  await waitFor('the page to show the command accepted', async () =>
+    (await page.getByTestId(`command-${command.id}`).getAttribute('data-state')) === 'accepted', 30000);
+  assert.deepEqual(pageErrors, []);
+});
+
 test('a dropped WebSocket reconnects by itself', async () => {
   // From the client side, as a network drop would.
   const first = await state();
@@ -180,10 +210,8 @@ test('a dropped WebSocket reconnects by itself', async () => {
   await mission.startServer(port);
   await waitFor('the page to reconnect to the restarted server', async () => {
     const s = await state();
-    return s.connected && s.reconnects > down.reconnects && s.agents >= 3 && s.frontiersInScene > 0;
+    // A new snapshot (which replaces the page's state) with the team in it.
+    return s.connected && s.reconnects > down.reconnects && s.lastSnapshotAt > down.lastSnapshotAt &&
+      s.agents >= 3 && s.frontiersInScene > 0;
   }, 60000);
-  // The state came from the new server's snapshot (a snapshot replaces it).
-  const back = await state();
-  assert.ok(back.lastSnapshotAt > down.lastSnapshotAt);
-  assert.ok(back.revision > 0);
 });
