@@ -235,15 +235,51 @@ std::optional<api::ViewpointKey> TeamPlanner::observed_by(const core::FrontierKe
 
 void TeamPlanner::compress() {
   const std::size_t n = map_.node_count();
-  // Degree-2 nodes (the inside of a corridor) are contracted: a chain of them
-  // between two junctions becomes one edge of the chain's length, and each
-  // keeps its two ends and its distance along the chain to each. Junctions
-  // (degree other than 2) include every frontier node (a leaf), so distances
-  // to frontiers are exact.
+  // Leaves: one neighbour, which has others (a two-node component keeps
+  // both as junctions).
+  std::vector<char> leaf(n, 0);
+  for (core::TopoNodeId u = 0; u < n; ++u) {
+    const auto& e = map_.edges(u);
+    if (e.size() == 1 && map_.edges(e[0].to).size() >= 2) leaf[u] = 1;
+  }
+  const auto core_edges = [&](core::TopoNodeId u) {
+    std::size_t k = 0;
+    for (const core::TopoEdge& e : map_.edges(u)) k += leaf[e.to] == 0 ? 1 : 0;
+    return k;
+  };
+  std::vector<char> junction(n, 0);
+  for (core::TopoNodeId u = 0; u < n; ++u) {
+    if (leaf[u] == 0 && core_edges(u) != 2) junction[u] = 1;
+  }
+  // A ring of two-neighbour nodes has no junction to walk from: one of its
+  // nodes becomes one.
+  for (core::TopoNodeId u = 0; u < n; ++u) {
+    if (leaf[u] != 0 || junction[u] != 0) continue;
+    core::TopoNodeId prev = u;
+    core::TopoNodeId cur = u;
+    bool closed = false;
+    for (std::size_t steps = 0; steps <= n; ++steps) {
+      core::TopoNodeId next = cur;
+      for (const core::TopoEdge& e : map_.edges(cur)) {
+        if (leaf[e.to] == 0 && e.to != prev) {
+          next = e.to;
+          break;
+        }
+      }
+      if (junction[next] != 0 || next == cur) break;  // reaches a junction: a chain
+      prev = cur;
+      cur = next;
+      if (cur == u) {
+        closed = true;
+        break;
+      }
+    }
+    if (closed) junction[u] = 1;
+  }
   junction_of_.assign(n, kNoJunction);
   junctions_.clear();
   for (core::TopoNodeId u = 0; u < n; ++u) {
-    if (map_.edges(u).size() != 2) {
+    if (junction[u] != 0) {
       junction_of_[u] = static_cast<std::uint32_t>(junctions_.size());
       junctions_.push_back(u);
     }
@@ -251,27 +287,39 @@ void TeamPlanner::compress() {
   chain_.assign(n, ChainPlace{});
   std::vector<std::vector<std::pair<std::uint32_t, double>>> adjacency(junctions_.size());
   std::vector<core::TopoNodeId> inside;
+  std::vector<double> along;  // distance from a to each inside node
+  std::uint32_t chains = 0;
   for (std::uint32_t j = 0; j < junctions_.size(); ++j) {
     const core::TopoNodeId a = junctions_[j];
     for (const core::TopoEdge& first : map_.edges(a)) {
-      // Walk from a through degree-2 nodes to the next junction.
+      if (leaf[first.to] != 0) continue;
+      // Walk from a through two-neighbour nodes to the next junction.
       inside.clear();
-      std::vector<double> along;  // distance from a to each inside node
+      along.clear();
       core::TopoNodeId prev = a;
       core::TopoNodeId cur = first.to;
       double length = map_.edge_length(a, cur);
+      bool stuck = false;
       while (junction_of_[cur] == kNoJunction) {
         inside.push_back(cur);
         along.push_back(length);
-        const auto& e = map_.edges(cur);
-        const core::TopoNodeId next = e[0].to == prev ? e[1].to : e[0].to;
+        core::TopoNodeId next = cur;
+        for (const core::TopoEdge& e : map_.edges(cur)) {
+          if (leaf[e.to] == 0 && e.to != prev) {
+            next = e.to;
+            break;
+          }
+        }
+        if (next == cur || inside.size() > n) {
+          stuck = true;  // cannot happen: two non-leaf neighbours, rings cut above
+          break;
+        }
         length += map_.edge_length(cur, next);
         prev = cur;
         cur = next;
-        if (inside.size() > n) break;  // a ring without junctions: cannot happen from a junction
       }
+      if (stuck) continue;
       const std::uint32_t b = junction_of_[cur];
-      if (b == kNoJunction) continue;
       // Each chain is walked from both ends; keep it once (from the lower
       // junction, or from a for a loop back to itself).
       if (b < j) continue;
@@ -281,8 +329,21 @@ void TeamPlanner::compress() {
         adjacency[b].emplace_back(j, length);
       }
       for (std::size_t k = 0; k < inside.size(); ++k) {
-        chain_[inside[k]] = ChainPlace{j, b, along[k], length - along[k]};
+        chain_[inside[k]] = ChainPlace{j, b, along[k], length - along[k], 0.0, chains};
       }
+      ++chains;
+    }
+  }
+  // Leaves hang from their parent: a junction, or a place along a chain.
+  for (core::TopoNodeId u = 0; u < n; ++u) {
+    if (leaf[u] == 0) continue;
+    const core::TopoNodeId parent = map_.edges(u)[0].to;
+    const double spur = map_.edge_length(u, parent);
+    if (const std::uint32_t jp = junction_of_[parent]; jp != kNoJunction) {
+      chain_[u] = ChainPlace{jp, jp, 0.0, 0.0, spur, kNoJunction};
+    } else {
+      chain_[u] = chain_[parent];
+      chain_[u].spur = spur;
     }
   }
   row_start_.assign(junctions_.size() + 1, 0);
@@ -294,6 +355,25 @@ void TeamPlanner::compress() {
     }
   }
   row_start_[junctions_.size()] = static_cast<std::uint32_t>(arcs_.size());
+}
+
+double TeamPlanner::distance_to(const std::vector<double>& distance, double lead,
+                                core::TopoNodeId start, core::TopoNodeId node) const {
+  const double inf = std::numeric_limits<double>::infinity();
+  if (node >= junction_of_.size()) return inf;
+  if (node == start) return lead;
+  if (const std::uint32_t j = junction_of_[node]; j != kNoJunction) return distance[j];
+  const ChainPlace& t = chain_[node];
+  if (t.a == kNoJunction) return inf;
+  double best = std::min(distance[t.a] + t.to_a, distance[t.b] + t.to_b) + t.spur;
+  // Start and target on one chain: also straight along it.
+  if (start < chain_.size() && junction_of_[start] == kNoJunction) {
+    const ChainPlace& s = chain_[start];
+    if (s.chain != kNoJunction && s.chain == t.chain) {
+      best = std::min(best, lead + s.spur + std::abs(s.to_a - t.to_a) + t.spur);
+    }
+  }
+  return best;
 }
 
 namespace {
@@ -329,8 +409,9 @@ std::vector<double> TeamPlanner::junction_distances_from(core::TopoNodeId from) 
     if (junction_of_[from] != kNoJunction) {
       seed(junction_of_[from], 0.0);
     } else if (chain_[from].a != kNoJunction) {
-      seed(chain_[from].a, chain_[from].to_a);
-      seed(chain_[from].b, chain_[from].to_b);
+      // Inside a chain, or a leaf (its spur first).
+      seed(chain_[from].a, chain_[from].to_a + chain_[from].spur);
+      seed(chain_[from].b, chain_[from].to_b + chain_[from].spur);
     }
   }
   while (!heap.empty()) {
@@ -451,8 +532,7 @@ core::Result<AssignmentResult> TeamPlanner::assign(std::span<const core::AgentId
     search();
   }
   const auto distance = [&](const Row& r, core::TopoNodeId node) {
-    const std::uint32_t j = junction_of_[node];
-    return j == kNoJunction ? std::numeric_limits<double>::infinity() : r.distance[j];
+    return distance_to(r.distance, r.lead, r.start, node);
   };
   // Columns: assignable frontiers (with an observer and a positive reward),
   // the highest rewards first up to max_frontiers.

@@ -152,6 +152,48 @@ TEST(TeamPlanner, NoUgvIsSentToAUavsAirborneObserver) {
   EXPECT_TRUE(can_reach_observer(storage::AgentKind::kUgv, storage::AgentKind::kUnknown));
 }
 
+// The contracted search (leaves as spurs, corridors as chains) agrees with
+// A* on the whole map also where no node branches: a closed ring with
+// frontiers hanging from it, agents on it and on a frontier's spur.
+TEST(TeamPlanner, ContractedDistancesMatchRoutesOnARingWithoutJunctions) {
+  MissionState s;
+  drive(s, 1, Vec3(0, 0, 0), Vec3(20, 0, 0), 2.0);
+  drive(s, 1, Vec3(20, 2, 0), Vec3(20, 20, 0), 2.0);
+  drive(s, 1, Vec3(18, 20, 0), Vec3(0, 20, 0), 2.0);
+  drive(s, 1, Vec3(0, 18, 0), Vec3(0, 2, 0), 2.0);
+  // Close the ring: the last node back to the first.
+  std::uint32_t last = 0;
+  for (const auto& [ref, n] : s.topo_nodes) last = std::max(last, ref.node_id);
+  api::TopoEdge closing;
+  closing.agent = 1;
+  closing.from = last;
+  closing.to = 0;
+  closing.kind = api::TopoEdgeKind::kTraversable;
+  s.topo_edges[{1, last, 0}] = closing;
+  std::vector<core::AgentId> team;
+  const Vec3 places[] = {Vec3(3, 0.2, 0), Vec3(20.2, 11, 0), Vec3(9, 20, 0)};
+  for (std::size_t i = 0; i < 3; ++i) {
+    put_agent(s, static_cast<core::AgentId>(i + 2), places[i]);
+    team.push_back(static_cast<core::AgentId>(i + 2));
+  }
+  std::uint64_t uid = 1;
+  for (const Vec3& at : {Vec3(5, 0.5, 0), Vec3(19.5, 15, 0), Vec3(0.5, 9, 0), Vec3(12, 19.5, 0)}) {
+    frontier(s, 1, uid++, at, 5.0);
+  }
+  const TeamPlanner p = must_build(s);
+  ASSERT_EQ(p.skipped_reports(), 0u) << "the closing edge is on the map";
+  for (std::size_t n = 1; n <= team.size(); ++n) {
+    auto a = p.assign(std::span(team).first(n));
+    ASSERT_TRUE(a.ok()) << a.error().message;
+    ASSERT_EQ(a->tasks.size(), n);
+    for (const TeamTask& t : a->tasks) {
+      auto r = p.route(t.agent, t.frontier);
+      ASSERT_TRUE(r.ok());
+      EXPECT_NEAR(t.distance_m, r->length_m, 1e-6) << "agent " << t.agent;
+    }
+  }
+}
+
 // Random small teams: the assignment is the best over every injective
 // choice (brute force), never gives a frontier to two agents, and is never
 // worse than sequential greedy choice.

@@ -190,18 +190,28 @@ class TeamPlanner {
   /// junction (junctions_ order).
   std::vector<double> junction_distances_from(core::TopoNodeId from) const;
 
-  // The map contracted for the many-source searches of assign(): nodes of
-  // degree 2 (the inside of corridors) are folded into one edge per chain
-  // between junctions (every other node: ends, branchings, and every
-  // frontier node, a leaf), with this snapshot's lengths (an immutable
-  // planner needs no live ones), as compressed rows (docs/benchmarks.md).
+  // The map contracted for the many-source searches of assign(), with this
+  // snapshot's lengths (an immutable planner needs no live ones), as
+  // compressed rows (docs/benchmarks.md). Leaves (nodes of degree 1 on a
+  // larger component: every frontier node, dead ends) are left out of the
+  // search: each hangs from its parent by a spur. Of the rest, nodes with
+  // two neighbours (the inside of corridors, also where a frontier hangs)
+  // are folded into one edge per chain between junctions (every other node;
+  // one node of a ring without any is made one).
   static constexpr std::uint32_t kNoJunction = 0xFFFFFFFFU;
   struct ChainPlace {
     std::uint32_t a = kNoJunction;  ///< the chain's ends (junction indices)
     std::uint32_t b = kNoJunction;
-    double to_a = 0.0;  ///< metres along the chain to each end
+    double to_a = 0.0;  ///< metres along the chain to each end (of the parent, for a leaf)
     double to_b = 0.0;
+    double spur = 0.0;                  ///< a leaf's edge to its parent, metres
+    std::uint32_t chain = kNoJunction;  ///< which chain (none: a leaf of a junction)
   };
+  /// Metres to any node from a search's start node: `distance` from
+  /// junction_distances_from(start) plus `lead` (from the agent to the
+  /// start node) to each junction.
+  double distance_to(const std::vector<double>& distance, double lead, core::TopoNodeId start,
+                     core::TopoNodeId node) const;
   TeamPlannerOptions options_;
   core::TopometricMap map_;
   std::map<core::AgentId, AgentPlace> agents_;
