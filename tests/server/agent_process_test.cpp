@@ -21,6 +21,7 @@
 #include "sightline/server/http_server.h"
 #include "sightline/server/ingest_server.h"
 #include "sightline/server/rest_api.h"
+#include "test_dir.h"
 
 namespace sightline::server {
 namespace {
@@ -56,10 +57,7 @@ void corridor_scan(const core::Vec3& at, std::vector<core::Vec3f>& points) {
 class AgentProcess : public ::testing::Test {
  protected:
   void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() /
-           ("sightline_agentproc_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
+    dir_ = sightline::test::fresh_test_dir("sightline_agentproc_");
     fs::create_directories(dir_ / "scans");
     scope_ = api::testing::unique_scope();
   }

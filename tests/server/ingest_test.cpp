@@ -15,6 +15,7 @@
 #include "sightline/api/publication.h"
 #include "sightline/server/ingest_server.h"
 #include "sightline/storage/mission_store.h"
+#include "test_dir.h"
 
 namespace sightline::server {
 namespace {
@@ -26,11 +27,7 @@ namespace fs = std::filesystem;
 class Ingest : public ::testing::Test {
  protected:
   void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() /
-           ("sightline_ingest_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    dir_ = sightline::test::fresh_test_dir("sightline_ingest_");
     scope_ = api::testing::unique_scope();
     agent_.emplace(must(api::Participant::create(scope_)));
   }

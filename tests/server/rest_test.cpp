@@ -14,6 +14,7 @@
 #include "sightline/server/http_server.h"
 #include "sightline/server/rest_api.h"
 #include "sightline/storage/mission_store.h"
+#include "test_dir.h"
 
 namespace sightline::server {
 namespace {
@@ -95,12 +96,7 @@ class Rest : public ::testing::Test {
   // Commands go to a real mission database; "sending" records them as sent
   // and remembers them (no DDS here: the round trip is in agent_process_test).
   void open_store() {
-    dir_ = std::filesystem::temp_directory_path() /
-           ("sightline_rest_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
-            std::to_string(::getpid()));
-    std::filesystem::remove_all(dir_);
-    std::filesystem::create_directories(dir_);
+    dir_ = sightline::test::fresh_test_dir("sightline_rest_");
     auto s = storage::open_mission_store(dir_ / "mission.db");
     ASSERT_TRUE(s.ok()) << s.error().message;
     store_ = std::move(*s);

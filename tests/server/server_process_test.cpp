@@ -17,6 +17,7 @@
 #include "http_client.h"
 #include "sightline/api/publication.h"
 #include "sightline/storage/mission_store.h"
+#include "test_dir.h"
 
 namespace sightline::server {
 namespace {
@@ -29,11 +30,7 @@ namespace fs = std::filesystem;
 class ServerProcess : public ::testing::Test {
  protected:
   void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() /
-           ("sightline_server_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    dir_ = sightline::test::fresh_test_dir("sightline_server_");
     scope_ = api::testing::unique_scope();
   }
   void TearDown() override {

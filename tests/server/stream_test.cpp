@@ -18,6 +18,7 @@
 #include "sightline/server/rest_api.h"
 #include "sightline/server/stream_hub.h"
 #include "sightline/storage/mission_store.h"
+#include "test_dir.h"
 
 namespace sightline::server {
 namespace {
@@ -121,12 +122,7 @@ class Stream : public ::testing::Test {
   }
 
   void open_store() {
-    dir_ = std::filesystem::temp_directory_path() /
-           ("sightline_stream_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
-            std::to_string(::getpid()));
-    std::filesystem::remove_all(dir_);
-    std::filesystem::create_directories(dir_);
+    dir_ = sightline::test::fresh_test_dir("sightline_stream_");
     auto s = storage::open_mission_store(dir_ / "mission.db");
     ASSERT_TRUE(s.ok()) << s.error().message;
     store_ = std::move(*s);
