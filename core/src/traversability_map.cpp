@@ -134,19 +134,20 @@ void TraversabilityMap::add_footprint(const Vec3& base) {
       for (Level& l : levels) {
         if (std::abs(l.z - base.z()) <= options_.max_step_m) {
           l.footprint = true;
-          l.traversable = own || !is_forbidden(k, l.z);
+          l.center = l.center || own;
+          if (own) l.traversable = true;
           found = true;
         }
       }
       if (!found && levels.size() < kMaxLevels) {
         levels.push_back(Level{static_cast<float>(base.z()), static_cast<float>(cx),
-                               static_cast<float>(cy), true,
-                               own || !is_forbidden(k, static_cast<float>(base.z()))});
+                               static_cast<float>(cy), true, own, own});
         std::sort(levels.begin(), levels.end(),
                   [](const Level& a, const Level& b) { return a.z > b.z; });
       }
     }
   }
+  classify(x0, y0, x1, y1);  // the cells under the body get their clearance test
 }
 
 bool TraversabilityMap::is_forbidden(ColumnKey k, float z) const {
@@ -214,10 +215,14 @@ void TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std::int64_
       for (Level& l : *column) {
         l.x = static_cast<float>(cx);
         l.y = static_cast<float>(cy);
-        if (l.footprint) {
+        if (l.center) {
+          // The base stood here: it fits, whatever the sensed obstacles say.
           l.traversable = !is_forbidden(key(ix, iy), l.z);
           continue;
         }
+        // Ground under the body only (l.footprint) proves the floor, not room
+        // for the base: the clearance test below still applies.
+
         const double lo = l.z + options_.max_step_m;
         const double hi = l.z + options_.body_height_m;
         near.clear();
@@ -263,7 +268,8 @@ void TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std::int64_
 }
 
 std::optional<TraversabilityMap::CellRef> TraversabilityMap::snap(const Vec3& p,
-                                                                  double max_distance_m) const {
+                                                                  double max_distance_m,
+                                                                  double z_weight) const {
   if (!p.allFinite() || !(max_distance_m >= 0.0)) return std::nullopt;
   const double c = options_.cell_m;
   const auto reach = static_cast<std::int64_t>(std::ceil(max_distance_m / c));
@@ -279,8 +285,8 @@ std::optional<TraversabilityMap::CellRef> TraversabilityMap::snap(const Vec3& p,
       for (std::uint32_t i = 0; i < it->second.size(); ++i) {
         const Level& l = it->second[i];
         if (!l.traversable) continue;
-        const Vec3 q(l.x, l.y, l.z);
-        const double d2 = (q - p).squaredNorm();
+        Vec3 d(l.x - p.x(), l.y - p.y(), z_weight * (l.z - p.z()));
+        const double d2 = d.squaredNorm();
         if (d2 <= best_d2) {
           best_d2 = d2;
           best = CellRef{k, i};
@@ -291,9 +297,10 @@ std::optional<TraversabilityMap::CellRef> TraversabilityMap::snap(const Vec3& p,
   return best;
 }
 
-std::optional<Vec3> TraversabilityMap::nearest_traversable(const Vec3& p,
-                                                           double max_distance_m) const {
-  const auto s = snap(p, max_distance_m);
+std::optional<Vec3> TraversabilityMap::nearest_traversable(const Vec3& p, double max_distance_m,
+                                                           double z_weight) const {
+  if (!(z_weight >= 1.0) || !std::isfinite(z_weight)) return std::nullopt;
+  const auto s = snap(p, max_distance_m, z_weight);
   if (!s) return std::nullopt;
   const Level& l = ground_.at(s->column)[s->level];
   return Vec3(l.x, l.y, l.z);
@@ -346,15 +353,26 @@ std::optional<std::vector<Vec3>> TraversabilityMap::path(const Vec3& from, const
     for (std::int64_t dx = -1; dx <= 1; ++dx) {
       for (std::int64_t dy = -1; dy <= 1; ++dy) {
         if (dx == 0 && dy == 0) continue;
-        const ColumnKey k = key(ix + dx, iy + dy);
+        ColumnKey k = key(ix + dx, iy + dy);
+        double max_rise = options_.max_step_m;
         auto it = ground_.find(k);
-        if (it == ground_.end()) continue;
+        if (it == ground_.end()) {
+          // A column nothing was sensed in (no ground, no obstacle: a tread
+          // seen at a grazing angle between two that were) is stepped over
+          // to the next one in line, with twice the step; the vehicle's own
+          // checks catch a real hole (it is blocked, and the cell forbidden).
+          if (obstacles_.count(k) != 0) continue;
+          k = key(ix + 2 * dx, iy + 2 * dy);
+          it = ground_.find(k);
+          if (it == ground_.end()) continue;
+          max_rise = 2.0 * options_.max_step_m;
+        }
         for (std::uint32_t i = 0; i < it->second.size(); ++i) {
           const Level& l = it->second[i];
           if (!l.traversable) continue;
           const double horizontal = std::max(std::hypot(l.x - p.x(), l.y - p.y()), 1e-6);
           const double rise = std::abs(l.z - p.z());
-          if (rise > options_.max_step_m || rise > max_rise_per_m * horizontal + 1e-9) continue;
+          if (rise > max_rise || rise > max_rise_per_m * horizontal + 1e-9) continue;
           const CellRef next{k, i};
           const std::uint64_t mid = id(next);
           const double g = n.g + std::sqrt(horizontal * horizontal + rise * rise);

@@ -178,6 +178,61 @@ TEST(TraversabilityMap, ForbiddenCellsStayUntraversableAcrossUpdates) {
   map.forbid(Vec3(std::nan(""), 0, 0), Vec3(0, 0, 0));  // ignored
 }
 
+// A robot that brushed a wall proves the floor beside it, not room for its
+// centre there: only the cell its base stood in skips the clearance test.
+TEST(TraversabilityMap, AFootprintBesideAWallDoesNotMakeRoomForTheBase) {
+  TraversabilityMap map = map_of(room(0, false), Vec3(5, 3, 2.0));
+  const double r = TraversabilityOptions{}.footprint_radius_m;
+  const Vec3 against_wall(5.0, 0.1, 0.0);
+  ASSERT_FALSE(map.nearest_traversable(against_wall, 0.05).has_value());
+  map.add_footprint(Vec3(5.0, r + 0.02, 0.0));  // the body reaches y = 0.02
+  EXPECT_FALSE(map.nearest_traversable(against_wall, 0.05).has_value());
+  EXPECT_TRUE(map.nearest_traversable(Vec3(5.0, r + 0.02, 0.0), 0.12).has_value());
+}
+
+// Synthetic voxel means: a floor on 0.15 m columns over 3 x 3 m, at z = 0
+// before column `gap` and at `rise` after it, with `width` columns left out.
+TraversabilityMap ledge(int gap, int width, double rise) {
+  const double c = TraversabilityOptions{}.cell_m;
+  std::vector<Vec3> means;
+  for (int ix = 0; ix < 20; ++ix) {
+    if (ix >= gap && ix < gap + width) continue;
+    for (int iy = 0; iy < 20; ++iy) {
+      means.emplace_back((ix + 0.5) * c, (iy + 0.5) * c, ix < gap ? 0.0 : rise);
+    }
+  }
+  TraversabilityMap map;
+  map.update(means, Vec3(1.5, 1.5, 0.0), 5.0);
+  return map;
+}
+
+// A tread seen at a grazing angle between two that were leaves a column
+// with nothing in it: it is stepped over (with twice the step), a wider gap
+// is not.
+TEST(TraversabilityMap, AnUnsensedColumnBetweenTwoTreadsIsSteppedOver) {
+  const double c = TraversabilityOptions{}.cell_m;
+  const Vec3 from(5 * c, 1.5, 0.0), to(15 * c, 1.5, 0.3);
+  EXPECT_TRUE(ledge(10, 1, 0.3).path(from, to).has_value());
+  EXPECT_FALSE(ledge(10, 2, 0.3).path(from, to).has_value());
+  EXPECT_FALSE(ledge(10, 1, 0.5).path(from, to).has_value());  // more than two steps
+}
+
+// Heights counted twice pick the raised platform beside a point over the
+// floor, which is nearer in plain 3-D distance.
+TEST(TraversabilityMap, NearestTraversableCanWeightHeights) {
+  const double c = TraversabilityOptions{}.cell_m;
+  const TraversabilityMap map = ledge(14, 0, 1.2);  // platform from x = 14 c = 2.1 m
+  const Vec3 p(1.2, 1.5, 0.9);
+  const auto plain = map.nearest_traversable(p, 3.0);
+  const auto weighted = map.nearest_traversable(p, 3.0, 2.0);
+  ASSERT_TRUE(plain && weighted);
+  EXPECT_NEAR(plain->z(), 0.0, 1e-6);
+  EXPECT_NEAR(weighted->z(), 1.2, 1e-6);
+  EXPECT_GE(weighted->x(), 14 * c);
+  EXPECT_FALSE(map.nearest_traversable(p, 3.0, 0.5).has_value());
+  EXPECT_FALSE(map.nearest_traversable(p, 3.0, std::nan("")).has_value());
+}
+
 TEST(TraversabilityMap, InvalidOptionsThrow) {
   TraversabilityOptions o;
   o.cell_m = 0;

@@ -70,7 +70,10 @@ class TraversabilityMap {
   void update(std::span<const Vec3> voxel_means, const Vec3& center, double radius_m);
 
   /// Marks the place a robot stands on (its base, on the ground) as ground:
-  /// every cell within the footprint radius, at the base's height.
+  /// every cell within the footprint radius, at the base's height. The cell
+  /// holding the base is traversable from then on (the robot fitted there);
+  /// the others under its body still need the clearance test (a robot that
+  /// brushed a wall proves the floor beside it, not room for its centre).
   void add_footprint(const Vec3& base);
 
   /// The vehicle could not move its base to `p` (it was stopped by something
@@ -84,8 +87,12 @@ class TraversabilityMap {
   static constexpr std::size_t kMaxForbidden = 4096;
 
   /// The traversable cell nearest to `p` (within max_distance_m in 3-D),
-  /// as its ground point.
-  std::optional<Vec3> nearest_traversable(const Vec3& p, double max_distance_m) const;
+  /// as its ground point. With z_weight > 1 the height difference counts that
+  /// many times (the paper's d_w weights z by two for UAVs): a stair tread
+  /// beside a frontier beats the floor below it. z_weight below 1 or not
+  /// finite: nullopt.
+  std::optional<Vec3> nearest_traversable(const Vec3& p, double max_distance_m,
+                                          double z_weight = 1.0) const;
 
   /// A* from the traversable cell nearest `from` to the one nearest `to`
   /// (both within `snap_m`); ground points, start first. Nullopt when there is
@@ -103,7 +110,8 @@ class TraversabilityMap {
   struct Level {
     float z = 0.0f;
     float x = 0.0f, y = 0.0f;  // the clear position inside the cell (classify())
-    bool footprint = false;    // stood on by the robot
+    bool footprint = false;    // under the robot's body: the ground is there
+    bool center = false;       // the robot's base stood in this cell: it fits here
     bool traversable = false;  // computed by classify()
   };
   using ColumnKey = std::uint64_t;
@@ -114,7 +122,7 @@ class TraversabilityMap {
     ColumnKey column;
     std::uint32_t level;
   };
-  std::optional<CellRef> snap(const Vec3& p, double max_distance_m) const;
+  std::optional<CellRef> snap(const Vec3& p, double max_distance_m, double z_weight = 1.0) const;
 
   TraversabilityOptions options_;
   // Ground levels per column and the obstacle heights per column (voxel means).
