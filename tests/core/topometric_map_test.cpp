@@ -330,5 +330,37 @@ TEST(TopometricMap, NearestNodeMatchesBruteForce) {
   EXPECT_FALSE(TopometricMap{}.nearest_node(Vec3::Zero()).has_value());
 }
 
+TEST(TopometricMap, NodesWithinMatchBruteForceNearestFirst) {
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> u(-20, 20);
+  TopometricMap map;
+  for (int k = 0; k < 300; ++k) {
+    ASSERT_TRUE(map.add_trajectory_node(static_cast<AgentId>(k % 2), static_cast<PoseId>(k), k,
+                                        Vec3(u(rng), u(rng), 0.2 * u(rng)))
+                    .ok());
+  }
+  ASSERT_TRUE(
+      map.set_frontier(FrontierKey{0, 1}, Vec3(0, 0, 0), 1.0).ok());  // not a trajectory node
+  for (int q = 0; q < 200; ++q) {
+    const Vec3 p(u(rng), u(rng), 0.2 * u(rng));
+    const double radius = 0.25 * std::abs(u(rng));
+    const std::optional<AgentId> agent =
+        q % 2 == 0 ? std::optional<AgentId>(static_cast<AgentId>(q % 4 / 2)) : std::nullopt;
+    std::vector<std::pair<double, TopoNodeId>> want;
+    for (TopoNodeId i = 0; i < map.node_count(); ++i) {
+      const TopoNode& n = map.node(i);
+      if (n.kind != TopoNodeKind::kTrajectory || (agent && n.agent != *agent)) continue;
+      const double d = (n.position - p).norm();
+      if (d <= radius) want.emplace_back(d, i);
+    }
+    std::sort(want.begin(), want.end());
+    const std::vector<TopoNodeId> got = map.nodes_within(p, radius, agent);
+    ASSERT_EQ(got.size(), want.size()) << p.transpose() << " r " << radius;
+    for (std::size_t i = 0; i < got.size(); ++i) EXPECT_EQ(got[i], want[i].second);
+  }
+  EXPECT_TRUE(map.nodes_within(Vec3(std::nan(""), 0, 0), 5.0).empty());
+  EXPECT_TRUE(map.nodes_within(Vec3::Zero(), -1.0).empty());
+}
+
 }  // namespace
 }  // namespace sightline::core

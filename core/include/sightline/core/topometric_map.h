@@ -155,6 +155,10 @@ class TopometricMap {
   /// The trajectory node nearest to `p` (of `agent` only, when given).
   std::optional<TopoNodeId> nearest_node(const Vec3& p,
                                          std::optional<AgentId> agent = std::nullopt) const;
+  /// Trajectory nodes within `radius_m` of `p` (of `agent` only, when given),
+  /// nearest first (ties by id). Radius range [0, inf); else empty.
+  std::vector<TopoNodeId> nodes_within(const Vec3& p, double radius_m,
+                                       std::optional<AgentId> agent = std::nullopt) const;
   /// A* with the Euclidean heuristic; nullopt when `to` is not reachable.
   std::optional<TopoPath> shortest_path(TopoNodeId from, TopoNodeId to) const;
   /// Dijkstra from `from`: metres to every node (infinity when unreachable),
