@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <deque>
 #include <map>
 #include <stdexcept>
 #include <string>
@@ -74,6 +75,8 @@ core::Status validate(const AgentOptions& o) {
     return bad("observer_fallback_radius_m must be in (0, 50]");
   if (!(o.sensor_height_m > 0.0 && o.sensor_height_m <= 5.0))
     return bad("sensor_height_m must be in (0, 5]");
+  if (!(o.ground_under_base_m >= 0.0 && o.ground_under_base_m <= 3.0))
+    return bad("ground_under_base_m must be in [0, 3]");
   if (!(o.goal_tolerance_m > 0.0 && o.goal_tolerance_m <= 10.0))
     return bad("goal_tolerance_m must be in (0, 10]");
   if (!(o.explore_sync_s > 0.0 && o.explore_sync_s <= 86400.0))
@@ -96,7 +99,15 @@ struct ObserverInfo {
   std::optional<core::Vec3> observer;
   double reward = 0.0;
   core::PoseId anchor = 0;  // OctoMap frontiers: the pose of their last update
+  /// UGV: times the agent moved the observer closer (look_closer()).
+  int closer_looks = 0;
 };
+
+// The paper's d_w (IV-B): height differences count twice.
+double weighted_distance(const core::Vec3& a, const core::Vec3& b) {
+  const core::Vec3 d = a - b;
+  return std::sqrt(d.x() * d.x() + d.y() * d.y() + 4.0 * d.z() * d.z());
+}
 
 core::VoxelCache make_cache(double voxel_m) {
   core::VoxelCacheOptions o;
@@ -168,7 +179,35 @@ struct Agent::Impl {
   std::optional<core::FrontierKey> arrived_key;  // at this frontier's observer
   std::size_t arrived_updates = 0;               // stats.updates on arrival
   bool force_update = false;                     // update at the next scan
+  // Where the base has been lately, newest last, kRecentSpacingM apart: the
+  // way back out of a place the vehicle got stuck in.
+  std::deque<core::Vec3> recent_bases;
+  std::vector<core::Vec3f> with_ground, with_ground_origins;  // a scan plus ground under the base
+  std::size_t blocks_on_goal = 0;             // the vehicle was blocked on its way to goal_point
+  std::optional<core::Vec3> last_block_base;  // where the base was at the last block
+  bool backing_off = false;                   // the pending path retreats along recent_bases
   AgentStats stats;
+
+  static constexpr double kRecentSpacingM = 0.1;
+  static constexpr std::size_t kMaxRecentBases = 64;
+  /// How far a retreat backs off along the way it came, metres.
+  static constexpr double kBackOffM = 0.6;
+  /// Blocked this many times on the way to one goal, the goal fails.
+  static constexpr std::size_t kMaxBlocksPerGoal = 3;
+  /// ... within this distance of each other, metres.
+  static constexpr double kBlockPlaceM = 2.0;
+  /// Legs of a topometric route longer than this are not refined, metres.
+  static constexpr double kMaxRefinedLegM = 12.0;
+  /// Revisit edges (detect_revisit_edges): to own nodes within this radius,
+  /// metres, at most this many per new node, over ground paths at most this
+  /// factor longer than the straight line (plus two cells).
+  static constexpr double kRevisitRadiusM = 4.0;
+  static constexpr std::size_t kMaxRevisitEdges = 4;
+  static constexpr double kRevisitDetour = 1.3;
+  /// look_closer(): at most this many times per frontier, within this
+  /// radius of the frontier's mean, metres.
+  static constexpr int kMaxCloserLooks = 3;
+  static constexpr double kCloserRadiusM = 6.0;
 
   // --- helpers ---
   core::Vec3 base_of(const core::Vec3& sensor_position) const {
@@ -255,10 +294,57 @@ struct Agent::Impl {
       ++stats.paths_not_found;
       return std::nullopt;
     }
+    std::vector<core::Vec3> nodes = route->waypoints;
+    if (!key) nodes.push_back(goal);
+    return refine_route(nodes);
+  }
+
+  // A topometric route's nodes are places driven through, about 3 m apart; a
+  // straight leg between them (or from the base to the first) can cut a door
+  // frame the trajectory went round. Each leg the traversability map can
+  // plan is replaced by its ground path (when not much longer: a detour means
+  // the map is missing something the trajectory proved passable).
+  std::vector<core::Vec3> refine_route(const std::vector<core::Vec3>& nodes) const {
     std::vector<core::Vec3> out{base};
-    out.insert(out.end(), route->waypoints.begin(), route->waypoints.end());
-    if (!key) out.push_back(goal);
+    for (const core::Vec3& next : nodes) {
+      const core::Vec3 from = out.back();
+      const double straight = (next - from).norm();
+      std::optional<std::vector<core::Vec3>> leg;
+      if (straight > options.terrain.cell_m && straight <= kMaxRefinedLegM) {
+        leg = ground.path(from, next, 1.0);
+      }
+      if (leg && leg->size() > 1 && path_length(*leg) <= 2.0 * straight + 1.0) {
+        out.insert(out.end(), leg->begin() + 1, leg->end());
+      }
+      if ((out.back() - next).norm() > 1e-6) out.push_back(next);
+    }
     return out;
+  }
+
+  // Paper IV-C: detected edges join a new trajectory node to the agent's
+  // older nodes nearby that its traversability map connects it to by a path
+  // not much longer than the straight line (a revisit, a loop). Without them
+  // the map is one long chain, and a place passed twice is as far from
+  // itself as the drive in between: path distances (eq. 15) then jump as the
+  // nearest node changes, and the selection thrashes.
+  void detect_revisit_edges(core::TopoNodeId node) {
+    const core::Vec3 p = topo.node(node).position;
+    std::size_t added = 0;
+    for (const core::TopoNodeId other : topo.nodes_within(p, kRevisitRadiusM, id)) {
+      if (added >= kMaxRevisitEdges) break;
+      if (other == node || topo.connected(node, other)) continue;
+      const core::Vec3 q = topo.node(other).position;
+      const double straight = (q - p).norm();
+      const auto length = ground.path_length(p, q, 0.5);
+      if (!length || *length > kRevisitDetour * straight + options.terrain.cell_m * 2.0) continue;
+      if (topo.add_detected_edge(node, other).ok()) ++added;
+    }
+  }
+
+  static double path_length(const std::vector<core::Vec3>& path) {
+    double l = 0.0;
+    for (std::size_t i = 1; i < path.size(); ++i) l += (path[i] - path[i - 1]).norm();
+    return l;
   }
 
   void set_path(std::optional<std::vector<core::Vec3>> path) {
@@ -269,7 +355,47 @@ struct Agent::Impl {
   void clear_goal() {
     goal_point.reset();
     goal_frontier.reset();
+    blocks_on_goal = 0;
+    backing_off = false;
     discount.set_current_goal(id, std::nullopt);
+  }
+
+  // Points on a cell_m grid within ground_under_base_m of the base, at its
+  // height, measured from the sensor (appended to with_ground*).
+  void append_ground_under_base(const core::Vec3& sensor_position) {
+    const double r = options.ground_under_base_m;
+    const double step = options.pipeline.voxel_cache.voxel_size_m / 2.0;
+    const auto n = static_cast<int>(std::floor(r / step));
+    const core::Vec3f origin = sensor_position.cast<float>();
+    for (int i = -n; i <= n; ++i) {
+      for (int j = -n; j <= n; ++j) {
+        const double dx = i * step, dy = j * step;
+        if (dx * dx + dy * dy > r * r) continue;
+        with_ground.emplace_back(static_cast<float>(base.x() + dx),
+                                 static_cast<float>(base.y() + dy), static_cast<float>(base.z()));
+        with_ground_origins.push_back(origin);
+      }
+    }
+  }
+
+  void remember_base() {
+    if (recent_bases.empty() || (recent_bases.back() - base).norm() >= kRecentSpacingM) {
+      recent_bases.push_back(base);
+      if (recent_bases.size() > kMaxRecentBases) recent_bases.pop_front();
+    }
+  }
+
+  // Back along the way the base came, until kBackOffM from where it stands
+  // (places it has just been, so the vehicle can go there); nullopt when it
+  // has not come that far.
+  std::optional<std::vector<core::Vec3>> back_off_path() const {
+    std::vector<core::Vec3> path{base};
+    for (auto it = recent_bases.rbegin(); it != recent_bases.rend(); ++it) {
+      if ((*it - path.back()).norm() < 1e-6) continue;
+      path.push_back(*it);
+      if ((*it - base).norm() >= kBackOffM) return path;
+    }
+    return std::nullopt;
   }
 
   // Selects a frontier and plans a path to it; tries a few when paths fail.
@@ -324,21 +450,26 @@ struct Agent::Impl {
                      path ? path->size() : 0);
       }
       if (path) {
-        if (!same) ++stats.goals_selected;
+        if (!same) {
+          ++stats.goals_selected;
+          blocks_on_goal = 0;
+        }
+        backing_off = false;
         goal_point = sel.goal;
         goal_frontier = sel.frontier;
         discount.set_current_goal(id, sel.goal);
         set_path(std::move(path));
         return;
       }
-      fail_goal(sel.goal);
+      fail_goal(sel.goal, "no path");
     }
   }
 
-  void fail_goal(const core::Vec3& where) {
+  void fail_goal(const core::Vec3& where, const char* why) {
     if (std::getenv("SL_AGENT_DEBUG")) {
-      std::fprintf(stderr, "t=%.1f agent %u FAIL goal (%.1f %.1f %.1f) at base (%.1f %.1f %.1f)\n",
-                   now, id, where.x(), where.y(), where.z(), base.x(), base.y(), base.z());
+      std::fprintf(stderr,
+                   "t=%.1f agent %u FAIL goal (%.1f %.1f %.1f) at base (%.1f %.1f %.1f): %s\n", now,
+                   id, where.x(), where.y(), where.z(), base.x(), base.y(), base.z(), why);
     }
     ++stats.goals_failed;
     last_failure_s = now;
@@ -383,7 +514,7 @@ struct Agent::Impl {
   void explore_step(bool updated) {
     const core::GoalUpdate g = selector->track(now, base);
     if (g.progress == core::GoalProgress::kFailed) {
-      fail_goal(g.goal);
+      fail_goal(g.goal, "no progress");
       select_and_plan();
       return;
     }
@@ -403,7 +534,9 @@ struct Agent::Impl {
         force_update = true;
       } else if (stats.updates > arrived_updates) {
         arrived_key.reset();
-        fail_goal(*goal_point);
+        if (!look_closer(*goal_frontier, *goal_point)) {
+          fail_goal(*goal_point, "still chosen after looking again from its observer");
+        }
         select_and_plan();
       }
     }
@@ -444,6 +577,39 @@ struct Agent::Impl {
         }
         return;
     }
+  }
+
+  // UGV, own frontier: the observer did not resolve it (a frontier up a
+  // stair seen from its foot: eq. 10-13 find observers only on the mesh's
+  // flat ground, and a stair's voxels have tilted normals). Move its observer
+  // to the reachable traversable place nearest the frontier, heights counted
+  // twice (so a tread beats the floor under a landing), when that is at least
+  // a metre nearer than where the agent stands. At most kMaxCloserLooks times
+  // per frontier; false when there is no such place (the goal then fails).
+  bool look_closer(const core::FrontierKey& key, const core::Vec3& observer) {
+    if (options.kind != VehicleKind::kUgv || key.owner != id) return false;
+    const auto it = observers.find(key.uid);
+    if (it == observers.end() || it->second.closer_looks >= kMaxCloserLooks) return false;
+    std::optional<core::Vec3> mean;
+    if (octo) {
+      if (const auto f = octo->frontier(key.uid)) mean = f->gaussian.mean;
+    } else if (const auto f = tracker.frontier(key.uid)) {
+      mean = f->gaussian.mean;
+    }
+    if (!mean) return false;
+    const auto q = ground.nearest_traversable(*mean, kCloserRadiusM, 2.0);
+    if (!q || near(*q) || weighted_distance(*q, *mean) + 1.0 > weighted_distance(observer, *mean) ||
+        !ground.path_length(base, *q, 1.0)) {
+      return false;
+    }
+    if (std::getenv("SL_AGENT_DEBUG")) {
+      std::fprintf(stderr, "t=%.1f agent %u closer look at uid %lu: (%.1f %.1f %.1f)\n", now, id,
+                   static_cast<unsigned long>(key.uid), q->x(), q->y(), q->z());
+    }
+    it->second.observer = *q;
+    ++it->second.closer_looks;
+    (void)topo.set_frontier(key, *q, now);
+    return true;
   }
 
   bool pending_path_ok() const { return !pending_path || !pending_path->empty(); }
@@ -545,6 +711,17 @@ struct Agent::Impl {
         } else if (auto old = observers.find(uid); old != observers.end()) {
           info = old->second;  // not updated from here: keep the previous observer
         }
+        if (auto old = observers.find(uid);
+            old != observers.end() && old->second.closer_looks > 0) {
+          // Moved closer by look_closer(): keep that unless eq. 10-13 now
+          // give a place at least as near the frontier.
+          info.closer_looks = old->second.closer_looks;
+          if (old->second.observer &&
+              (!info.observer || weighted_distance(*info.observer, f->gaussian.mean) >
+                                     weighted_distance(*old->second.observer, f->gaussian.mean))) {
+            info.observer = old->second.observer;
+          }
+        }
       } else {
         info.observer = f->gaussian.mean;  // the UAV goes to the frontier's mean (IV-B)
         info.reward = f->area_m2;
@@ -587,9 +764,21 @@ bool Agent::on_scan(double time_s, const std::vector<core::Vec3f>& points,
   m.base = m.base_of(sensor_position);
   m.yaw = yaw_rad;
   m.have_pose = true;
+  m.remember_base();
   ++m.stats.scans;
-  (void)m.frontier_cache.insert(points, origins);
-  if (m.octo) m.octo->insert(points, sensor_position);
+  if (m.options.kind == VehicleKind::kUgv && m.options.ground_under_base_m > 0.0) {
+    // A UGV stands on ground its LiDAR cannot see (the cone under the
+    // mount): add that ground, so the hull does not see "through" the floor
+    // under the robot and put frontiers below it that nothing resolves.
+    m.with_ground = points;
+    m.with_ground_origins = origins;
+    m.append_ground_under_base(sensor_position);
+    (void)m.frontier_cache.insert(m.with_ground, m.with_ground_origins);
+    if (m.octo) m.octo->insert(m.with_ground, sensor_position);
+  } else {
+    (void)m.frontier_cache.insert(points, origins);
+    if (m.octo) m.octo->insert(points, sensor_position);
+  }
   if (m.options.kind == VehicleKind::kUgv) {
     (void)m.ground_cache.insert(points, origins);
     m.ground.add_footprint(m.base);
@@ -598,7 +787,8 @@ bool Agent::on_scan(double time_s, const std::vector<core::Vec3f>& points,
   const Eigen::Isometry3d iso =
       Eigen::Translation3d(sensor_position) * Eigen::AngleAxisd(yaw_rad, core::Vec3::UnitZ());
   if (!m.trajectory.add(pose, time_s, iso)) return false;
-  (void)m.topo.add_pose(m.id, pose, time_s, m.base);
+  const std::optional<core::TopoNodeId> node = m.topo.add_pose(m.id, pose, time_s, m.base);
+  if (node && m.options.kind == VehicleKind::kUgv) m.detect_revisit_edges(*node);
   (void)m.discount.offer_trajectory(m.id, time_s, m.base);
 
   const core::ScheduleDecision d = m.scheduler.offer(sensor_position, time_s);
@@ -626,9 +816,23 @@ void Agent::on_motion(double time_s, const MotionFeedback& feedback) {
     }
   }
   if (feedback.blocked && m.goal_point) {
-    // The world disagreed with the map: give the goal up and choose again.
-    if (m.goal_frontier) {
-      m.fail_goal(*m.goal_point);
+    // The world disagreed with the map. The blocked place is forbidden above;
+    // back off the way the vehicle came (a robot wedged against a door frame
+    // blocks on every path that starts towards it) and plan again from
+    // there. A goal blocked kMaxBlocksPerGoal times fails.
+    // Blocks count towards failing the goal only where the vehicle keeps
+    // getting stuck: one far from the last starts the count again.
+    if (!m.last_block_base || (m.base - *m.last_block_base).norm() > Impl::kBlockPlaceM) {
+      m.blocks_on_goal = 0;
+    }
+    m.last_block_base = m.base;
+    ++m.blocks_on_goal;
+    auto back = m.blocks_on_goal < Impl::kMaxBlocksPerGoal ? m.back_off_path() : std::nullopt;
+    if (back) {
+      m.set_path(std::move(back));
+      m.backing_off = true;
+    } else if (m.goal_frontier) {
+      m.fail_goal(*m.goal_point, "vehicle blocked");
       if (m.mode == Mode::kExplore ||
           (m.mode == Mode::kExploreSync && m.phase == SyncPhase::kExploring)) {
         m.select_and_plan();
@@ -637,7 +841,12 @@ void Agent::on_motion(double time_s, const MotionFeedback& feedback) {
       m.set_path(m.plan(*m.target, std::nullopt));
     }
   }
-  if (feedback.arrived && m.goal_point && m.goal_frontier && !m.near(*m.goal_point)) {
+  if (feedback.arrived && m.backing_off) {
+    m.backing_off = false;
+    if (m.goal_point && !m.near(*m.goal_point)) {
+      m.set_path(m.plan(*m.goal_point, m.goal_frontier));
+    }
+  } else if (feedback.arrived && m.goal_point && m.goal_frontier && !m.near(*m.goal_point)) {
     m.set_path(m.plan(*m.goal_point, m.goal_frontier));
   }
 }

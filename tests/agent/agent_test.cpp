@@ -116,5 +116,45 @@ TEST(Agent, CommandsAndBadSamples) {
   EXPECT_EQ(a.mode(), Mode::kReturnHome);
 }
 
+// A vehicle stopped by something its map does not show (a door frame the
+// base brushes) backs off the way it came, then plans again; blocked a third
+// time at the same place, it no longer backs off.
+TEST(Agent, ABlockedVehicleBacksOffTheWayItCame) {
+  const Scene scene = room();
+  const std::vector<Vec3f> samples = scene.sample(0.04);
+  AgentOptions o;
+  Agent a(1, o, Vec3(1.5, 3, 0.15));
+  a.go_to(Vec3(5, 3, 0.15));
+  double t = 0.0;
+  Vec3 base(1.5, 3, 0.15);
+  for (int i = 0; i <= 15; ++i) {  // drives 1.5 m along +x
+    base = Vec3(1.5 + 0.1 * i, 3, 0.15);
+    const Vec3 eye = base + Vec3(0, 0, o.sensor_height_m);
+    const std::vector<Vec3f> pts = scene.visible_from(samples, eye);
+    (void)a.on_scan(t += 0.1, pts, std::vector<Vec3f>(pts.size(), eye.cast<float>()), eye, 0.0);
+  }
+  ASSERT_EQ(a.mode(), Mode::kGoto);
+  (void)a.take_path();
+  for (int block = 1; block <= 3; ++block) {
+    a.on_motion(t, MotionFeedback{false, true, base + Vec3(0.05, 0, 0)});
+    const auto path = a.take_path();
+    ASSERT_TRUE(path.has_value()) << "block " << block;
+    ASSERT_GE(path->size(), 2u);
+    EXPECT_LT((path->front() - base).norm(), 1e-9);
+    if (block < 3) {
+      // Back along y = 3 to at least 0.6 m behind, never ahead.
+      for (const Vec3& q : *path) {
+        EXPECT_NEAR(q.y(), 3.0, 1e-9);
+        EXPECT_LE(q.x(), base.x() + 1e-9);
+      }
+      EXPECT_GE((path->back() - base).norm(), 0.6);
+      EXPECT_LT((path->back() - base).norm(), 0.8);
+    } else {
+      EXPECT_GT(path->back().x(), base.x() + 1.0);  // a plan to the target again
+    }
+  }
+  EXPECT_EQ(a.mode(), Mode::kGoto);
+}
+
 }  // namespace
 }  // namespace sightline::agent

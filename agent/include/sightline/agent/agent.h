@@ -62,6 +62,12 @@ struct AgentOptions {
   core::TopometricOptions topometric;
   /// UGV: height of the LiDAR above the vehicle's base, metres.
   double sensor_height_m = 0.7;
+  /// UGV: the ground within this radius of the base is added to every scan
+  /// (points at the base's height): the robot stands on it, and a LiDAR does
+  /// not see it (the cone under the mount). Without it the hull sees through
+  /// that hole in the floor, and frontiers appear below the robot that no
+  /// observer resolves. Metres; 0 adds nothing. Range [0, 3].
+  double ground_under_base_m = 0.6;
   /// A goal is reached within this distance, metres.
   double goal_tolerance_m = 0.8;
   /// Explore-sync: how long to explore before returning, seconds.
