@@ -197,9 +197,12 @@ int run_explore(const ExploreArgs& a) {
     o.frontier_source = a.frontiers;
     o.explore_sync_s = a.sync_s;
     o.sensor_height_m = ugv_limits.sensor_height_m;
-    // The map knows walls to within a fine voxel: keep a little more clearance
-    // than the vehicle's half width.
-    o.terrain.footprint_radius_m = 0.5 * ugv_limits.width_m + 0.03;
+    // The map knows walls to within a fine voxel, and the simulator tests the
+    // footprint at its own 0.1 m cells: keep 8 cm more clearance than the
+    // vehicle's half width (a 0.8 m door still passes). Office seeds 1-4,
+    // 120 s: 95.3 % explored on the mean with 8 cm, 87.2 % with 3 cm
+    // (docs/benchmarks.md, issue 4).
+    o.terrain.footprint_radius_m = 0.5 * ugv_limits.width_m + 0.08;
     o.terrain.max_step_m = ugv_limits.max_step_m;
     o.terrain.body_height_m = ugv_limits.height_m;
     o.flight.clearance_m = uav_limits.radius_m + 0.2;
