@@ -39,6 +39,9 @@ int main(int argc, char** argv) {
   bool reachability = false;
   world->add_flag("--reachability", reachability,
                   "Also report the free, UGV- and UAV-reachable volumes");
+  bool landmarks = false;
+  world->add_flag("--landmarks", landmarks,
+                  "Also list the world's landmarks (stairs, doors, rooms, shaft) and starts");
 
   tools::WorldArgs scan_args;
   std::string pose, scan_out, lidar = "vlp16";
@@ -116,7 +119,7 @@ int main(int argc, char** argv) {
     run_args.progress = !run_quiet;
     return tools::run_explore(run_args);
   }
-  if (*world) return tools::run_world(world_args, out, reachability);
+  if (*world) return tools::run_world(world_args, out, reachability, landmarks);
   if (*scan) return tools::run_scan(scan_args, pose, lidar, noise_seed, scan_out);
   return tools::run_trajectory(traj_args, waypoints, speed, traj_lidar, traj_seed, max_scans,
                                out_dir);

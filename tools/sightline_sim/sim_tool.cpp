@@ -154,7 +154,7 @@ core::Result<sim::LidarOptions> lidar_preset(const std::string& name) {
                           "unknown LiDAR '" + name + "' (expected vlp16 or vlp16-rotating)");
 }
 
-int run_world(const WorldArgs& args, const std::string& out, bool reachability) {
+int run_world(const WorldArgs& args, const std::string& out, bool reachability, bool landmarks) {
   auto w = resolve_world(args);
   if (!w) return fail(w.error().message);
   if (!out.empty()) {
@@ -178,6 +178,16 @@ int run_world(const WorldArgs& args, const std::string& out, bool reachability) 
         cell, r->free_m3, r->ugv_m3, r->uav_m3, r->team_m3);
   }
   std::printf("%s\n", describe(*w).c_str());
+  if (landmarks) {
+    for (const sim::Landmark& l : w->landmarks) {
+      std::printf("landmark %s level %d #%d at %.2f, %.2f, %.2f\n", l.kind.c_str(), l.level,
+                  l.index, l.position.x(), l.position.y(), l.position.z());
+    }
+    for (const sim::Pose& p : w->ugv_starts) {
+      std::printf("ugv start at %.2f, %.2f, %.2f\n", p.position.x(), p.position.y(),
+                  p.position.z());
+    }
+  }
   if (!out.empty()) std::printf("wrote %s\n", out.c_str());
   return 0;
 }

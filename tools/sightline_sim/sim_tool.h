@@ -41,7 +41,8 @@ core::Result<sim::Bounds> parse_bounds(const std::string& text);
 /// summary (triangles, bounds, starts, landmarks); with `reachability`, also
 /// the free, UGV- and UAV-reachable volumes (placing default starts on worlds
 /// that have none).
-int run_world(const WorldArgs& world, const std::string& out, bool reachability = false);
+int run_world(const WorldArgs& world, const std::string& out, bool reachability = false,
+              bool landmarks = false);
 
 /// `sightline-sim scan`: one scan at a pose, written as PCD with per-point
 /// origins and the pose in its header.
