@@ -42,6 +42,18 @@ TEST_F(SimTool, GeneratedWorldsExportToObjAndPly) {
   ASSERT_EQ(run("world --name building --seed 4 --out " + (dir_ / "b4.obj").string()).code, 0);
   EXPECT_EQ(slurp(dir_ / "b3.obj"), slurp(dir_ / "building.obj"));
   EXPECT_NE(slurp(dir_ / "b3.obj"), slurp(dir_ / "b4.obj"));
+  // --landmarks lists what the generator placed: two stairwells of three
+  // storeys have 8 flights (a bottom and a top each), and the shaft.
+  const ToolRun l = run("world --name building --seed 3 --landmarks");
+  ASSERT_EQ(l.code, 0) << l.err;
+  std::size_t bottoms = 0;
+  for (auto at = l.out.find("landmark stair_bottom"); at != std::string::npos;
+       at = l.out.find("landmark stair_bottom", at + 1)) {
+    ++bottoms;
+  }
+  EXPECT_EQ(bottoms, 8u) << l.out;
+  EXPECT_NE(l.out.find("landmark shaft_bottom level 0"), std::string::npos) << l.out;
+  EXPECT_NE(l.out.find("ugv start at "), std::string::npos) << l.out;
 }
 
 TEST_F(SimTool, RealMeshesLoadWithUnitsAndUpAxis) {
