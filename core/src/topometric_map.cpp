@@ -386,19 +386,25 @@ std::vector<TopoNodeId> TopometricMap::nodes_within(const Vec3& p, double radius
                                                     std::optional<AgentId> agent) const {
   std::vector<TopoNodeId> out;
   if (!is_finite(p) || !(radius_m >= 0.0) || !std::isfinite(radius_m)) return out;
-  const auto reach = static_cast<std::int64_t>(std::ceil(radius_m / cell_m_));
-  const std::int64_t cx = coord(p.x(), cell_m_);
-  const std::int64_t cy = coord(p.y(), cell_m_);
-  const std::int64_t cz = coord(p.z(), cell_m_);
-  for (std::int64_t dz = -reach; dz <= reach; ++dz) {
-    for (std::int64_t dy = -reach; dy <= reach; ++dy) {
-      for (std::int64_t dx = -reach; dx <= reach; ++dx) {
-        const auto it = grid_.find(pack(cx + dx, cy + dy, cz + dz));
-        if (it == grid_.end()) continue;
-        for (const TopoNodeId id : it->second) {
-          const TopoNode& n = nodes_[id];
-          if (agent && n.agent != *agent) continue;
-          if ((n.position - p).norm() <= radius_m) out.push_back(id);
+  auto consider = [&](TopoNodeId id) {
+    const TopoNode& n = nodes_[id];
+    if (agent && n.agent != *agent) return;
+    if ((n.position - p).norm() <= radius_m) out.push_back(id);
+  };
+  constexpr double kMaxReach = 8.0;  // cells each way; beyond, scan every node
+  if (radius_m / cell_m_ > kMaxReach) {
+    for (const auto& [key, id] : pose_nodes_) consider(id);
+  } else {
+    const auto reach = static_cast<std::int64_t>(std::ceil(radius_m / cell_m_));
+    const std::int64_t cx = coord(p.x(), cell_m_);
+    const std::int64_t cy = coord(p.y(), cell_m_);
+    const std::int64_t cz = coord(p.z(), cell_m_);
+    for (std::int64_t dz = -reach; dz <= reach; ++dz) {
+      for (std::int64_t dy = -reach; dy <= reach; ++dy) {
+        for (std::int64_t dx = -reach; dx <= reach; ++dx) {
+          const auto it = grid_.find(pack(cx + dx, cy + dy, cz + dz));
+          if (it == grid_.end()) continue;
+          for (const TopoNodeId id : it->second) consider(id);
         }
       }
     }

@@ -307,10 +307,10 @@ std::optional<Vec3> TraversabilityMap::nearest_traversable(const Vec3& p, double
 }
 
 std::optional<std::vector<Vec3>> TraversabilityMap::path(const Vec3& from, const Vec3& to,
-                                                         double snap_m) const {
+                                                         double snap_m, double max_length_m) const {
   const auto a = snap(from, snap_m);
   const auto b = snap(to, snap_m);
-  if (!a || !b) return std::nullopt;
+  if (!a || !b || !(max_length_m >= 0.0)) return std::nullopt;
   const double max_rise_per_m = std::tan(options_.max_slope_deg * 3.14159265358979 / 180.0);
   auto decode = [&](const CellRef& r) {
     const Level& l = ground_.at(r.column)[r.level];
@@ -361,7 +361,7 @@ std::optional<std::vector<Vec3>> TraversabilityMap::path(const Vec3& from, const
           // seen at a grazing angle between two that were) is stepped over
           // to the next one in line, with twice the step; the vehicle's own
           // checks catch a real hole (it is blocked, and the cell forbidden).
-          if (obstacles_.count(k) != 0) continue;
+          if (obstacles_.count(k) != 0 || is_forbidden(k, static_cast<float>(p.z()))) continue;
           k = key(ix + 2 * dx, iy + 2 * dy);
           it = ground_.find(k);
           if (it == ground_.end()) continue;
@@ -381,7 +381,9 @@ std::optional<std::vector<Vec3>> TraversabilityMap::path(const Vec3& from, const
           bit->second = g;
           parent[mid] = n.cell;
           const Vec3 q = decode(next);
-          open.push({g + (q - goal).norm(), g, next});
+          const double f = g + (q - goal).norm();
+          if (f > max_length_m + 1e-9) continue;
+          open.push({f, g, next});
         }
       }
     }
@@ -390,8 +392,8 @@ std::optional<std::vector<Vec3>> TraversabilityMap::path(const Vec3& from, const
 }
 
 std::optional<double> TraversabilityMap::path_length(const Vec3& from, const Vec3& to,
-                                                     double snap_m) const {
-  const auto p = path(from, to, snap_m);
+                                                     double snap_m, double max_length_m) const {
+  const auto p = path(from, to, snap_m, max_length_m);
   if (!p) return std::nullopt;
   double len = 0.0;
   for (std::size_t i = 1; i < p->size(); ++i) len += ((*p)[i] - (*p)[i - 1]).norm();

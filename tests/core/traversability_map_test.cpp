@@ -215,6 +215,24 @@ TEST(TraversabilityMap, AnUnsensedColumnBetweenTwoTreadsIsSteppedOver) {
   EXPECT_TRUE(ledge(10, 1, 0.3).path(from, to).has_value());
   EXPECT_FALSE(ledge(10, 2, 0.3).path(from, to).has_value());
   EXPECT_FALSE(ledge(10, 1, 0.5).path(from, to).has_value());  // more than two steps
+  // The vehicle found the gap to be a hole all along: not stepped over any
+  // more (forbid() on cells with no ground at all).
+  TraversabilityMap holed = ledge(10, 1, 0.3);
+  for (int iy = 0; iy < 20; ++iy) {
+    holed.forbid(Vec3(10.5 * c, (iy + 0.5) * c, 0.0), Vec3(9.5 * c, (iy + 0.5) * c, 0.0));
+  }
+  EXPECT_FALSE(holed.path(from, to).has_value());
+}
+
+// A bound on the length: a path longer than it is not found.
+TEST(TraversabilityMap, PathsCanBeBoundedInLength) {
+  const TraversabilityMap map = ledge(20, 0, 0.0);  // a flat 3 x 3 m floor
+  const Vec3 from(0.3, 0.3, 0.0), to(2.7, 0.3, 0.0);
+  const auto free = map.path_length(from, to);
+  ASSERT_TRUE(free.has_value());
+  EXPECT_TRUE(map.path_length(from, to, 1.0, *free + 0.2).has_value());
+  EXPECT_FALSE(map.path_length(from, to, 1.0, *free - 0.2).has_value());
+  EXPECT_FALSE(map.path_length(from, to, 1.0, -1.0).has_value());
 }
 
 // Heights counted twice pick the raised platform beside a point over the

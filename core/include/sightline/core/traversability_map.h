@@ -19,6 +19,7 @@
 
 #include <cstdint>
 #include <deque>
+#include <limits>
 #include <optional>
 #include <span>
 #include <unordered_map>
@@ -71,7 +72,8 @@ class TraversabilityMap {
 
   /// Marks the place a robot stands on (its base, on the ground) as ground:
   /// every cell within the footprint radius, at the base's height. The cell
-  /// holding the base is traversable from then on (the robot fitted there);
+  /// holding the base is traversable from then on (the robot fitted there)
+  /// unless forbid() is called on it later;
   /// the others under its body still need the clearance test (a robot that
   /// brushed a wall proves the floor beside it, not room for its centre).
   void add_footprint(const Vec3& base);
@@ -86,22 +88,27 @@ class TraversabilityMap {
   std::size_t forbidden_count() const { return forbidden_order_.size(); }
   static constexpr std::size_t kMaxForbidden = 4096;
 
-  /// The traversable cell nearest to `p` (within max_distance_m in 3-D),
-  /// as its ground point. With z_weight > 1 the height difference counts that
-  /// many times (the paper's d_w weights z by two for UAVs): a stair tread
-  /// beside a frontier beats the floor below it. z_weight below 1 or not
-  /// finite: nullopt.
+  /// The traversable cell nearest to `p` (within max_distance_m in 3-D, the
+  /// weighted distance below), as its ground point. With z_weight > 1 the
+  /// height difference counts that many times (the paper's d_w weights z by two for UAVs): a stair
+  /// tread beside a frontier beats the floor below it. z_weight below 1 or not finite: nullopt.
   std::optional<Vec3> nearest_traversable(const Vec3& p, double max_distance_m,
                                           double z_weight = 1.0) const;
 
   /// A* from the traversable cell nearest `from` to the one nearest `to`
   /// (both within `snap_m`); ground points, start first. Nullopt when there is
-  /// no path (or the expansion limit is reached).
-  std::optional<std::vector<Vec3>> path(const Vec3& from, const Vec3& to,
-                                        double snap_m = 1.0) const;
+  /// no path, none of at most `max_length_m` (cells whose cost plus the
+  /// straight line to the goal exceeds it are not expanded: a bounded query
+  /// stays cheap when the goal is unreachable), or the expansion limit is
+  /// reached.
+  std::optional<std::vector<Vec3>> path(
+      const Vec3& from, const Vec3& to, double snap_m = 1.0,
+      double max_length_m = std::numeric_limits<double>::infinity()) const;
 
-  /// Length of path(from, to), or nullopt.
-  std::optional<double> path_length(const Vec3& from, const Vec3& to, double snap_m = 1.0) const;
+  /// Length of path(from, to, snap_m, max_length_m), or nullopt.
+  std::optional<double> path_length(
+      const Vec3& from, const Vec3& to, double snap_m = 1.0,
+      double max_length_m = std::numeric_limits<double>::infinity()) const;
 
   std::size_t cell_count() const;
   std::size_t traversable_count() const;
