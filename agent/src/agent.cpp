@@ -203,7 +203,11 @@ struct Agent::Impl {
   /// factor longer than the straight line (plus two cells).
   static constexpr double kRevisitRadiusM = 4.0;
   static constexpr std::size_t kMaxRevisitEdges = 4;
+  static constexpr std::size_t kMaxRevisitAttempts = 8;
   static constexpr double kRevisitDetour = 1.3;
+  /// ... and to nodes at most this much higher or lower (a flight of a
+  /// 3.5 m storey rises about 1.7 m over 3 m), metres.
+  static constexpr double kRevisitMaxRiseM = 1.0;
   /// look_closer(): at most this many times per frontier, within this
   /// radius of the frontier's mean, metres.
   static constexpr int kMaxCloserLooks = 3;
@@ -311,9 +315,9 @@ struct Agent::Impl {
       const double straight = (next - from).norm();
       std::optional<std::vector<core::Vec3>> leg;
       if (straight > options.terrain.cell_m && straight <= kMaxRefinedLegM) {
-        leg = ground.path(from, next, 1.0);
+        leg = ground.path(from, next, 1.0, 2.0 * straight + 1.0);
       }
-      if (leg && leg->size() > 1 && path_length(*leg) <= 2.0 * straight + 1.0) {
+      if (leg && leg->size() > 1) {
         out.insert(out.end(), leg->begin() + 1, leg->end());
       }
       if ((out.back() - next).norm() > 1e-6) out.push_back(next);
@@ -329,14 +333,16 @@ struct Agent::Impl {
   // nearest node changes, and the selection thrashes.
   void detect_revisit_edges(core::TopoNodeId node) {
     const core::Vec3 p = topo.node(node).position;
-    std::size_t added = 0;
+    std::size_t added = 0, tried = 0;
     for (const core::TopoNodeId other : topo.nodes_within(p, kRevisitRadiusM, id)) {
-      if (added >= kMaxRevisitEdges) break;
+      if (added >= kMaxRevisitEdges || tried >= kMaxRevisitAttempts) break;
       if (other == node || topo.connected(node, other)) continue;
       const core::Vec3 q = topo.node(other).position;
+      if (std::abs(q.z() - p.z()) > kRevisitMaxRiseM) continue;  // another storey, not a revisit
+      ++tried;
       const double straight = (q - p).norm();
-      const auto length = ground.path_length(p, q, 0.5);
-      if (!length || *length > kRevisitDetour * straight + options.terrain.cell_m * 2.0) continue;
+      const double bound = kRevisitDetour * straight + options.terrain.cell_m * 2.0;
+      if (!ground.path_length(p, q, 0.5, bound)) continue;  // bounded: cheap when unreachable
       if (topo.add_detected_edge(node, other).ok()) ++added;
     }
   }
@@ -450,10 +456,10 @@ struct Agent::Impl {
                      path ? path->size() : 0);
       }
       if (path) {
-        if (!same) {
-          ++stats.goals_selected;
-          blocks_on_goal = 0;
-        }
+        if (!same) ++stats.goals_selected;
+        // The block count belongs to the frontier (its observer may move
+        // between updates), so moving it does not dodge the third block.
+        if (!(goal_frontier && *goal_frontier == *sel.frontier)) blocks_on_goal = 0;
         backing_off = false;
         goal_point = sel.goal;
         goal_frontier = sel.frontier;
@@ -483,6 +489,8 @@ struct Agent::Impl {
     target = point;
     goal_frontier.reset();
     goal_point = point;
+    blocks_on_goal = 0;
+    backing_off = false;
     set_path(plan(point, std::nullopt));
   }
 
@@ -612,6 +620,20 @@ struct Agent::Impl {
     return true;
   }
 
+  // An updated frontier whose observer look_closer() moved keeps that
+  // observer (and its count) unless `info` now offers a place at least as
+  // near the frontier's `mean`.
+  void keep_closer_observer(std::uint64_t uid, const core::Vec3& mean, ObserverInfo& info) const {
+    const auto old = observers.find(uid);
+    if (old == observers.end() || old->second.closer_looks == 0) return;
+    info.closer_looks = old->second.closer_looks;
+    if (old->second.observer &&
+        (!info.observer || weighted_distance(*info.observer, mean) >
+                               weighted_distance(*old->second.observer, mean))) {
+      info.observer = old->second.observer;
+    }
+  }
+
   bool pending_path_ok() const { return !pending_path || !pending_path->empty(); }
 
   // UGV: the traversable place nearest `p`, if the agent's map connects it
@@ -650,6 +672,7 @@ struct Agent::Impl {
         // The nearest traversable place, if the agent's map connects it to
         // the agent (frontiers change only near the agent, so this is local).
         info.observer = reachable_place_near(f->gaussian.mean);
+        keep_closer_observer(uid, f->gaussian.mean, info);
       } else {
         info.observer = f->gaussian.mean;
       }
@@ -711,17 +734,7 @@ struct Agent::Impl {
         } else if (auto old = observers.find(uid); old != observers.end()) {
           info = old->second;  // not updated from here: keep the previous observer
         }
-        if (auto old = observers.find(uid);
-            old != observers.end() && old->second.closer_looks > 0) {
-          // Moved closer by look_closer(): keep that unless eq. 10-13 now
-          // give a place at least as near the frontier.
-          info.closer_looks = old->second.closer_looks;
-          if (old->second.observer &&
-              (!info.observer || weighted_distance(*info.observer, f->gaussian.mean) >
-                                     weighted_distance(*old->second.observer, f->gaussian.mean))) {
-            info.observer = old->second.observer;
-          }
-        }
+        keep_closer_observer(uid, f->gaussian.mean, info);
       } else {
         info.observer = f->gaussian.mean;  // the UAV goes to the frontier's mean (IV-B)
         info.reward = f->area_m2;
@@ -838,6 +851,7 @@ void Agent::on_motion(double time_s, const MotionFeedback& feedback) {
         m.select_and_plan();
       }
     } else if (m.target) {
+      m.backing_off = false;
       m.set_path(m.plan(*m.target, std::nullopt));
     }
   }

@@ -156,5 +156,40 @@ TEST(Agent, ABlockedVehicleBacksOffTheWayItCame) {
   EXPECT_EQ(a.mode(), Mode::kGoto);
 }
 
+// Exploring, the goal is a frontier: the first two blocks at one place back
+// off, the third fails the goal; a block far from the last counts afresh.
+TEST(Agent, AFrontierGoalFailsOnTheThirdBlockAtOnePlace) {
+  const Scene scene = room();
+  const std::vector<Vec3f> samples = scene.sample(0.04);
+  AgentOptions o;
+  Agent a(1, o, Vec3(1.5, 3, 0.15));
+  a.explore();
+  double t = 0.0;
+  Vec3 base;
+  auto drive = [&](double x0, int steps) {
+    for (int i = 0; i <= steps; ++i) {
+      base = Vec3(x0 + 0.1 * i, 3, 0.15);
+      const Vec3 eye = base + Vec3(0, 0, o.sensor_height_m);
+      const std::vector<Vec3f> pts = scene.visible_from(samples, eye);
+      (void)a.on_scan(t += 0.1, pts, std::vector<Vec3f>(pts.size(), eye.cast<float>()), eye, 0.0);
+    }
+  };
+  drive(1.5, 10);
+  ASSERT_TRUE(a.goal().has_value());  // the doorway's frontier
+  ASSERT_EQ(a.stats().goals_failed, 0u);
+  const MotionFeedback blocked{false, true, std::nullopt};
+  a.on_motion(t, blocked);
+  a.on_motion(t, blocked);
+  EXPECT_EQ(a.stats().goals_failed, 0u);  // backed off twice
+  a.on_motion(t, blocked);
+  EXPECT_EQ(a.stats().goals_failed, 1u);
+  // Elsewhere (more than 2 m on), one block backs off again.
+  drive(3.0, 25);
+  const std::size_t failed = a.stats().goals_failed;
+  ASSERT_TRUE(a.goal().has_value());
+  a.on_motion(t, blocked);
+  EXPECT_EQ(a.stats().goals_failed, failed);
+}
+
 }  // namespace
 }  // namespace sightline::agent

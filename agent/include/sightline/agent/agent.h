@@ -66,8 +66,9 @@ struct AgentOptions {
   /// (points at the base's height): the robot stands on it, and a LiDAR does
   /// not see it (the cone under the mount). Without it the hull sees through
   /// that hole in the floor, and frontiers appear below the robot that no
-  /// observer resolves. Metres; 0 adds nothing. Range [0, 3].
-  double ground_under_base_m = 0.6;
+  /// observer resolves. Keep it under the body (half its width), or it lays
+  /// floor over a drop beside the robot. Metres; 0 adds nothing. Range [0, 3].
+  double ground_under_base_m = 0.3;
   /// A goal is reached within this distance, metres.
   double goal_tolerance_m = 0.8;
   /// Explore-sync: how long to explore before returning, seconds.
