@@ -66,9 +66,13 @@ struct AgentOptions {
   /// (points at the base's height): the robot stands on it, and a LiDAR does
   /// not see it (the cone under the mount). Without it the hull sees through
   /// that hole in the floor, and frontiers appear below the robot that no
-  /// observer resolves. Keep it under the body (half its width), or it lays
-  /// floor over a drop beside the robot. Metres; 0 adds nothing. Range [0, 3].
-  double ground_under_base_m = 0.3;
+  /// observer resolves. The simulated tilted spinning VLP-16 at 0.7 m is
+  /// blind within about 0.4 m; 0.6 m explored the office better than 0.3 m
+  /// (seeds 1 and 3 at 300 s: 98.5 and 99.1 % against 90.0 and 92.5 %). It
+  /// reaches 0.3 m beyond the body's sides, so beside a drop (the top of a
+  /// flight down) it lays floor over the first step until the robot moves
+  /// on. Metres; 0 adds nothing. Range [0, 3].
+  double ground_under_base_m = 0.6;
   /// A goal is reached within this distance, metres.
   double goal_tolerance_m = 0.8;
   /// Explore-sync: how long to explore before returning, seconds.
