@@ -31,6 +31,20 @@ void feed(Agent& a, const Scene& scene, const Vec3& eye, int n, double t0 = 0.0)
   for (int i = 0; i < n; ++i) (void)a.on_scan(t0 + 0.1 * (i + 1), pts, origins, eye, 0.0);
 }
 
+// Feeds one scan of `scene` (pre-sampled) every 0.1 m along y = 3 from x0,
+// steps + 1 in all, the base on the floor at z = 0.15; returns the last base.
+Vec3 drive_along_x(Agent& a, const Scene& scene, const std::vector<Vec3f>& samples,
+                   double sensor_height_m, double& t, double x0, int steps) {
+  Vec3 base;
+  for (int i = 0; i <= steps; ++i) {
+    base = Vec3(x0 + 0.1 * i, 3, 0.15);
+    const Vec3 eye = base + Vec3(0, 0, sensor_height_m);
+    const std::vector<Vec3f> pts = scene.visible_from(samples, eye);
+    (void)a.on_scan(t += 0.1, pts, std::vector<Vec3f>(pts.size(), eye.cast<float>()), eye, 0.0);
+  }
+  return base;
+}
+
 TEST(AgentOptions, EveryFieldIsValidated) {
   AgentOptions o;
   EXPECT_TRUE(validate(o).ok());
@@ -126,13 +140,7 @@ TEST(Agent, ABlockedVehicleBacksOffTheWayItCame) {
   Agent a(1, o, Vec3(1.5, 3, 0.15));
   a.go_to(Vec3(5, 3, 0.15));
   double t = 0.0;
-  Vec3 base(1.5, 3, 0.15);
-  for (int i = 0; i <= 15; ++i) {  // drives 1.5 m along +x
-    base = Vec3(1.5 + 0.1 * i, 3, 0.15);
-    const Vec3 eye = base + Vec3(0, 0, o.sensor_height_m);
-    const std::vector<Vec3f> pts = scene.visible_from(samples, eye);
-    (void)a.on_scan(t += 0.1, pts, std::vector<Vec3f>(pts.size(), eye.cast<float>()), eye, 0.0);
-  }
+  const Vec3 base = drive_along_x(a, scene, samples, o.sensor_height_m, t, 1.5, 15);  // 1.5 m
   ASSERT_EQ(a.mode(), Mode::kGoto);
   (void)a.take_path();
   for (int block = 1; block <= 3; ++block) {
@@ -165,14 +173,8 @@ TEST(Agent, AFrontierGoalFailsOnTheThirdBlockAtOnePlace) {
   Agent a(1, o, Vec3(1.5, 3, 0.15));
   a.explore();
   double t = 0.0;
-  Vec3 base;
   auto drive = [&](double x0, int steps) {
-    for (int i = 0; i <= steps; ++i) {
-      base = Vec3(x0 + 0.1 * i, 3, 0.15);
-      const Vec3 eye = base + Vec3(0, 0, o.sensor_height_m);
-      const std::vector<Vec3f> pts = scene.visible_from(samples, eye);
-      (void)a.on_scan(t += 0.1, pts, std::vector<Vec3f>(pts.size(), eye.cast<float>()), eye, 0.0);
-    }
+    (void)drive_along_x(a, scene, samples, o.sensor_height_m, t, x0, steps);
   };
   drive(1.5, 10);
   ASSERT_TRUE(a.goal().has_value());  // the doorway's frontier
