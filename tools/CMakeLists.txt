@@ -21,7 +21,8 @@ add_executable(sightline-agent
   sightline_agent/replay.cpp
 )
 target_link_libraries(sightline-agent PRIVATE
-  sightline_agent_node sightline::io spdlog::spdlog CLI11::CLI11 sightline_warnings)
+  sightline_agent_node sightline::io spdlog::spdlog CLI11::CLI11 nlohmann_json::nlohmann_json
+  sightline_warnings)
 
 if(SIGHTLINE_WITH_SIM)
   add_executable(sightline-sim

@@ -75,6 +75,19 @@ core::Status validate(const LidarOptions& o) {
   return core::Ok{};
 }
 
+ElevationBand swept_elevation_band(const LidarOptions& o) {
+  const double t = std::abs(o.mount_tilt_deg);
+  ElevationBand band{90.0, -90.0};
+  for (int b = 0; b < o.beams; ++b) {
+    const double e = beam_elevation_rad(o, b) / kDegToRad;
+    band.min_deg = std::min(band.min_deg, -(90.0 - std::abs(90.0 + e - t)));
+    band.max_deg = std::max(band.max_deg, 90.0 - std::abs(90.0 - e - t));
+  }
+  band.min_deg = std::clamp(band.min_deg, -90.0, 90.0);
+  band.max_deg = std::clamp(band.max_deg, band.min_deg, 90.0);
+  return band;
+}
+
 core::Vec3 beam_direction(const LidarOptions& o, int beam, double azimuth_rad) {
   if (beam < 0 || beam >= o.beams) {
     throw std::out_of_range("beam_direction: beam " + std::to_string(beam) + " outside [0, " +

@@ -189,6 +189,31 @@ TEST_F(AgentProcess, ReplaysScansPublishesStateAndAcknowledgesCommands) {
   EXPECT_EQ(agent.wait_exit(), 0) << log();
 }
 
+// The recording's sensor.json sets the range sphere's band; a broken one stops
+// the agent at start with the file named, before any DDS traffic.
+TEST_F(AgentProcess, TheRecordingsSensorBandSetsTheRangeSphere) {
+  write_scans(1);
+  auto run_with = [&](const std::string& sensor_json) {
+    std::ofstream(dir_ / "scans" / "sensor.json") << sensor_json;
+    test::ChildProcess agent(
+        SIGHTLINE_AGENT_BIN,
+        {"--scans", (dir_ / "scans").string(), "--domain", std::to_string(scope_.domain_id),
+         "--partition", scope_.partition, "--rate", "0", "--exit-when-done"},
+        (dir_ / "agent.log").string());
+    return agent.wait_exit();
+  };
+  EXPECT_EQ(run_with(R"({"lidar": "vlp16", "min_elevation_deg": -15, "max_elevation_deg": 15})"), 0)
+      << log();
+  EXPECT_NE(log().find("range sphere over elevations [-15, 15] degrees"), std::string::npos)
+      << log();
+  for (const std::string bad :
+       {R"({"min_elevation_deg": 20, "max_elevation_deg": 15})", R"({"min_elevation_deg": -15})",
+        "not json", R"({"min_elevation_deg": -95, "max_elevation_deg": 15})"}) {
+    EXPECT_EQ(run_with(bad), 1) << bad;
+    EXPECT_NE(log().find("sensor.json"), std::string::npos) << bad << "\n" << log();
+  }
+}
+
 }  // namespace
 }  // namespace sightline::server
 

@@ -13,6 +13,7 @@
 #include <numbers>
 #include <vector>
 
+#include "sightline/core/frontier_pipeline.h"
 #include "sightline/sim/worlds.h"
 
 namespace sightline::sim {
@@ -282,6 +283,89 @@ TEST(SimulateScan, RangeNoiseIsGaussianWithTheGivenSigma) {
   const double sigma = std::sqrt(sum_sq / n - mean * mean);
   EXPECT_NEAR(mean, 0.0, 4.0 * o.range_noise_sigma_m / std::sqrt(n));
   EXPECT_NEAR(sigma, o.range_noise_sigma_m, 0.03 * o.range_noise_sigma_m);
+}
+
+// The lowest and highest elevation any beam fires at, by brute force over
+// every beam and a fine turn of the head.
+ElevationBand brute_force_band(const LidarOptions& o) {
+  ElevationBand band{90.0, -90.0};
+  for (int b = 0; b < o.beams; ++b) {
+    for (int k = 0; k < 36000; ++k) {
+      const double el = elevation_deg(beam_direction(o, b, k * std::numbers::pi / 18000.0));
+      band.min_deg = std::min(band.min_deg, el);
+      band.max_deg = std::max(band.max_deg, el);
+    }
+  }
+  return band;
+}
+
+TEST(SweptElevationBand, MatchesEveryBeamAtEveryAzimuth) {
+  struct Case {
+    int beams;
+    double min_el, max_el, tilt;
+  };
+  for (const Case c :
+       {Case{16, -15, 15, 0}, Case{16, -15, 15, 45}, Case{16, -15, 15, -30}, Case{16, -15, 15, 80},
+        Case{32, -30, 10, 90}, Case{1, 5, 5, 20}, Case{16, 0, 30, 70}}) {
+    LidarOptions o;
+    o.beams = c.beams;
+    o.min_elevation_deg = c.min_el;
+    o.max_elevation_deg = c.max_el;
+    o.mount_tilt_deg = c.tilt;
+    ASSERT_TRUE(validate(o).ok());
+    const ElevationBand got = swept_elevation_band(o);
+    const ElevationBand want = brute_force_band(o);
+    EXPECT_NEAR(got.min_deg, want.min_deg, 0.01) << c.tilt;
+    EXPECT_NEAR(got.max_deg, want.max_deg, 0.01) << c.tilt;
+  }
+  LidarOptions rotating;
+  rotating.mount_tilt_deg = 45.0;
+  EXPECT_NEAR(swept_elevation_band(rotating).min_deg, -60.0, 1e-9);
+  EXPECT_NEAR(swept_elevation_band(rotating).max_deg, 60.0, 1e-9);
+  EXPECT_NEAR(swept_elevation_band(LidarOptions{}).max_deg, 15.0, 1e-9);
+}
+
+// Frontiers of one mount turn in a closed room whose floor and ceiling lie
+// within d_max, seen through the range sphere over the whole sphere and over
+// the swept band only: how many frontiers lie behind a wall of the room.
+int frontiers_behind_walls(bool sphere_in_band, std::size_t* frontier_count) {
+  const RayCaster world = closed_room();
+  LidarOptions lidar;
+  lidar.mount_tilt_deg = 45.0;
+  lidar.mount_spin_rate_hz = 0.5;
+  const Pose pose{Vec3(-4, 0, 0.5), 0.0};
+  core::FrontierPipelineOptions o;
+  if (sphere_in_band) {
+    const ElevationBand band = swept_elevation_band(lidar);
+    o.range_sphere.min_elevation_deg = band.min_deg;
+    o.range_sphere.max_elevation_deg = band.max_deg;
+  }
+  core::VoxelCache cache(o.voxel_cache);
+  for (int k = 0; k < 20; ++k) {
+    const Scan s = simulate_scan(world, lidar, pose, pose, 11 + k, 0.1 * k);
+    cache.insert(s.points, pose.position.cast<float>());
+  }
+  auto result = core::compute_viewpoint_frontiers(cache, pose.position, o);
+  EXPECT_TRUE(result.ok());
+  if (!result) return -1;
+  *frontier_count = result->frontiers.size();
+  int behind = 0;
+  for (const core::Frontier& f : result->frontiers) {
+    behind += world.occluded(pose.position, f.gaussian.mean, 0.05) ? 1 : 0;
+  }
+  return behind;
+}
+
+TEST(SweptElevationBand, ARangeSphereInTheBandFindsNoFrontierBehindAWall) {
+  // The floor (2.5 m below) and ceiling (3.5 m above) are within d_max = 9 m,
+  // so only the blind cones above and below are unseen: with the sphere
+  // covering them, their sphere points show as frontiers beyond the ceiling
+  // and the floor.
+  std::size_t all_round = 0;
+  std::size_t in_band = 0;
+  EXPECT_GT(frontiers_behind_walls(false, &all_round), 0);
+  EXPECT_EQ(frontiers_behind_walls(true, &in_band), 0);
+  EXPECT_GT(in_band, 0u);  // the far walls, beyond d_max horizontally, remain
 }
 
 }  // namespace

@@ -112,6 +112,10 @@ TEST_F(SimTool, TrajectoryWritesScansAndAPoseTable) {
   EXPECT_TRUE(fs::exists(out / "scan_000000.pcd"));
   EXPECT_TRUE(fs::exists(out / "scan_000011.pcd"));
   EXPECT_FALSE(fs::exists(out / "scan_000012.pcd"));
+  // The level VLP-16's band, for a replay's range sphere.
+  const std::string sensor = slurp(out / "sensor.json");
+  EXPECT_NE(sensor.find("\"min_elevation_deg\": -15.0"), std::string::npos) << sensor;
+  EXPECT_NE(sensor.find("\"max_elevation_deg\": 15.0"), std::string::npos) << sensor;
   // 1 m/s at 10 Hz: the sensor moved 0.1 m during scan 3.
   auto s3 = io::load_point_cloud(out / "scan_000003.pcd");
   ASSERT_TRUE(s3.ok());

@@ -32,6 +32,7 @@ int main(int argc, char** argv) {
   bool progress = false;
   std::string start_mode = "idle";
   std::vector<double> home;
+  std::vector<double> sensor_band;
   app.add_option("--scans", scans_dir, "Directory of scan_*.pcd files (and trajectory.csv)")
       ->required()
       ->check(CLI::ExistingDirectory);
@@ -41,6 +42,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--home", home, "Home base position x y z (default: the first scan's)")
       ->expected(3);
+  app.add_option("--sensor-band", sensor_band,
+                 "Elevation band MIN MAX (degrees) the LiDAR sees: the range sphere samples only "
+                 "there (default: the recording's sensor.json, else every elevation)")
+      ->expected(2)
+      ->check(CLI::Range(-90.0, 90.0));
   app.add_option("--domain", options.domain_id, "DDS domain id")
       ->check(CLI::Range(0, 230))
       ->capture_default_str();
@@ -71,6 +77,28 @@ int main(int argc, char** argv) {
     spdlog::error("{}", replay.error().message);
     return 1;
   }
+  // The range sphere covers what the sensor saw, no more: sphere points in
+  // its blind directions would be frontiers no scan can remove.
+  if (sensor_band.size() == 2) {
+    if (!(sensor_band[0] < sensor_band[1])) {
+      spdlog::error("--sensor-band: MIN must be below MAX");
+      return 1;
+    }
+    agent_options.pipeline.range_sphere.min_elevation_deg = sensor_band[0];
+    agent_options.pipeline.range_sphere.max_elevation_deg = sensor_band[1];
+  } else if (auto band = tools::load_sensor_band(scans_dir); !band) {
+    spdlog::error("{}", band.error().message);
+    return 1;
+  } else if (*band) {
+    agent_options.pipeline.range_sphere.min_elevation_deg = (*band)->min_deg;
+    agent_options.pipeline.range_sphere.max_elevation_deg = (*band)->max_deg;
+  } else {
+    spdlog::warn("{}: no sensor.json and no --sensor-band: the range sphere covers every elevation",
+                 scans_dir);
+  }
+  spdlog::info("range sphere over elevations [{}, {}] degrees",
+               agent_options.pipeline.range_sphere.min_elevation_deg,
+               agent_options.pipeline.range_sphere.max_elevation_deg);
   agent_options.kind =
       kind == "uav" ? sightline::agent::VehicleKind::kUav : sightline::agent::VehicleKind::kUgv;
   if (home.size() == 3) {

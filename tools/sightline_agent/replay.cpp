@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 
@@ -34,6 +35,30 @@ bool parse_double(const std::string& text, double& out) {
 }
 
 }  // namespace
+
+core::Result<std::optional<SensorBand>> load_sensor_band(const fs::path& dir) {
+  const fs::path file = dir / "sensor.json";
+  std::error_code ec;
+  if (!fs::exists(file, ec)) return std::optional<SensorBand>{};
+  auto text = io::read_file(file, 64u << 10);
+  if (!text) return text.error();
+  const auto doc = nlohmann::json::parse(*text, nullptr, /*allow_exceptions=*/false);
+  if (doc.is_discarded() || !doc.is_object()) return bad(file.string() + ": not a JSON object");
+  SensorBand band;
+  for (const auto& [key, field] :
+       {std::pair{"min_elevation_deg", &band.min_deg}, {"max_elevation_deg", &band.max_deg}}) {
+    const auto it = doc.find(key);
+    if (it == doc.end() || !it->is_number()) {
+      return bad(file.string() + ": " + key + " is missing or not a number");
+    }
+    *field = it->get<double>();
+  }
+  if (!(band.min_deg >= -90.0 && band.min_deg < band.max_deg && band.max_deg <= 90.0)) {
+    return bad(file.string() + ": the elevation band must satisfy -90 <= min < max <= 90, got [" +
+               std::to_string(band.min_deg) + ", " + std::to_string(band.max_deg) + "]");
+  }
+  return std::optional<SensorBand>{band};
+}
 
 core::Result<std::vector<ReplayScan>> load_replay(const fs::path& dir) {
   std::vector<ReplayScan> scans;

@@ -31,6 +31,19 @@ struct ReplayScan {
 /// that does not exist.
 core::Result<std::vector<ReplayScan>> load_replay(const std::filesystem::path& dir);
 
+/// Elevation band of the recording's LiDAR, degrees above the horizontal:
+/// where its beams reached (sim::swept_elevation_band), for the range sphere.
+struct SensorBand {
+  double min_deg = -90.0;
+  double max_deg = 90.0;
+};
+
+/// The band in `dir`/sensor.json ({"min_elevation_deg": .., "max_elevation_deg":
+/// ..}, as `sightline-sim trajectory` writes it), or nullopt when the file
+/// does not exist. Errors: unreadable, larger than 64 KiB, not JSON, a field
+/// missing or not a number, or a band outside [-90, 90] or empty.
+core::Result<std::optional<SensorBand>> load_sensor_band(const std::filesystem::path& dir);
+
 /// The finite points of `cloud` and their sensor origins (the cloud's own,
 /// or `fallback_origin` for a file without them).
 void finite_points(const io::LoadedCloud& cloud, const core::Vec3& fallback_origin,

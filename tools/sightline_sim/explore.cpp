@@ -206,6 +206,13 @@ int run_explore(const ExploreArgs& a) {
     o.terrain.max_step_m = ugv_limits.max_step_m;
     o.terrain.body_height_m = ugv_limits.height_m;
     o.flight.clearance_m = uav_limits.radius_m + 0.2;
+    // The range sphere covers what the LiDAR sees and no more: the rotating
+    // mount is blind within 30 degrees of the vertical, and sphere points
+    // there were frontiers above ceilings and below floors that no scan
+    // could remove (docs/benchmarks.md, issue 4, "Ghost frontiers").
+    const sim::ElevationBand band = sim::swept_elevation_band(*lidar);
+    o.pipeline.range_sphere.min_elevation_deg = band.min_deg;
+    o.pipeline.range_sphere.max_elevation_deg = band.max_deg;
     auto vehicle = kind == agent::VehicleKind::kUgv
                        ? sim::Vehicle::create_ugv(ugv_limits, start, *caster, *surface)
                        : sim::Vehicle::create_uav(uav_limits, start, *caster);

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "sightline/io/point_cloud_io.h"
+#include "sightline/sim/lidar.h"
 #include "sightline/sim/mesh_io.h"
 #include "sightline/sim/ray_caster.h"
 #include "sightline/sim/reachability.h"
@@ -266,6 +267,15 @@ int run_trajectory(const WorldArgs& args, const std::string& waypoints_text, dou
     ++written;
   }
   if (auto st = io::write_file_atomically(fs::path(out_dir) / "trajectory.csv", csv); !st) {
+    return fail(st.error().message);
+  }
+  // What the sensor could see, for a replay's range sphere (sightline-agent).
+  const sim::ElevationBand band = sim::swept_elevation_band(*lo);
+  char sensor[256];
+  std::snprintf(sensor, sizeof(sensor),
+                "{\"lidar\": \"%s\", \"min_elevation_deg\": %.6f, \"max_elevation_deg\": %.6f}\n",
+                lidar.c_str(), band.min_deg, band.max_deg);
+  if (auto st = io::write_file_atomically(fs::path(out_dir) / "sensor.json", sensor); !st) {
     return fail(st.error().message);
   }
   std::printf("%s: %zu scans along %zu waypoints -> %s\n", w->name.c_str(), written, way->size(),

@@ -22,7 +22,10 @@ struct RangeSphereOptions {
   /// Angle between neighbouring samples, degrees. Range [0.5, 30].
   double angular_spacing_deg = 4.0;
   /// Elevation band of the sensor, degrees above the horizontal plane. A fixed
-  /// VLP-16 sees [-15, 15]; a rotating mount nearly [-90, 90]. Range [-90, 90].
+  /// VLP-16 sees [-15, 15]; the simulator's rotating mount (head tilted 45
+  /// degrees) [-60, 60] (sim::swept_elevation_band). Sample no wider than the
+  /// sensor sees: sphere points in its blind directions stay visible from
+  /// every viewpoint, frontiers no scan can remove. Range [-90, 90].
   double min_elevation_deg = -90.0;
   double max_elevation_deg = 90.0;
   /// Azimuth band, degrees counter-clockwise from the +x axis of the frame the

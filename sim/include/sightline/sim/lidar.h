@@ -59,6 +59,25 @@ struct LidarOptions {
 /// Checks every field against its documented range; the message names the field.
 core::Status validate(const LidarOptions& options);
 
+/// Elevation band, degrees above the platform's horizontal plane, that the
+/// beams reach as the head turns: the lowest and highest elevation any beam
+/// fires at. A beam at elevation e in the head frame, with the head tilted by
+/// t, sweeps elevations from -(90 - |90 + e - |t||) to 90 - |90 - e - |t||; the
+/// fan's beams are at most a few degrees apart, so the union over beams is one
+/// interval. A level VLP-16 gives [-15, 15], the 45-degree rotating mount
+/// [-60, 60]: it never looks within 30 degrees of straight up or down.
+/// With a spinning mount (or no tilt) the band is covered at every azimuth;
+/// a tilted head on a fixed mount sweeps a slanted band, of which this is the
+/// envelope. The frontier pipeline samples its range sphere only in this band
+/// (paper III-A.1: frontier points are maximum-range points in the directions
+/// the sensor sees); a sphere that also covers the blind cones finds
+/// "frontiers" there that no scan can ever remove.
+struct ElevationBand {
+  double min_deg = -90.0;
+  double max_deg = 90.0;
+};
+ElevationBand swept_elevation_band(const LidarOptions& options);
+
 /// Duration of one scan (one turn), seconds.
 inline double scan_period_s(const LidarOptions& options) { return 1.0 / options.rate_hz; }
 
