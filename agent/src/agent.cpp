@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <deque>
+#include <limits>
 #include <map>
 #include <stdexcept>
 #include <string>
@@ -176,6 +177,7 @@ struct Agent::Impl {
   std::optional<std::vector<core::Vec3>> pending_path;
   double last_plan_s = -1e9;
   double last_failure_s = -1e9;
+  double last_dump_s = -1e9;                     // SL_AGENT_DEBUG_FRONTIERS
   std::optional<core::FrontierKey> arrived_key;  // at this frontier's observer
   std::size_t arrived_updates = 0;               // stats.updates on arrival
   bool force_update = false;                     // update at the next scan
@@ -186,6 +188,9 @@ struct Agent::Impl {
   std::size_t blocks_on_goal = 0;             // the vehicle was blocked on its way to goal_point
   std::optional<core::Vec3> last_block_base;  // where the base was at the last block
   bool backing_off = false;                   // the pending path retreats along recent_bases
+  bool path_active = false;                   // the vehicle has a path it has not finished
+  double target_best_m = 0.0;                 // nearest the base got to the target ...
+  double target_best_s = 0.0;                 // ... and when
   AgentStats stats;
 
   static constexpr double kRecentSpacingM = 0.1;
@@ -212,6 +217,14 @@ struct Agent::Impl {
   /// radius of the frontier's mean, metres.
   static constexpr int kMaxCloserLooks = 3;
   static constexpr double kCloserRadiusM = 6.0;
+  /// goto / return-home / explore-sync legs: a target the map does not yet
+  /// connect is approached by the known place nearest it and planned again
+  /// at most every kTargetReplanS; it is abandoned when the base has not got
+  /// kTargetProgressM nearer it (heights counted twice) for kTargetGiveUpS,
+  /// or after kMaxBlocksPerGoal blocks at one place.
+  static constexpr double kTargetReplanS = 1.0;
+  static constexpr double kTargetGiveUpS = 60.0;
+  static constexpr double kTargetProgressM = 0.5;
 
   // --- helpers ---
   core::Vec3 base_of(const core::Vec3& sensor_position) const {
@@ -355,6 +368,7 @@ struct Agent::Impl {
 
   void set_path(std::optional<std::vector<core::Vec3>> path) {
     pending_path = path ? std::move(*path) : std::vector<core::Vec3>{};
+    path_active = pending_path->size() >= 2;
     last_plan_s = now;
   }
 
@@ -408,6 +422,18 @@ struct Agent::Impl {
   void select_and_plan() {
     for (int attempt = 0; attempt < 5; ++attempt) {
       const std::vector<core::FrontierSummary> frontiers = candidate_frontiers();
+      if (std::getenv("SL_AGENT_DEBUG_FRONTIERS") && now - last_dump_s >= 20.0) {
+        last_dump_s = now;
+        for (const auto& f : frontiers) {
+          const core::Vec3 m = f.gaussian.mean;
+          const core::Vec3 o = f.observer.value_or(core::Vec3::Constant(-99));
+          std::fprintf(stderr,
+                       "t=%.1f agent %u frontier %u/%lu mean (%.1f %.1f %.1f) area %.1f observer "
+                       "(%.1f %.1f %.1f) reward %.2f\n",
+                       now, id, f.owner, static_cast<unsigned long>(f.uid), m.x(), m.y(), m.z(),
+                       f.area_m2, o.x(), o.y(), o.z(), f.reward);
+        }
+      }
       const std::vector<core::FrontierKey> others = taken();
       core::SelectionContext ctx;
       ctx.time_s = now;
@@ -491,7 +517,72 @@ struct Agent::Impl {
     goal_point = point;
     blocks_on_goal = 0;
     backing_off = false;
-    set_path(plan(point, std::nullopt));
+    target_best_m = std::numeric_limits<double>::infinity();
+    target_best_s = now;
+    set_path(plan_towards(point));
+  }
+
+  // A path to `point`, or (UGV) to the reachable known place nearest it,
+  // heights counted twice, when that is at least half a metre nearer than the
+  // base: a target up a stair the map has not seen is approached tread by
+  // tread, planning again from each place reached.
+  // (The topometric fallback of plan() would end in a straight leg to a
+  // point the map has never seen, so the known place comes first.)
+  std::optional<std::vector<core::Vec3>> plan_towards(const core::Vec3& point) {
+    if (options.kind == VehicleKind::kUgv) {
+      if (auto p = ground.path(base, point, 1.5); p && p->size() >= 2) {
+        p->front() = base;
+        return p;
+      }
+      const auto q = ground.nearest_traversable(point, kCloserRadiusM, 2.0);
+      if (q && !near(*q) && weighted_distance(*q, point) + 0.5 <= weighted_distance(base, point)) {
+        if (auto via = ground.path(base, *q, 0.5); via && via->size() >= 2) {
+          via->front() = base;
+          return via;
+        }
+      }
+    }
+    return plan(point, std::nullopt);
+  }
+
+  // Keeps the vehicle moving towards `target` (goto, return-home and the
+  // explore-sync legs): plans again when the vehicle finished its path short
+  // of the target or has none, as the map grows. False when the target is
+  // given up: no progress towards it for kTargetGiveUpS (no path, or paths
+  // that end where the vehicle already is).
+  bool follow_target() {
+    if (!target || near(*target)) return true;
+    const double d = weighted_distance(base, *target);
+    if (d < target_best_m - kTargetProgressM) {
+      target_best_m = d;
+      target_best_s = now;
+    }
+    if (now - target_best_s > kTargetGiveUpS) return false;
+    if (path_active || now - last_plan_s < kTargetReplanS) return true;
+    set_path(plan_towards(*target));
+    if (std::getenv("SL_AGENT_DEBUG")) {
+      const core::Vec3 end = pending_path->empty() ? base : pending_path->back();
+      std::fprintf(stderr,
+                   "t=%.1f agent %u towards (%.1f %.1f %.1f): path of %zu to (%.1f %.1f %.1f)\n",
+                   now, id, target->x(), target->y(), target->z(), pending_path->size(), end.x(),
+                   end.y(), end.z());
+    }
+    return true;
+  }
+
+  // goto / return-home that cannot be completed: the agent stops and idles
+  // (the node acknowledges the command as failed).
+  void abandon_target(const char* why) {
+    if (std::getenv("SL_AGENT_DEBUG") && target) {
+      std::fprintf(
+          stderr, "t=%.1f agent %u ABANDON target (%.1f %.1f %.1f) at base (%.1f %.1f %.1f): %s\n",
+          now, id, target->x(), target->y(), target->z(), base.x(), base.y(), base.z(), why);
+    }
+    ++stats.goals_failed;
+    mode = Mode::kIdle;
+    target.reset();
+    clear_goal();
+    set_path(std::vector<core::Vec3>{});
   }
 
   bool near(const core::Vec3& p) const { return (p - base).norm() <= options.goal_tolerance_m; }
@@ -508,6 +599,8 @@ struct Agent::Impl {
           mode = Mode::kIdle;
           clear_goal();
           set_path(std::vector<core::Vec3>{});
+        } else if (!follow_target()) {
+          abandon_target("no progress");
         }
         return;
       case Mode::kExplore:
@@ -568,7 +661,9 @@ struct Agent::Impl {
           set_path(std::vector<core::Vec3>{});
           return;
         }
-        if (target && near(*target)) head_to(home);  // no link where it last was: go home
+        if ((target && near(*target)) || !follow_target()) {
+          head_to(home);  // no link where it last was (or no way there): go home
+        }
         return;
       case SyncPhase::kSyncing:
         if (link_up_since_s >= 0.0 && now - link_up_since_s >= options.sync_dwell_s) {
@@ -577,7 +672,7 @@ struct Agent::Impl {
         }
         return;
       case SyncPhase::kResuming:
-        if (!target || near(*target) || !pending_path_ok()) {
+        if (!target || near(*target) || !pending_path_ok() || !follow_target()) {
           phase = SyncPhase::kExploring;
           sync_started_s = now;
           clear_goal();
@@ -646,8 +741,12 @@ struct Agent::Impl {
 
   void update_ground() {
     std::vector<core::Vec3> voxels;
-    ground_cache.collect_means_in_range(base, options.pipeline.point_set.max_range_m + 2.0, voxels);
-    ground.update(voxels, base, options.pipeline.point_set.max_range_m);
+    std::vector<std::uint8_t> from_above;
+    ground_cache.collect_means_in_range(base, options.pipeline.point_set.max_range_m + 2.0, voxels,
+                                        from_above);
+    // Only surfaces seen from above are ground: the underside of a flight
+    // seen from beneath it is not a ramp.
+    ground.update(voxels, base, options.pipeline.point_set.max_range_m, from_above);
   }
 
   // The OctoMap baseline's update: frontier voxels regrown around the sensor;
@@ -815,6 +914,7 @@ bool Agent::on_scan(double time_s, const std::vector<core::Vec3f>& points,
 void Agent::on_motion(double time_s, const MotionFeedback& feedback) {
   Impl& m = *impl_;
   m.now = std::max(m.now, time_s);
+  if (feedback.blocked) m.path_active = false;  // the vehicle stopped
   if (feedback.blocked && m.options.kind == VehicleKind::kUgv) {
     // The base cannot go there: keep the planner from trying it again.
     // (The step that failed may be shorter than a cell: forbid the next cell
@@ -850,11 +950,15 @@ void Agent::on_motion(double time_s, const MotionFeedback& feedback) {
           (m.mode == Mode::kExploreSync && m.phase == SyncPhase::kExploring)) {
         m.select_and_plan();
       }
+    } else if (m.target && (m.mode == Mode::kGoto || m.mode == Mode::kReturnHome) &&
+               m.blocks_on_goal >= Impl::kMaxBlocksPerGoal) {
+      m.abandon_target("vehicle blocked");
     } else if (m.target) {
       m.backing_off = false;
-      m.set_path(m.plan(*m.target, std::nullopt));
+      m.set_path(m.plan_towards(*m.target));
     }
   }
+  if (feedback.arrived) m.path_active = false;
   if (feedback.arrived && m.backing_off) {
     m.backing_off = false;
     if (m.goal_point && !m.near(*m.goal_point)) {

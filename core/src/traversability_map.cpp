@@ -48,8 +48,9 @@ std::int64_t TraversabilityMap::column_index(double v) const {
 }
 
 void TraversabilityMap::update(std::span<const Vec3> voxel_means, const Vec3& center,
-                               double radius_m) {
+                               double radius_m, std::span<const std::uint8_t> seen_from_above) {
   if (!center.allFinite() || !(radius_m >= 0.0)) return;
+  if (!seen_from_above.empty() && seen_from_above.size() != voxel_means.size()) return;
   const double c = options_.cell_m;
   const std::int64_t x0 = column_index(center.x() - radius_m);
   const std::int64_t x1 = column_index(center.x() + radius_m);
@@ -76,23 +77,43 @@ void TraversabilityMap::update(std::span<const Vec3> voxel_means, const Vec3& ce
     }
   }
   // Voxel heights per column, then levels split by gaps above the body height.
-  std::unordered_map<ColumnKey, std::vector<Vec3f>> samples;
-  for (const Vec3& mean : voxel_means) {
+  // (The w component is 1 for a voxel seen from above.)
+  std::unordered_map<ColumnKey, std::vector<Eigen::Vector4f>> samples;
+  for (std::size_t n = 0; n < voxel_means.size(); ++n) {
+    const Vec3& mean = voxel_means[n];
     if (!mean.allFinite()) continue;
     const std::int64_t ix = column_index(mean.x());
     const std::int64_t iy = column_index(mean.y());
     if (ix < x0 || ix > x1 || iy < y0 || iy > y1 || !in_disc(ix, iy)) continue;
-    samples[key(ix, iy)].push_back(mean.cast<float>());
+    const float above = seen_from_above.empty() || seen_from_above[n] != 0 ? 1.0f : 0.0f;
+    const Vec3f m = mean.cast<float>();
+    samples[key(ix, iy)].emplace_back(m.x(), m.y(), m.z(), above);
   }
   for (auto& [k, pts] : samples) {
-    std::sort(pts.begin(), pts.end(), [](const Vec3f& a, const Vec3f& b) { return a.z() < b.z(); });
+    std::sort(pts.begin(), pts.end(),
+              [](const Eigen::Vector4f& a, const Eigen::Vector4f& b) { return a.z() < b.z(); });
     auto& levels = ground_[k];
     auto& obstacles = obstacles_[k];
     std::size_t start = 0;
     for (std::size_t i = 0; i < pts.size(); ++i) {
       const bool last = i + 1 == pts.size() || pts[i + 1].z() - pts[i].z() > options_.body_height_m;
       if (!last) continue;
-      const float top = pts[i].z();
+      // The level's ground: its highest voxel seen from above; what lies
+      // over it is obstacle, and a level seen only from below has none.
+      std::size_t g = i + 1;
+      for (std::size_t j = i + 1; j-- > start;) {
+        if (pts[j].w() > 0.5f) {
+          g = j;
+          break;
+        }
+      }
+      if (g > i) {
+        for (std::size_t j = start; j <= i; ++j) obstacles.push_back(pts[j].head<3>());
+        start = i + 1;
+        continue;
+      }
+      for (std::size_t j = g + 1; j <= i; ++j) obstacles.push_back(pts[j].head<3>());
+      const float top = pts[g].z();
       if (levels.size() < kMaxLevels) {
         bool merged = false;
         for (Level& l : levels) {  // a footprint at this height becomes this level
@@ -103,8 +124,8 @@ void TraversabilityMap::update(std::span<const Vec3> voxel_means, const Vec3& ce
         }
         if (!merged) levels.push_back(Level{top, 0.0f, 0.0f, false, false});
       }
-      for (std::size_t j = start; j < i; ++j) {
-        if (pts[j].z() < top - options_.max_step_m) obstacles.push_back(pts[j]);
+      for (std::size_t j = start; j < g; ++j) {
+        if (pts[j].z() < top - options_.max_step_m) obstacles.push_back(pts[j].head<3>());
       }
       start = i + 1;
     }

@@ -43,6 +43,7 @@ struct Voxel {
   float ray[3];
   std::uint32_t count;
   std::uint16_t local;
+  std::uint8_t above;  // some ray pointed down (VoxelStats::seen_from_above)
 };
 
 struct Block {
@@ -77,6 +78,7 @@ VoxelStats to_stats(const Block& b, const Voxel& v) {
   s.covariance << v.m2[0], v.m2[1], v.m2[2], v.m2[1], v.m2[3], v.m2[4], v.m2[2], v.m2[4], v.m2[5];
   s.covariance *= inv;
   s.last_ray = Vec3(v.ray[0], v.ray[1], v.ray[2]);
+  s.seen_from_above = v.above != 0;
   return s;
 }
 
@@ -189,6 +191,7 @@ struct VoxelCache::Impl {
       v.ray[2] = static_cast<float>(ray.z());
       v.count = 1;
       v.local = local;
+      v.above = ray.z() < 0.0 ? 1 : 0;
       block->voxels.push_back(v);
       slot = static_cast<std::uint16_t>(block->voxels.size());
       ++voxel_count;
@@ -215,6 +218,7 @@ struct VoxelCache::Impl {
     v.ray[0] = static_cast<float>(ray.x());
     v.ray[1] = static_cast<float>(ray.y());
     v.ray[2] = static_cast<float>(ray.z());
+    if (ray.z() < 0.0) v.above = 1;
     if (v.count < UINT32_MAX) ++v.count;
     ++counts.inserted;
   }
@@ -313,6 +317,14 @@ void VoxelCache::collect_means_in_range(const Vec3& center, double radius_m,
                                         std::vector<Vec3>& out) const {
   for_each_in_range(*impl_, center, radius_m, [&](const Block&, const Voxel& v) {
     out.emplace_back(v.mean[0], v.mean[1], v.mean[2]);
+  });
+}
+
+void VoxelCache::collect_means_in_range(const Vec3& center, double radius_m, std::vector<Vec3>& out,
+                                        std::vector<std::uint8_t>& seen_from_above) const {
+  for_each_in_range(*impl_, center, radius_m, [&](const Block&, const Voxel& v) {
+    out.emplace_back(v.mean[0], v.mean[1], v.mean[2]);
+    seen_from_above.push_back(v.above);
   });
 }
 

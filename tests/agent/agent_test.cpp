@@ -132,7 +132,7 @@ TEST(Agent, CommandsAndBadSamples) {
 
 // A vehicle stopped by something its map does not show (a door frame the
 // base brushes) backs off the way it came, then plans again; blocked a third
-// time at the same place, it no longer backs off.
+// time at the same place, the goto is given up.
 TEST(Agent, ABlockedVehicleBacksOffTheWayItCame) {
   const Scene scene = room();
   const std::vector<Vec3f> samples = scene.sample(0.04);
@@ -147,9 +147,9 @@ TEST(Agent, ABlockedVehicleBacksOffTheWayItCame) {
     a.on_motion(t, MotionFeedback{false, true, base + Vec3(0.05, 0, 0)});
     const auto path = a.take_path();
     ASSERT_TRUE(path.has_value()) << "block " << block;
-    ASSERT_GE(path->size(), 2u);
-    EXPECT_LT((path->front() - base).norm(), 1e-9);
     if (block < 3) {
+      ASSERT_GE(path->size(), 2u);
+      EXPECT_LT((path->front() - base).norm(), 1e-9);
       // Back along y = 3 to at least 0.6 m behind, never ahead.
       for (const Vec3& q : *path) {
         EXPECT_NEAR(q.y(), 3.0, 1e-9);
@@ -158,10 +158,50 @@ TEST(Agent, ABlockedVehicleBacksOffTheWayItCame) {
       EXPECT_GE((path->back() - base).norm(), 0.6);
       EXPECT_LT((path->back() - base).norm(), 0.8);
     } else {
-      EXPECT_GT(path->back().x(), base.x() + 1.0);  // a plan to the target again
+      EXPECT_TRUE(path->empty());  // the goto is given up: the vehicle stops
     }
   }
-  EXPECT_EQ(a.mode(), Mode::kGoto);
+  EXPECT_EQ(a.mode(), Mode::kIdle);
+  EXPECT_EQ(a.stats().goals_failed, 1u);
+}
+
+// A goto given before the map knows the way is planned again as scans come
+// in; one that makes no progress (a point 3 m under the floor: the only
+// "path" is the topometric map's straight leg from where the agent stands)
+// is given up after 60 s, and the agent idles.
+TEST(Agent, AGotoIsPlannedAgainAsTheMapGrowsAndGivenUpWithoutProgress) {
+  const Scene scene = room();
+  const Vec3 home(1.5, 3, 0.15);
+  const Vec3 eye = home + Vec3(0, 0, AgentOptions{}.sensor_height_m);
+  const std::vector<Vec3f> pts = scene.visible_from(scene.sample(0.04), eye);
+  const std::vector<Vec3f> origins(pts.size(), eye.cast<float>());
+  Agent a(1, AgentOptions{}, home);
+  a.go_to(Vec3(5, 3, 0.15));
+  ASSERT_EQ(a.mode(), Mode::kGoto);
+  auto first = a.take_path();
+  ASSERT_TRUE(first.has_value());
+  EXPECT_TRUE(first->empty());  // nothing sensed yet
+  double t = 0.0;
+  std::optional<std::vector<Vec3>> path;
+  for (int i = 0; i < 30 && !(path && !path->empty()); ++i) {
+    (void)a.on_scan(t += 0.1, pts, origins, eye, 0.0);
+    path = a.take_path();
+  }
+  ASSERT_TRUE(path && path->size() >= 2);
+  EXPECT_LT((path->back() - Vec3(5, 3, 0.15)).head<2>().norm(), 0.5);
+
+  a.go_to(Vec3(3, 3, -3.0));
+  ASSERT_EQ(a.mode(), Mode::kGoto);
+  const double start = t;
+  while (a.mode() == Mode::kGoto && t < start + 70.0) {
+    (void)a.on_scan(t += 0.5, pts, origins, eye, 0.0);
+    if (auto p = a.take_path(); p && !p->empty()) {
+      a.on_motion(t, MotionFeedback{true, false, std::nullopt});  // "arrived", not moved
+    }
+  }
+  EXPECT_EQ(a.mode(), Mode::kIdle);
+  EXPECT_GT(t, start + 59.0);
+  EXPECT_LT(t, start + 62.0);
 }
 
 // Exploring, the goal is a frontier: the first two blocks at one place back

@@ -251,6 +251,48 @@ TEST(TraversabilityMap, NearestTraversableCanWeightHeights) {
   EXPECT_FALSE(map.nearest_traversable(p, 3.0, std::nan("")).has_value());
 }
 
+// A mezzanine 2 m over half the room, seen from beneath it: its underside is
+// not ground (before the flags it was, at z = 2, a "floor" the planner sent
+// the robot onto: the underside of a flight above a landing made a ramp).
+TEST(TraversabilityMap, ASurfaceSeenOnlyFromBelowIsNotGround) {
+  Scene s = room(0.0, false);
+  s.add(Rect{2, 2.0, Vec3(0, 0, 2.0), Vec3(5, 6, 2.0), {}});  // the mezzanine
+  const Vec3 eye(3.0, 3.0, 0.7);
+  VoxelCache cache = fine_cache();
+  (void)cache.insert(s.visible_from(s.sample(0.05), eye), eye.cast<float>());
+  std::vector<Vec3> voxels;
+  std::vector<std::uint8_t> from_above;
+  cache.collect_means_in_range(eye, 35.0, voxels, from_above);
+  ASSERT_EQ(voxels.size(), from_above.size());
+  std::size_t below = 0;
+  for (std::size_t i = 0; i < voxels.size(); ++i) {
+    if (std::abs(voxels[i].z() - 2.0) < 0.05 && voxels[i].x() < 4.9) {
+      EXPECT_EQ(from_above[i], 0) << voxels[i].transpose();
+      ++below;
+    } else if (std::abs(voxels[i].z()) < 0.05) {
+      EXPECT_EQ(from_above[i], 1) << voxels[i].transpose();
+    }
+  }
+  EXPECT_GT(below, 100u);
+
+  TraversabilityMap flagged;
+  flagged.update(voxels, eye, 30.0, from_above);
+  TraversabilityMap unflagged;
+  unflagged.update(voxels, eye, 30.0);
+  const Vec3 on_mezzanine(2.5, 3.0, 2.0);
+  const auto up = unflagged.nearest_traversable(on_mezzanine, 0.5);
+  ASSERT_TRUE(up.has_value());  // without the flags the underside is ground
+  EXPECT_NEAR(up->z(), 2.0, 0.1);
+  EXPECT_FALSE(flagged.nearest_traversable(on_mezzanine, 0.5).has_value());
+  // The floor under it stays drivable: 2 m of headroom.
+  EXPECT_TRUE(flagged.path(Vec3(1.5, 3.0, 0.0), Vec3(8.5, 3.0, 0.0)).has_value());
+  // A size mismatch changes nothing.
+  TraversabilityMap mismatched;
+  from_above.pop_back();
+  mismatched.update(voxels, eye, 30.0, from_above);
+  EXPECT_FALSE(mismatched.nearest_traversable(Vec3(8.5, 3.0, 0.0), 1.0).has_value());
+}
+
 TEST(TraversabilityMap, InvalidOptionsThrow) {
   TraversabilityOptions o;
   o.cell_m = 0;

@@ -149,6 +149,9 @@ TEST_F(SimTool, BadInputIsAClearError) {
       {"explore --world office --frontiers voxels --duration 1", "frontiers"},
       {"explore --world office --agents ugv:x --duration 1", "--agents"},
       {"explore --world office --duration -5", "duration"},
+      {"explore --world office --duration 1 --behaviour goto", "--goal"},
+      {"explore --world office --duration 1 --goal 1,2,0", "--behaviour goto"},
+      {"explore --world office --duration 1 --behaviour goto --goal 1,x,0", "--goal"},
       {"frobnicate", "subcommand"},
   };
   for (const Case& c : cases) {
@@ -178,6 +181,25 @@ TEST_F(SimTool, ClosedLoopUgvExploresMostOfTheOfficeFloor) {
   EXPECT_GT(fraction, 0.8) << r.out;
   EXPECT_NE(json.find("\"timeline\""), std::string::npos);
   EXPECT_NE(json.find("\"update_compute_ms\""), std::string::npos);
+}
+
+// Navigation from sensing alone: a UGV at the foot of the building's
+// stair, told to go to the landing 1.75 m up, climbs the flight tread by
+// tread as it sees them (the treads above its LiDAR are seen only once it
+// is on the lower ones) and arrives. Seed 1 arrives at 13 s.
+TEST_F(SimTool, AUgvToldToGoUpAFlightClimbsIt) {
+  const fs::path out = dir_ / "goto.json";
+  const ToolRun r =
+      run("explore --world building --seed 1 --agents ugv:1 --duration 25 --start 1.2,2.55,0,0 "
+          "--behaviour goto --goal 4.9,2.55,1.75 --no-progress --out " +
+          out.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto doc = nlohmann::json::parse(slurp(out));
+  const auto& agent = doc.at("agents").at(0);
+  EXPECT_EQ(agent.at("final_mode"), "idle") << agent.dump();  // arrived: the goto is over
+  EXPECT_GT(agent.at("final_position")[2].get<double>(), 1.2) << agent.dump();
+  EXPECT_GT(agent.at("final_position")[0].get<double>(), 3.8) << agent.dump();
+  EXPECT_EQ(agent.at("goals_failed"), 0) << agent.dump();  // not given up
 }
 
 // Explore-sync (issue 4): with the base station's link short, the UGV

@@ -113,8 +113,16 @@ int run_explore(const ExploreArgs& a) {
   if (a.frontiers != "visibility" && a.frontiers != "octomap") {
     return fail("--frontiers must be visibility or octomap");
   }
-  if (a.behaviour != "explore" && a.behaviour != "explore-sync") {
-    return fail("--behaviour must be explore or explore-sync");
+  if (a.behaviour != "explore" && a.behaviour != "explore-sync" && a.behaviour != "goto") {
+    return fail("--behaviour must be explore, explore-sync or goto");
+  }
+  std::optional<core::Vec3> goal;
+  if (a.behaviour == "goto") {
+    auto g = parse_pose(a.goal);
+    if (a.goal.empty() || !g) return fail("--behaviour goto needs --goal X,Y,Z");
+    goal = g->position;
+  } else if (!a.goal.empty()) {
+    return fail("--goal is for --behaviour goto");
   }
   auto lidar = lidar_preset(a.lidar);
   if (!lidar) return fail(lidar.error().message);
@@ -285,7 +293,9 @@ int run_explore(const ExploreArgs& a) {
     for (std::size_t i = 0; i < members.size(); ++i) {
       Member& m = members[i];
       if (step == 0) {
-        if (a.behaviour == "explore-sync") {
+        if (goal) {
+          m.agent.go_to(*goal);
+        } else if (a.behaviour == "explore-sync") {
           m.agent.explore_sync(a.sync_s);
         } else {
           m.agent.explore();

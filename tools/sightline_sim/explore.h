@@ -31,7 +31,10 @@ struct ExploreArgs {
   /// visibility | octomap
   std::string frontiers = "visibility";
   /// explore | explore-sync
+  /// explore | explore-sync | goto (every agent to `goal`: a navigation check)
   std::string behaviour = "explore";
+  /// goto: X,Y,Z in metres (a UGV's base on the ground, a UAV's centre).
+  std::string goal;
   double sync_s = 180.0;
   /// vlp16 | vlp16-rotating
   std::string lidar = "vlp16-rotating";

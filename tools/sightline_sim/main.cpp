@@ -79,8 +79,10 @@ int main(int argc, char** argv) {
     cmd->add_option("--frontiers", e.frontiers,
                     "visibility (the paper's) or octomap (the dense baseline)")
         ->check(CLI::IsMember({"visibility", "octomap"}));
-    cmd->add_option("--behaviour", e.behaviour, "explore or explore-sync")
-        ->check(CLI::IsMember({"explore", "explore-sync"}));
+    cmd->add_option("--behaviour", e.behaviour,
+                    "explore, explore-sync, or goto (every agent to --goal: a navigation check)")
+        ->check(CLI::IsMember({"explore", "explore-sync", "goto"}));
+    cmd->add_option("--goal", e.goal, "goto: X,Y,Z in metres (a UGV's base, a UAV's centre)");
     cmd->add_option("--sync", e.sync_s, "Explore-sync: seconds of exploring between syncs");
     cmd->add_option("--lidar", e.lidar, "vlp16 or vlp16-rotating (default)");
     cmd->add_option("--comms-range", e.comms_range_m, "Link range to the base station, metres");

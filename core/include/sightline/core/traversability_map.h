@@ -68,7 +68,14 @@ class TraversabilityMap {
   /// `voxel_means` (every voxel of the map's cache there, e.g.
   /// collect_means_in_range(center, radius_m + body_height_m)); cells
   /// elsewhere are kept.
-  void update(std::span<const Vec3> voxel_means, const Vec3& center, double radius_m);
+  /// `seen_from_above`, when not empty, parallels `voxel_means`
+  /// (VoxelStats::seen_from_above): a level's ground is then its highest
+  /// voxel seen from above, the voxels over it are obstacles, and a level
+  /// seen only from below (a slab's or a flight's underside) is all obstacle,
+  /// never ground. Empty: every level's top is ground. A size mismatch
+  /// changes nothing.
+  void update(std::span<const Vec3> voxel_means, const Vec3& center, double radius_m,
+              std::span<const std::uint8_t> seen_from_above = {});
 
   /// Marks the place a robot stands on (its base, on the ground) as ground:
   /// every cell within the footprint radius, at the base's height. The cell

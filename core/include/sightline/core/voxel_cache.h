@@ -43,6 +43,10 @@ struct VoxelStats {
   Mat3 covariance = Mat3::Zero();
   /// Latest point minus the sensor origin it was measured from, metres.
   Vec3 last_ray = Vec3::Zero();
+  /// Some point of the voxel was measured from an origin above it (ray
+  /// pointing down): the voxel holds the top of a surface, which can be
+  /// ground. A slab's or a stair's underside is only ever seen from below.
+  bool seen_from_above = false;
 };
 
 /// What an insertion did with its points.
@@ -83,6 +87,10 @@ class VoxelCache {
   /// Appends the mean of every voxel within `radius_m` of `center` (cheaper
   /// than collect_in_range when the statistics are not needed).
   void collect_means_in_range(const Vec3& center, double radius_m, std::vector<Vec3>& out) const;
+  /// The same, with VoxelStats::seen_from_above of each voxel appended to
+  /// `seen_from_above` (parallel to `out`).
+  void collect_means_in_range(const Vec3& center, double radius_m, std::vector<Vec3>& out,
+                              std::vector<std::uint8_t>& seen_from_above) const;
 
   /// Key of the voxel containing `point`, or nullopt-like kNoVoxel when the
   /// point is not finite or outside the grid.
