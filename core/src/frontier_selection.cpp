@@ -5,6 +5,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace sightline::core {
 namespace {
@@ -40,6 +41,12 @@ Status validate(const ProgressOptions& o) {
   }
   if (!(o.window_s > 0.0 && o.window_s <= 3600.0)) {
     return range_error("window_s", "(0, 3600]", o.window_s);
+  }
+  if (!(o.switch_ratio >= 1.0 && o.switch_ratio <= 100.0)) {
+    return range_error("switch_ratio", "[1, 100]", o.switch_ratio);
+  }
+  if (!(o.keep_radius_m >= 0.0 && o.keep_radius_m <= 100.0)) {
+    return range_error("keep_radius_m", "[0, 100]", o.keep_radius_m);
   }
   return Ok{};
 }
@@ -153,22 +160,49 @@ Selection FrontierSelector::select(const SelectionContext& ctx) {
     const auto it = failed_.find(key_of(f));
     if (it != failed_.end() && it->second != f.version) failed_.erase(it);
   }
+  // The goal being pursued, even if its frontier is gone under that uid.
+  const std::optional<Vec3> pursued =
+      current_.frontier ? std::optional<Vec3>(current_.goal) : std::nullopt;
   if (current_.frontier) {
     const bool present =
         std::any_of(ctx.frontiers.begin(), ctx.frontiers.end(),
                     [&](const FrontierSummary& f) { return key_of(f) == *current_.frontier; });
-    if (!present) {
-      current_ = Selection{};
-      monitor_.stop();
-    }
+    if (!present) current_ = Selection{};
   }
   Selection next = choose(ctx);
+  const double keep = progress_options_.keep_radius_m;
+  if (next.frontier && pursued && commits() && progress_options_.switch_ratio > 1.0 &&
+      next.utility > 0.0 && (next.goal - *pursued).norm() > keep) {
+    // Commitment: score the frontiers at the pursued goal on their own.
+    std::vector<FrontierSummary> here;
+    for (const FrontierSummary& f : ctx.frontiers) {
+      const Vec3 g = f.observer.value_or(f.gaussian.mean);
+      if ((g - *pursued).norm() <= keep) here.push_back(f);
+    }
+    if (!here.empty()) {
+      SelectionContext at = ctx;
+      at.frontiers = here;
+      const Selection cont = choose(at);
+      if (cont.frontier && cont.utility > 0.0 &&
+          cont.utility * progress_options_.switch_ratio >= next.utility) {
+        next = cont;
+      }
+    }
+  }
   if (!next.frontier) {
     monitor_.stop();
-  } else if (!current_.frontier || *current_.frontier != *next.frontier ||
-             (next.goal - current_.goal).norm() > progress_options_.min_progress_m ||
-             !monitor_.active()) {
-    monitor_.start(ctx.time_s, next.distance_m);
+  } else {
+    // A new goal restarts the monitor: another frontier, or the goal moved
+    // by more than min_progress_m. A frontier the tracker replaced under a
+    // new uid within keep_radius_m is not new: the robot must still get
+    // nearer it in time.
+    const double moved = pursued ? (next.goal - *pursued).norm() : 0.0;
+    const bool other =
+        !current_.frontier || *current_.frontier != *next.frontier;  // (reset when absent)
+    if (!pursued || !monitor_.active() || moved > progress_options_.min_progress_m ||
+        (other && moved > keep)) {
+      monitor_.start(ctx.time_s, next.distance_m);
+    }
   }
   current_ = next;
   return current_;

@@ -258,6 +258,54 @@ TEST(FrontierSelection, ProgressIsTrackedAcrossReselections) {
   EXPECT_EQ(paths.track(29.0, Vec3::Zero(), 4.9).progress, GoalProgress::kFailed);
 }
 
+// Commitment (beyond the paper): the pursued goal is kept against a better
+// one unless that scores switch_ratio times more, also when the tracker
+// replaced its frontier under a new uid at the same place; the replacement
+// does not restart the progress window. switch_ratio 1 is the paper.
+TEST(FrontierSelection, ThePursuedGoalIsKeptUnlessAnotherIsWorthMore) {
+  std::vector<FrontierSummary> f = {frontier(1, 1, Vec3(4, 0, 0), 20.0, 2.0)};  // u = 5
+  SelectionContext c;
+  c.self = 1;
+  c.frontiers = f;
+  UgvSelector paper;
+  ASSERT_EQ(paper.select(c).frontier->uid, 1u);
+  // A better one (u = 6.7) does not win against 5 x 1.5 ...
+  f.push_back(frontier(1, 2, Vec3(0, -6, 0), 40.0, 2.0));
+  c.frontiers = f;
+  c.time_s = 5.0;
+  EXPECT_EQ(paper.select(c).frontier->uid, 1u);
+  UgvSelector fresh;
+  EXPECT_EQ(fresh.select(c).frontier->uid, 2u);
+  UgvSelectionOptions paper_only;
+  paper_only.progress.switch_ratio = 1.0;
+  UgvSelector plain(paper_only);
+  (void)plain.select(
+      SelectionContext{0.0, Vec3::Zero(), 1, std::span(f).first(1), {}, nullptr, {}});
+  EXPECT_EQ(plain.select(c).frontier->uid, 2u);
+  // ... the tracker replaces frontier 1 by 7 at nearly the same place: kept,
+  // and the window started at t = 0 still runs out at t = 15.
+  f[0] = frontier(1, 7, Vec3(4.2, 0.2, 0), 20.0, 2.0);  // u = 4.76
+  c.frontiers = f;
+  c.time_s = 10.0;
+  EXPECT_EQ(paper.select(c).frontier->uid, 7u);
+  EXPECT_EQ(paper.track(14.0, Vec3::Zero()).progress, GoalProgress::kProgressing);
+  EXPECT_EQ(paper.track(15.5, Vec3::Zero()).progress, GoalProgress::kFailed);
+  // Worth twice as much: switched.
+  UgvSelector again;
+  f = {frontier(1, 1, Vec3(4, 0, 0), 20.0, 2.0)};
+  c.frontiers = f;
+  ASSERT_EQ(again.select(c).frontier->uid, 1u);
+  f.push_back(frontier(1, 3, Vec3(0, -6, 0), 61.0, 2.0));  // u = 10.2
+  c.frontiers = f;
+  EXPECT_EQ(again.select(c).frontier->uid, 3u);
+  UgvSelectionOptions bad;
+  bad.progress.switch_ratio = 0.5;
+  EXPECT_NE(validate(bad).error().message.find("switch_ratio"), std::string::npos);
+  bad = {};
+  bad.progress.keep_radius_m = -1.0;
+  EXPECT_NE(validate(bad).error().message.find("keep_radius_m"), std::string::npos);
+}
+
 TEST(FrontierSelection, GoalWhoseFrontierVanishedIsDropped) {
   ThreeFrontiers s;
   UgvSelector paper;

@@ -37,6 +37,16 @@ struct ProgressOptions {
   /// ... within every window of this many seconds (the paper's 15 s), else
   /// the goal has failed. Range (0, 3600].
   double window_s = 15.0;
+  /// Beyond the paper: commitment. The goal being pursued is kept unless the
+  /// best other choice scores at least this many times more; a frontier whose
+  /// goal lies within keep_radius_m of the current goal counts as it (the
+  /// tracker may have replaced it under a new uid). Without it the choice
+  /// flipped, update after update, between a near frontier that came and
+  /// went and a far one, and the robot went nowhere (office seed 3 stalled
+  /// at 92.8 %). 1 disables it (the paper). Range [1, 100].
+  double switch_ratio = 1.5;
+  /// Metres. Range [0, 100].
+  double keep_radius_m = 1.5;
 };
 
 Status validate(const ProgressOptions& options);
@@ -146,6 +156,9 @@ class FrontierSelector {
   /// UAV: true when the goal is reached and complete.
   virtual bool completed(const Vec3& /*agent*/) const { return false; }
   virtual void on_completed(const FrontierKey& /*frontier*/) {}
+  /// Whether ProgressOptions' commitment applies (it needs utilities that
+  /// are positive and scale with worth; the UAV has eq. 16's momentum).
+  virtual bool commits() const { return true; }
   static bool is_taken(const SelectionContext& ctx, const FrontierKey& key);
   /// Path distance from ctx (straight line when it has none).
   static std::optional<double> distance(const SelectionContext& ctx, const FrontierSummary& f,
@@ -233,6 +246,7 @@ class UavSelector : public FrontierSelector {
  protected:
   Selection choose(const SelectionContext& ctx) override;
   void on_failed(const FrontierKey& frontier) override { blacklist_.insert(frontier); }
+  bool commits() const override { return false; }  // eq. 16 has momentum
   bool completed(const Vec3& agent) const override;
   void on_completed(const FrontierKey& frontier) override { blacklist_.insert(frontier); }
 
