@@ -91,6 +91,8 @@ core::Status validate(const AgentOptions& o) {
     return bad("replan_period_s must be in (0, 600]");
   if (!(o.retry_failed_s > 0.0 && o.retry_failed_s <= 3600.0))
     return bad("retry_failed_s must be in (0, 3600]");
+  if (!(o.look_again_s >= 0.0 && o.look_again_s <= 60.0))
+    return bad("look_again_s must be in [0, 60]");
   return core::Ok{};
 }
 
@@ -102,6 +104,9 @@ struct ObserverInfo {
   core::PoseId anchor = 0;  // OctoMap frontiers: the pose of their last update
   /// UGV: times the agent moved the observer closer (look_closer()).
   int closer_looks = 0;
+  /// UGV: the observer is up or down a stair towards a frontier on another
+  /// storey (climb_towards()): discounted at the frontier's mean.
+  bool climb = false;
 };
 
 // The paper's d_w (IV-B): height differences count twice.
@@ -179,7 +184,8 @@ struct Agent::Impl {
   double last_failure_s = -1e9;
   double last_dump_s = -1e9;                     // SL_AGENT_DEBUG_FRONTIERS
   std::optional<core::FrontierKey> arrived_key;  // at this frontier's observer
-  std::size_t arrived_updates = 0;               // stats.updates on arrival
+  double arrived_s = 0.0;                        // when it got there
+  std::size_t arrived_updates = 0;               // stats.updates when it looked again
   bool force_update = false;                     // update at the next scan
   // Where the base has been lately, newest last, kRecentSpacingM apart: the
   // way back out of a place the vehicle got stuck in.
@@ -215,13 +221,21 @@ struct Agent::Impl {
   static constexpr double kRevisitMaxRiseM = 1.0;
   /// look_closer(): at most this many times per frontier, within this
   /// radius of the frontier's mean, metres.
-  static constexpr int kMaxCloserLooks = 3;
-  static constexpr double kCloserRadiusM = 6.0;
+  static constexpr int kMaxCloserLooks = 16;
+  static constexpr double kCloserRadiusM = 12.0;
   /// goto / return-home / explore-sync legs: a target the map does not yet
   /// connect is approached by the known place nearest it and planned again
   /// at most every kTargetReplanS; it is abandoned when the base has not got
   /// kTargetProgressM nearer it (heights counted twice) for kTargetGiveUpS,
   /// or after kMaxBlocksPerGoal blocks at one place.
+  /// climb_towards(): a place at least this much higher, metres, within a
+  /// path of at most kMaxClimbPathM.
+  static constexpr double kClimbGainM = 0.15;
+  static constexpr double kStairToleranceM = 0.3;
+  static constexpr double kMaxClimbPathM = 30.0;
+  static constexpr double kClimbRadiusM = 8.0;
+  std::size_t climb_update = static_cast<std::size_t>(-1);  // stats.updates when found
+  std::optional<core::Vec3> climb_up, climb_down;
   static constexpr double kTargetReplanS = 1.0;
   static constexpr double kTargetGiveUpS = 60.0;
   static constexpr double kTargetProgressM = 0.5;
@@ -241,6 +255,7 @@ struct Agent::Impl {
       if (it != observers.end()) {
         f.observer = it->second.observer;
         f.reward = it->second.reward;
+        if (it->second.climb) f.discount_at = f.gaussian.mean;
       }
     }
     return out;
@@ -260,6 +275,7 @@ struct Agent::Impl {
         s.observer = it->second.observer;
         s.reward = it->second.reward;
         s.anchor = it->second.anchor;
+        if (it->second.climb) s.discount_at = f.gaussian.mean;
       }
       out.push_back(std::move(s));
     }
@@ -586,6 +602,16 @@ struct Agent::Impl {
   }
 
   bool near(const core::Vec3& p) const { return (p - base).norm() <= options.goal_tolerance_m; }
+  // An observer reached: near(), but a UGV goal up or down a stair (more
+  // than a step from the base's height) only within kStairToleranceM, so the
+  // robot stands on the tread it was sent to and sees the next ones.
+  bool reached(const core::Vec3& p) const {
+    if (options.kind == VehicleKind::kUgv &&
+        std::abs(p.z() - base.z()) > options.terrain.max_step_m) {
+      return (p - base).norm() <= kStairToleranceM;
+    }
+    return near(p);
+  }
 
   // Decides what to do next; called after every scan.
   void think(bool updated) {
@@ -624,15 +650,21 @@ struct Agent::Impl {
       select_and_plan();
       return;
     }
-    if (updated || !goal_point || (goal_point && near(*goal_point))) select_and_plan();
-    // At the chosen frontier's observer: look again from here (an update
-    // even without d_min of motion); if the same frontier is still chosen
-    // with its goal here after that, it cannot be resolved from here.
-    if (goal_point && goal_frontier && near(*goal_point)) {
+    if (updated || !goal_point || (goal_point && reached(*goal_point))) select_and_plan();
+    // At the chosen frontier's observer: look again from here once the
+    // sensor has swept all round (look_again_s; an update even without d_min
+    // of motion); if the same frontier is still chosen with its goal here
+    // after that, it cannot be resolved from here.
+    if (goal_point && goal_frontier && reached(*goal_point)) {
       if (!arrived_key || !(*arrived_key == *goal_frontier)) {
         arrived_key = *goal_frontier;
-        arrived_updates = stats.updates;
-        force_update = true;
+        arrived_s = now;
+        arrived_updates = std::numeric_limits<std::size_t>::max();
+      } else if (arrived_updates == std::numeric_limits<std::size_t>::max()) {
+        if (now - arrived_s >= options.look_again_s) {
+          arrived_updates = stats.updates;
+          force_update = true;
+        }
       } else if (stats.updates > arrived_updates) {
         arrived_key.reset();
         if (!look_closer(*goal_frontier, *goal_point)) {
@@ -700,19 +732,81 @@ struct Agent::Impl {
       mean = f->gaussian.mean;
     }
     if (!mean) return false;
-    const auto q = ground.nearest_traversable(*mean, kCloserRadiusM, 2.0);
-    if (!q || near(*q) || weighted_distance(*q, *mean) + 1.0 > weighted_distance(observer, *mean) ||
-        !ground.path_length(base, *q, 1.0)) {
-      return false;
+    // Nearer by a metre (heights twice); for a frontier on another level, the
+    // next place up (down) the stair (the treads beyond show only from there).
+    std::optional<core::Vec3> q;
+    ObserverInfo climbed;
+    climbed.observer = observer;
+    climb_towards(*mean, climbed);
+    const bool climbing = climbed.observer && (*climbed.observer - observer).norm() > 1e-6;
+    if (climbing) {
+      q = climbed.observer;
+    } else {
+      q = ground.nearest_traversable(*mean, kCloserRadiusM, 2.0);
+      if (q && weighted_distance(*q, *mean) + 1.0 > weighted_distance(observer, *mean)) q.reset();
     }
+    if (!q || near(*q) || !ground.path_length(base, *q, 1.0, kMaxClimbPathM)) return false;
     if (std::getenv("SL_AGENT_DEBUG")) {
       std::fprintf(stderr, "t=%.1f agent %u closer look at uid %lu: (%.1f %.1f %.1f)\n", now, id,
                    static_cast<unsigned long>(key.uid), q->x(), q->y(), q->z());
     }
     it->second.observer = *q;
+    it->second.climb = it->second.climb || climbing;
     ++it->second.closer_looks;
     (void)topo.set_frontier(key, *q, now);
     return true;
+  }
+
+  // UGV: a frontier above (or below) the level of its observer, seen up (or
+  // down) a stair, is not resolved from that level: eq. 10-13 find observers
+  // only on the mesh's flat ground, the treads above the LiDAR are seen only
+  // from below, and on a switchback stair the way up first leads away from
+  // the frontier. Its observer becomes the highest (lowest) reachable known
+  // place near the agent when that is higher (lower) than the observer: each
+  // tread reached shows the next ones.
+  void climb_towards(const core::Vec3& mean, ObserverInfo& info) {
+    if (!info.observer) return;
+    const double dz = mean.z() - info.observer->z();
+    if (std::abs(dz) <= options.terrain.body_height_m) return;
+    const std::optional<core::Vec3>& q = climb_place(dz > 0.0);
+    if (std::getenv("SL_AGENT_DEBUG_CLIMB")) {
+      const core::Vec3 qq = q.value_or(core::Vec3::Constant(-99));
+      std::fprintf(stderr,
+                   "  climb t=%.1f mean (%.1f %.1f %.1f) obs (%.1f %.1f %.1f) base z %.2f place "
+                   "(%.1f %.1f %.1f)\n",
+                   now, mean.x(), mean.y(), mean.z(), info.observer->x(), info.observer->y(),
+                   info.observer->z(), base.z(), qq.x(), qq.y(), qq.z());
+    }
+    if (q && (dz > 0.0 ? q->z() >= info.observer->z() + kClimbGainM
+                       : q->z() <= info.observer->z() - kClimbGainM)) {
+      info.observer = *q;
+      info.climb = true;
+    }
+  }
+
+  // The highest (up) or lowest traversable place a path of at most
+  // kMaxClimbPathM reaches within kClimbRadiusM of the base, at least
+  // kClimbGainM above (below) it; found once per update.
+  const std::optional<core::Vec3>& climb_place(bool up) {
+    if (climb_update != stats.updates) {
+      climb_update = stats.updates;
+      climb_up.reset();
+      climb_down.reset();
+      // One bounded search from the base; the highest (lowest) place it
+      // reaches, nearer first among equals (the search order).
+      std::vector<core::Vec3> cells;
+      ground.reachable(base, 0.5, kMaxClimbPathM, cells);
+      for (const core::Vec3& q : cells) {
+        if ((q - base).head<2>().norm() > kClimbRadiusM) continue;
+        if (q.z() >= base.z() + kClimbGainM && (!climb_up || q.z() > climb_up->z() + 0.05)) {
+          climb_up = q;
+        }
+        if (q.z() <= base.z() - kClimbGainM && (!climb_down || q.z() < climb_down->z() - 0.05)) {
+          climb_down = q;
+        }
+      }
+    }
+    return up ? climb_up : climb_down;
   }
 
   // An updated frontier whose observer look_closer() moved keeps that
@@ -726,6 +820,7 @@ struct Agent::Impl {
         (!info.observer || weighted_distance(*info.observer, mean) >
                                weighted_distance(*old->second.observer, mean))) {
       info.observer = old->second.observer;
+      info.climb = old->second.climb;
     }
   }
 
@@ -771,6 +866,7 @@ struct Agent::Impl {
         // The nearest traversable place, if the agent's map connects it to
         // the agent (frontiers change only near the agent, so this is local).
         info.observer = reachable_place_near(f->gaussian.mean);
+        climb_towards(f->gaussian.mean, info);
         keep_closer_observer(uid, f->gaussian.mean, info);
       } else {
         info.observer = f->gaussian.mean;
@@ -833,6 +929,7 @@ struct Agent::Impl {
         } else if (auto old = observers.find(uid); old != observers.end()) {
           info = old->second;  // not updated from here: keep the previous observer
         }
+        climb_towards(f->gaussian.mean, info);
         keep_closer_observer(uid, f->gaussian.mean, info);
       } else {
         info.observer = f->gaussian.mean;  // the UAV goes to the frontier's mean (IV-B)

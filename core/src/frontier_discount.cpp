@@ -130,6 +130,16 @@ bool DiscountSet::remove(Handle handle) {
 }
 
 double DiscountSet::factor(const Vec3& observer, std::optional<AgentId> self) const {
+  return factor_where(observer, self, std::nullopt);
+}
+
+double DiscountSet::factor_of(DiscountPointKind kind, const Vec3& observer,
+                              std::optional<AgentId> self) const {
+  return factor_where(observer, self, kind);
+}
+
+double DiscountSet::factor_where(const Vec3& observer, std::optional<AgentId> self,
+                                 std::optional<DiscountPointKind> only) const {
   if (!is_finite(observer)) return 1.0;
   const double s = options_.radius_m;
   const std::int64_t cx = cell_coord(observer.x(), s);
@@ -144,6 +154,7 @@ double DiscountSet::factor(const Vec3& observer, std::optional<AgentId> self) co
         for (const Handle h : it->second) {
           const Point& pt = points_.at(h);
           if (self && pt.kind == DiscountPointKind::kCurrentGoal && pt.agent == *self) continue;
+          if (only && pt.kind != *only) continue;
           const double r = (pt.p - observer).norm();
           if (r < s) product *= discount_factor(options_.rho, s, r);
         }

@@ -250,7 +250,17 @@ UgvSelector::UgvSelector(const UgvSelectionOptions& options)
 double UgvSelector::effective_reward(const SelectionContext& ctx, const FrontierSummary& f) const {
   if (!f.observer) return 0.0;
   double r = f.reward;
-  if (ctx.discount) r = ctx.discount->discounted(r, *f.observer, ctx.self);
+  if (ctx.discount) {
+    if (f.discount_at && is_finite(*f.discount_at)) {
+      // Discounted where the summary says; a goal that failed at its
+      // observer still counts there (else a failed climb is chosen again
+      // and again).
+      r *= ctx.discount->factor(*f.discount_at, ctx.self) *
+           ctx.discount->factor_of(DiscountPointKind::kFailedGoal, *f.observer, ctx.self);
+    } else {
+      r = ctx.discount->discounted(r, *f.observer, ctx.self);
+    }
+  }
   if (failed_since_update(f)) r -= options_.failure_penalty;
   return r;
 }

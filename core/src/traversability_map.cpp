@@ -318,6 +318,26 @@ std::optional<TraversabilityMap::CellRef> TraversabilityMap::snap(const Vec3& p,
   return best;
 }
 
+void TraversabilityMap::traversable_within(const Vec3& p, double radius_m, double min_z,
+                                           double max_z, std::vector<Vec3>& out) const {
+  if (!p.allFinite() || !(radius_m >= 0.0)) return;
+  const double c = options_.cell_m;
+  const std::int64_t x0 = column_index(p.x() - radius_m), x1 = column_index(p.x() + radius_m);
+  const std::int64_t y0 = column_index(p.y() - radius_m), y1 = column_index(p.y() + radius_m);
+  for (std::int64_t ix = x0; ix <= x1; ++ix) {
+    for (std::int64_t iy = y0; iy <= y1; ++iy) {
+      const double dx = (static_cast<double>(ix) + 0.5) * c - p.x();
+      const double dy = (static_cast<double>(iy) + 0.5) * c - p.y();
+      if (dx * dx + dy * dy > radius_m * radius_m) continue;
+      const auto it = ground_.find(key(ix, iy));
+      if (it == ground_.end()) continue;
+      for (const Level& l : it->second) {
+        if (l.traversable && l.z >= min_z && l.z <= max_z) out.emplace_back(l.x, l.y, l.z);
+      }
+    }
+  }
+}
+
 std::optional<Vec3> TraversabilityMap::nearest_traversable(const Vec3& p, double max_distance_m,
                                                            double z_weight) const {
   if (!(z_weight >= 1.0) || !std::isfinite(z_weight)) return std::nullopt;
@@ -327,17 +347,58 @@ std::optional<Vec3> TraversabilityMap::nearest_traversable(const Vec3& p, double
   return Vec3(l.x, l.y, l.z);
 }
 
+template <typename F>
+void TraversabilityMap::for_each_step(const CellRef& cell, F&& visit) const {
+  const double max_rise_per_m = std::tan(options_.max_slope_deg * 3.14159265358979 / 180.0);
+  const Level& from = ground_.at(cell.column)[cell.level];
+  const Vec3 p(from.x, from.y, from.z);
+  const auto ix = static_cast<std::int64_t>(cell.column >> kShift) - kHalf;
+  const auto iy = static_cast<std::int64_t>(cell.column & kLowMask) - kHalf;
+  for (std::int64_t dx = -1; dx <= 1; ++dx) {
+    for (std::int64_t dy = -1; dy <= 1; ++dy) {
+      if (dx == 0 && dy == 0) continue;
+      ColumnKey k = key(ix + dx, iy + dy);
+      double max_rise = options_.max_step_m;
+      auto it = ground_.find(k);
+      if (it == ground_.end()) {
+        // A column nothing was sensed in (no ground, no obstacle: a tread
+        // seen at a grazing angle between two that were) is stepped over
+        // to the next one in line, with twice the step; the vehicle's own
+        // checks catch a real hole (it is blocked, and the cell forbidden).
+        if (obstacles_.count(k) != 0 || is_forbidden(k, static_cast<float>(p.z()))) continue;
+        k = key(ix + 2 * dx, iy + 2 * dy);
+        it = ground_.find(k);
+        if (it == ground_.end()) continue;
+        max_rise = 2.0 * options_.max_step_m;
+      }
+      for (std::uint32_t i = 0; i < it->second.size(); ++i) {
+        const Level& l = it->second[i];
+        if (!l.traversable) continue;
+        const double horizontal = std::max(std::hypot(l.x - p.x(), l.y - p.y()), 1e-6);
+        const double rise = std::abs(l.z - p.z());
+        if (rise > max_rise || rise > max_rise_per_m * horizontal + 1e-9) continue;
+        visit(CellRef{k, i}, Vec3(l.x, l.y, l.z), std::sqrt(horizontal * horizontal + rise * rise));
+      }
+    }
+  }
+}
+
+namespace {
+
+std::uint64_t cell_id(std::uint64_t column, std::uint32_t level) { return (column << 6) | level; }
+
+}  // namespace
+
 std::optional<std::vector<Vec3>> TraversabilityMap::path(const Vec3& from, const Vec3& to,
                                                          double snap_m, double max_length_m) const {
   const auto a = snap(from, snap_m);
   const auto b = snap(to, snap_m);
   if (!a || !b || !(max_length_m >= 0.0)) return std::nullopt;
-  const double max_rise_per_m = std::tan(options_.max_slope_deg * 3.14159265358979 / 180.0);
   auto decode = [&](const CellRef& r) {
     const Level& l = ground_.at(r.column)[r.level];
     return Vec3(l.x, l.y, l.z);
   };
-  auto id = [](const CellRef& r) { return (r.column << 6) | r.level; };
+  auto id = [](const CellRef& r) { return cell_id(r.column, r.level); };
   const Vec3 goal = decode(*b);
   struct Node {
     double f;
@@ -368,48 +429,51 @@ std::optional<std::vector<Vec3>> TraversabilityMap::path(const Vec3& from, const
       return out;
     }
     if (++expansions > options_.max_expansions) return std::nullopt;
-    const Vec3 p = decode(n.cell);
-    const auto ix = static_cast<std::int64_t>(n.cell.column >> kShift) - kHalf;
-    const auto iy = static_cast<std::int64_t>(n.cell.column & kLowMask) - kHalf;
-    for (std::int64_t dx = -1; dx <= 1; ++dx) {
-      for (std::int64_t dy = -1; dy <= 1; ++dy) {
-        if (dx == 0 && dy == 0) continue;
-        ColumnKey k = key(ix + dx, iy + dy);
-        double max_rise = options_.max_step_m;
-        auto it = ground_.find(k);
-        if (it == ground_.end()) {
-          // A column nothing was sensed in (no ground, no obstacle: a tread
-          // seen at a grazing angle between two that were) is stepped over
-          // to the next one in line, with twice the step; the vehicle's own
-          // checks catch a real hole (it is blocked, and the cell forbidden).
-          if (obstacles_.count(k) != 0 || is_forbidden(k, static_cast<float>(p.z()))) continue;
-          k = key(ix + 2 * dx, iy + 2 * dy);
-          it = ground_.find(k);
-          if (it == ground_.end()) continue;
-          max_rise = 2.0 * options_.max_step_m;
-        }
-        for (std::uint32_t i = 0; i < it->second.size(); ++i) {
-          const Level& l = it->second[i];
-          if (!l.traversable) continue;
-          const double horizontal = std::max(std::hypot(l.x - p.x(), l.y - p.y()), 1e-6);
-          const double rise = std::abs(l.z - p.z());
-          if (rise > max_rise || rise > max_rise_per_m * horizontal + 1e-9) continue;
-          const CellRef next{k, i};
-          const std::uint64_t mid = id(next);
-          const double g = n.g + std::sqrt(horizontal * horizontal + rise * rise);
-          auto [bit, fresh] = best_g.try_emplace(mid, g);
-          if (!fresh && g >= bit->second) continue;
-          bit->second = g;
-          parent[mid] = n.cell;
-          const Vec3 q = decode(next);
-          const double f = g + (q - goal).norm();
-          if (f > max_length_m + 1e-9) continue;
-          open.push({f, g, next});
-        }
-      }
-    }
+    for_each_step(n.cell, [&](const CellRef& next, const Vec3& q, double step) {
+      const std::uint64_t mid = id(next);
+      const double g = n.g + step;
+      auto [bit, fresh] = best_g.try_emplace(mid, g);
+      if (!fresh && g >= bit->second) return;
+      bit->second = g;
+      parent[mid] = n.cell;
+      const double f = g + (q - goal).norm();
+      if (f > max_length_m + 1e-9) return;
+      open.push({f, g, next});
+    });
   }
   return std::nullopt;
+}
+
+void TraversabilityMap::reachable(const Vec3& from, double snap_m, double max_length_m,
+                                  std::vector<Vec3>& out) const {
+  const auto a = snap(from, snap_m);
+  if (!a || !(max_length_m >= 0.0)) return;
+  struct Node {
+    double g;
+    CellRef cell;
+    bool operator>(const Node& o) const { return g > o.g; }
+  };
+  std::priority_queue<Node, std::vector<Node>, std::greater<>> open;
+  std::unordered_map<std::uint64_t, double> best_g;
+  open.push({0.0, *a});
+  best_g[cell_id(a->column, a->level)] = 0.0;
+  std::size_t expansions = 0;
+  while (!open.empty()) {
+    const Node n = open.top();
+    open.pop();
+    if (n.g > best_g[cell_id(n.cell.column, n.cell.level)] + 1e-12) continue;
+    const Level& l = ground_.at(n.cell.column)[n.cell.level];
+    out.emplace_back(l.x, l.y, l.z);
+    if (++expansions > options_.max_expansions) return;
+    for_each_step(n.cell, [&](const CellRef& next, const Vec3&, double step) {
+      const double g = n.g + step;
+      if (g > max_length_m + 1e-9) return;
+      auto [bit, fresh] = best_g.try_emplace(cell_id(next.column, next.level), g);
+      if (!fresh && g >= bit->second) return;
+      bit->second = g;
+      open.push({g, next});
+    });
+  }
 }
 
 std::optional<double> TraversabilityMap::path_length(const Vec3& from, const Vec3& to,

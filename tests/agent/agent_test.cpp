@@ -57,6 +57,9 @@ TEST(AgentOptions, EveryFieldIsValidated) {
   o.retry_failed_s = 0.0;
   EXPECT_NE(validate(o).error().message.find("retry_failed_s"), std::string::npos);
   o = {};
+  o.look_again_s = -1.0;
+  EXPECT_NE(validate(o).error().message.find("look_again_s"), std::string::npos);
+  o = {};
   o.observer_fallback_radius_m = -1.0;
   EXPECT_FALSE(validate(o).ok());
   o = {};

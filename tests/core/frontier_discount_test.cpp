@@ -106,6 +106,19 @@ TEST(FrontierDiscount, OwnCurrentGoalDoesNotDiscountButOthersDo) {
   EXPECT_DOUBLE_EQ(set.factor(o), 1.0);
 }
 
+TEST(FrontierDiscount, FactorOfOneKindCountsOnlyThatKind) {
+  DiscountSet L;
+  const Vec3 o(1, 1, 0);
+  L.add(DiscountPointKind::kTrajectory, 1, Vec3(1, 1, 0));
+  L.add_failed_goal(2, Vec3(2, 1, 0));
+  const double trajectory = discount_factor(0.2, 6.0, 0.0);
+  const double failed = discount_factor(0.2, 6.0, 1.0);
+  EXPECT_NEAR(L.factor(o), trajectory * failed, 1e-12);
+  EXPECT_NEAR(L.factor_of(DiscountPointKind::kTrajectory, o), trajectory, 1e-12);
+  EXPECT_NEAR(L.factor_of(DiscountPointKind::kFailedGoal, o), failed, 1e-12);
+  EXPECT_NEAR(L.factor_of(DiscountPointKind::kCurrentGoal, o), 1.0, 1e-12);
+}
+
 TEST(FrontierDiscount, PointsMoveWithPoseCorrections) {
   DiscountSet set;
   const auto h = set.add(DiscountPointKind::kTrajectory, 1, Vec3(0, 0, 0));

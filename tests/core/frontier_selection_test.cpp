@@ -196,6 +196,30 @@ TEST(FrontierSelection, DiscountSteersAwayFromVisitedPlaces) {
   EXPECT_EQ(*other.select(c).frontier, kC);
 }
 
+// A frontier up a stair whose summary says to discount it at its mean (3 m
+// above its observer at the stair's foot): the trajectory at the foot saw
+// nothing of the floor above. A goal that failed at the observer still
+// discounts it. Without discount_at the observer is where (the paper).
+TEST(FrontierSelection, ASummaryCanSayWhereItIsDiscounted) {
+  FrontierSummary up = frontier(1, 1, Vec3(2, 0, 0), 30.0, 3.0);
+  up.gaussian.mean = Vec3(2.5, 0, 3.0);
+  DiscountSet L;
+  for (int i = 0; i < 4; ++i) L.add(DiscountPointKind::kTrajectory, 1, Vec3(2.0 + 0.2 * i, 0, 0));
+  SelectionContext c;
+  c.self = 1;
+  c.discount = &L;
+  const UgvSelector paper;
+  EXPECT_NEAR(paper.effective_reward(c, up), 30.0 * L.factor(*up.observer, 1), 1e-9);
+  EXPECT_LT(paper.effective_reward(c, up), 30.0 * 0.01);
+  up.discount_at = up.gaussian.mean;
+  const double at_mean = 30.0 * L.factor(up.gaussian.mean, 1);
+  EXPECT_NEAR(paper.effective_reward(c, up), at_mean, 1e-9);
+  EXPECT_GT(at_mean, 30.0 * 0.1);  // 4 points 3 m away: 0.6^4
+  // A failed climb from the foot: discounted at the observer by that point.
+  L.add_failed_goal(1, Vec3(2, 0, 0));
+  EXPECT_NEAR(paper.effective_reward(c, up), 30.0 * L.factor(up.gaussian.mean, 1) * 0.2, 1e-9);
+}
+
 TEST(FrontierSelection, FailurePenaltyAppliesUntilTheFrontierIsUpdated) {
   ThreeFrontiers s;
   UgvSelector paper;

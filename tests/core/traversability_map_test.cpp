@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "scenes.h"
@@ -111,6 +112,47 @@ TEST(TraversabilityMap, StairsAreClimbedAndHighStepsAreNot) {
   const Scene step = stairs(1, 0.45, 0.28);  // a single 0.45 m step
   const TraversabilityMap blocked = map_of(step, Vec3(0, 1, 3.0));
   EXPECT_FALSE(blocked.path(Vec3(-3, 1, 0), Vec3(3, 1, 0.45)).has_value());
+}
+
+// reachable() finds exactly the traversable cells a path of at most the
+// bound reaches (checked against path_length() cell by cell), nearest first.
+TEST(TraversabilityMap, ReachableCellsAreThoseWithinThePathBound) {
+  const TraversabilityMap map = map_of(stairs(10, 0.175, 0.28), Vec3(1.4, 1.0, 4.0));
+  const Vec3 from(-3, 1, 0);
+  const double bound = 6.0;
+  std::vector<Vec3> reached;
+  map.reachable(from, 0.5, bound, reached);
+  ASSERT_GT(reached.size(), 50u);
+  const Vec3 start = reached.front();  // the cell `from` snapped to
+  EXPECT_LT((start - from).norm(), 0.5);
+  double last = 0.0, highest = -1.0;
+  for (std::size_t i = 0; i < reached.size(); i += 7) {  // a sample: each is a query
+    const auto len = map.path_length(start, reached[i], 0.01);
+    ASSERT_TRUE(len.has_value()) << reached[i].transpose();
+    EXPECT_LE(*len, bound + 1e-6);
+    EXPECT_GE(*len + 1e-6, last - 0.5);  // roughly nearest first
+    last = std::max(last, *len);
+  }
+  for (const Vec3& q : reached) highest = std::max(highest, q.z());
+  EXPECT_GT(highest, 0.3);   // up the first treads (6 m from x = -3 reaches x ~ 2.9)
+  EXPECT_LT(highest, 1.75);  // not the landing
+  // Every traversable cell within 1 m of the flight's axis that a bounded
+  // path reaches is in the set.
+  std::vector<Vec3> all;
+  map.traversable_within(Vec3(0, 1, 0), 10.0, -1.0, 5.0, all);
+  std::size_t within = 0;
+  for (const Vec3& q : all) {
+    if (std::abs(q.y() - 1.0) > 0.2) continue;
+    if (!map.path_length(start, q, 0.01, bound)) continue;
+    ++within;
+    EXPECT_TRUE(std::any_of(reached.begin(), reached.end(), [&](const Vec3& r) {
+      return (r - q).norm() < 1e-6;
+    })) << q.transpose();
+  }
+  EXPECT_GT(within, 10u);
+  std::vector<Vec3> none;
+  map.reachable(Vec3(50, 50, 0), 0.5, bound, none);
+  EXPECT_TRUE(none.empty());
 }
 
 TEST(TraversabilityMap, FootprintsMakeUnseenGroundTraversable) {

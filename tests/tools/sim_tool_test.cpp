@@ -164,7 +164,7 @@ TEST_F(SimTool, BadInputIsAClearError) {
 
 // A short closed-loop run (issue 4): one UGV alone in the office floor, which
 // it has never seen, explores most of its reachable volume in two minutes
-// (seed 1 reaches 97.5 %, the mean of seeds 1-4 is 95.3 %, docs/benchmarks.md).
+// (seed 1 reaches 88.2 %, the mean of seeds 1-4 is 91.9 %, docs/benchmarks.md).
 // A generous bound, distinct from the benchmarks' targets.
 TEST_F(SimTool, ClosedLoopUgvExploresMostOfTheOfficeFloor) {
   const fs::path out = dir_ / "result.json";

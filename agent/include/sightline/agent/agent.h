@@ -87,6 +87,11 @@ struct AgentOptions {
   /// When only failed frontiers are left, they are tried again this long
   /// after the last failure, seconds.
   double retry_failed_s = 20.0;
+  /// At a frontier's observer, the agent waits this long before it looks
+  /// again and judges whether the frontier is resolved from there: a full
+  /// sweep of the sensor (the simulator's rotating mount turns in 2 s; a
+  /// single scan sees a slice of the sphere). Seconds, range [0, 60].
+  double look_again_s = 2.0;
 };
 
 /// Validates every component; the message names the field.

@@ -88,6 +88,9 @@ class DiscountSet {
   /// The product of eq. 14 at `observer`. The current goal of `self` (an agent
   /// is not discounted by its own goal) is left out when given.
   double factor(const Vec3& observer, std::optional<AgentId> self = std::nullopt) const;
+  /// The same over the points of one kind only.
+  double factor_of(DiscountPointKind kind, const Vec3& observer,
+                   std::optional<AgentId> self = std::nullopt) const;
   /// r_f times factor().
   double discounted(double reward, const Vec3& observer,
                     std::optional<AgentId> self = std::nullopt) const {
@@ -98,6 +101,8 @@ class DiscountSet {
   std::size_t count(DiscountPointKind kind) const;
 
  private:
+  double factor_where(const Vec3& observer, std::optional<AgentId> self,
+                      std::optional<DiscountPointKind> only) const;
   struct Point {
     DiscountPointKind kind;
     AgentId agent;

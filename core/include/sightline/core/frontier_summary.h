@@ -30,6 +30,12 @@ struct FrontierSummary {
   /// none was found (e.g. not reachable).
   std::optional<Vec3> observer;
   double reward = 0.0;
+  /// Beyond the paper: where eq. 14's discount is evaluated when not at the
+  /// observer (a UGV sets the frontier's mean for a frontier on another storey
+  /// whose observer is up or down a stair: the trajectory at the stair's foot
+  /// saw nothing of the storey above). Goals that failed at the observer still
+  /// discount it there. Local to the agent: not on the wire.
+  std::optional<Vec3> discount_at;
   /// The trajectory pose the frontier's geometry is stored relative to.
   PoseId anchor = 0;
   /// Time of the last update that changed it, seconds (mission clock).

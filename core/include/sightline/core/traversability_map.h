@@ -102,6 +102,12 @@ class TraversabilityMap {
   std::optional<Vec3> nearest_traversable(const Vec3& p, double max_distance_m,
                                           double z_weight = 1.0) const;
 
+  /// Appends the ground point of every traversable cell whose column lies
+  /// within `radius_m` (horizontally) of `p` and whose height is within
+  /// [min_z, max_z]. Order is deterministic for a given map.
+  void traversable_within(const Vec3& p, double radius_m, double min_z, double max_z,
+                          std::vector<Vec3>& out) const;
+
   /// A* from the traversable cell nearest `from` to the one nearest `to`
   /// (both within `snap_m`); ground points, start first. Nullopt when there is
   /// no path, none of at most `max_length_m` (cells whose cost plus the
@@ -111,6 +117,12 @@ class TraversabilityMap {
   std::optional<std::vector<Vec3>> path(
       const Vec3& from, const Vec3& to, double snap_m = 1.0,
       double max_length_m = std::numeric_limits<double>::infinity()) const;
+
+  /// Appends the ground point of every traversable cell a path of at most
+  /// `max_length_m` reaches from the cell nearest `from` (within `snap_m`),
+  /// nearest first (Dijkstra, the same steps as path()).
+  void reachable(const Vec3& from, double snap_m, double max_length_m,
+                 std::vector<Vec3>& out) const;
 
   /// Length of path(from, to, snap_m, max_length_m), or nullopt.
   std::optional<double> path_length(
@@ -137,6 +149,10 @@ class TraversabilityMap {
     std::uint32_t level;
   };
   std::optional<CellRef> snap(const Vec3& p, double max_distance_m, double z_weight = 1.0) const;
+  /// Calls visit(next, its ground point, step length) for every cell one
+  /// step from `cell` (the neighbours, or the one beyond an unsensed column).
+  template <typename F>
+  void for_each_step(const CellRef& cell, F&& visit) const;
 
   TraversabilityOptions options_;
   // Ground levels per column and the obstacle heights per column (voxel means).
