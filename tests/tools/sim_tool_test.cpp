@@ -20,6 +20,17 @@ namespace fs = std::filesystem;
 class SimTool : public ToolTest {
  protected:
   SimTool() : ToolTest(SIGHTLINE_SIM_BIN) {}
+  // `sightline-sim explore ARGS --no-progress --out NAME.json`: the result,
+  // or nullopt (with the failure recorded) when the run failed.
+  std::optional<nlohmann::json> explore(const std::string& args, const std::string& name) {
+    const fs::path out = dir_ / (name + ".json");
+    const ToolRun r = run("explore " + args + " --no-progress --out " + out.string());
+    if (r.code != 0) {
+      ADD_FAILURE() << "explore " << args << " exited " << r.code << ": " << r.err;
+      return std::nullopt;
+    }
+    return nlohmann::json::parse(slurp(out));
+  }
 };
 
 const std::string kWorlds = SIGHTLINE_TEST_DATA_DIR "/worlds";
@@ -167,20 +178,11 @@ TEST_F(SimTool, BadInputIsAClearError) {
 // (seed 1 reaches 88.2 %, the mean of seeds 1-4 is 91.9 %, docs/benchmarks.md).
 // A generous bound, distinct from the benchmarks' targets.
 TEST_F(SimTool, ClosedLoopUgvExploresMostOfTheOfficeFloor) {
-  const fs::path out = dir_ / "result.json";
-  const ToolRun r =
-      run("explore --world office --seed 1 --agents ugv:1 --duration 120 --no-progress --out " +
-          out.string());
-  ASSERT_EQ(r.code, 0) << r.err;
-  const std::string json = slurp(out);
-  const auto at = json.find("\"final\"");
-  ASSERT_NE(at, std::string::npos);
-  const auto frac = json.find("\"fraction\":", at);
-  ASSERT_NE(frac, std::string::npos);
-  const double fraction = std::stod(json.substr(frac + 11));
-  EXPECT_GT(fraction, 0.8) << r.out;
-  EXPECT_NE(json.find("\"timeline\""), std::string::npos);
-  EXPECT_NE(json.find("\"update_compute_ms\""), std::string::npos);
+  const auto doc = explore("--world office --seed 1 --agents ugv:1 --duration 120", "result");
+  ASSERT_TRUE(doc.has_value());
+  EXPECT_GT(doc->at("final").at("fraction").get<double>(), 0.8) << doc->at("final").dump();
+  EXPECT_FALSE(doc->at("timeline").empty());
+  EXPECT_GT(doc->at("update_compute_ms").at("count").get<int>(), 10);
 }
 
 // Navigation from sensing alone: a UGV at the foot of the building's
@@ -188,14 +190,12 @@ TEST_F(SimTool, ClosedLoopUgvExploresMostOfTheOfficeFloor) {
 // tread as it sees them (the treads above its LiDAR are seen only once it
 // is on the lower ones) and arrives. Seed 1 arrives at 13 s.
 TEST_F(SimTool, AUgvToldToGoUpAFlightClimbsIt) {
-  const fs::path out = dir_ / "goto.json";
-  const ToolRun r =
-      run("explore --world building --seed 1 --agents ugv:1 --duration 25 --start 1.2,2.55,0,0 "
-          "--behaviour goto --goal 4.9,2.55,1.75 --no-progress --out " +
-          out.string());
-  ASSERT_EQ(r.code, 0) << r.err;
-  const auto doc = nlohmann::json::parse(slurp(out));
-  const auto& agent = doc.at("agents").at(0);
+  const auto doc = explore(
+      "--world building --seed 1 --agents ugv:1 --duration 25 --start 1.2,2.55,0,0 "
+      "--behaviour goto --goal 4.9,2.55,1.75",
+      "goto");
+  ASSERT_TRUE(doc.has_value());
+  const auto& agent = doc->at("agents").at(0);
   EXPECT_EQ(agent.at("final_mode"), "idle") << agent.dump();  // arrived: the goto is over
   EXPECT_GT(agent.at("final_position")[2].get<double>(), 1.2) << agent.dump();
   EXPECT_GT(agent.at("final_position")[0].get<double>(), 3.8) << agent.dump();
@@ -208,13 +208,12 @@ TEST_F(SimTool, AUgvToldToGoUpAFlightClimbsIt) {
 // (the paper's agents did not go back; it named that a flaw).
 // Seed 1 turns at 40 s, syncs at 53 s and resumes exploring at 70.5 s.
 TEST_F(SimTool, ExploreSyncReturnsToItsRegionAfterSyncing) {
-  const fs::path out = dir_ / "sync.json";
-  const ToolRun r =
-      run("explore --world office --seed 1 --agents ugv:1 --duration 85 --behaviour explore-sync "
-          "--sync 40 --comms-range 5 --no-progress --out " +
-          out.string());
-  ASSERT_EQ(r.code, 0) << r.err;
-  const auto doc = nlohmann::json::parse(slurp(out));
+  const auto result = explore(
+      "--world office --seed 1 --agents ugv:1 --duration 85 --behaviour explore-sync "
+      "--sync 40 --comms-range 5",
+      "sync");
+  ASSERT_TRUE(result.has_value());
+  const nlohmann::json& doc = *result;
   const auto& events = doc.at("agents").at(0).at("sync_events");
   auto pos = [](const nlohmann::json& e) {
     return core::Vec3(e.at("position")[0], e.at("position")[1], e.at("position")[2]);
@@ -240,13 +239,10 @@ TEST_F(SimTool, ExploreSyncReturnsToItsRegionAfterSyncing) {
 
 // The dense baseline runs in the same harness, with the same selection.
 TEST_F(SimTool, OctomapFrontiersDriveTheSameLoop) {
-  const fs::path out = dir_ / "octo.json";
-  const ToolRun r =
-      run("explore --world office --seed 1 --agents ugv:1 --duration 60 --frontiers octomap "
-          "--no-progress --out " +
-          out.string());
-  ASSERT_EQ(r.code, 0) << r.err;
-  const auto doc = nlohmann::json::parse(slurp(out));
+  const auto result =
+      explore("--world office --seed 1 --agents ugv:1 --duration 60 --frontiers octomap", "octo");
+  ASSERT_TRUE(result.has_value());
+  const nlohmann::json& doc = *result;
   EXPECT_EQ(doc.at("run").at("frontiers"), "octomap");
   EXPECT_GT(doc.at("final").at("fraction").get<double>(), 0.15);
   EXPECT_GT(doc.at("agents").at(0).at("updates").get<int>(), 5);
