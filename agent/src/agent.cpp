@@ -223,22 +223,25 @@ struct Agent::Impl {
   /// radius of the frontier's mean, metres.
   static constexpr int kMaxCloserLooks = 16;
   static constexpr double kCloserRadiusM = 12.0;
+  /// climb_towards(): the highest (lowest) place at least kClimbGainM above
+  /// (below) the base, metres, within kClimbRadiusM of it that a path of at
+  /// most kMaxClimbPathM reaches; a goal up or down a stair is reached
+  /// within kStairToleranceM.
+  static constexpr double kClimbGainM = 0.15;
+  static constexpr double kClimbRadiusM = 8.0;
+  static constexpr double kMaxClimbPathM = 30.0;
+  static constexpr double kStairToleranceM = 0.3;
   /// goto / return-home / explore-sync legs: a target the map does not yet
   /// connect is approached by the known place nearest it and planned again
   /// at most every kTargetReplanS; it is abandoned when the base has not got
   /// kTargetProgressM nearer it (heights counted twice) for kTargetGiveUpS,
   /// or after kMaxBlocksPerGoal blocks at one place.
-  /// climb_towards(): a place at least this much higher, metres, within a
-  /// path of at most kMaxClimbPathM.
-  static constexpr double kClimbGainM = 0.15;
-  static constexpr double kStairToleranceM = 0.3;
-  static constexpr double kMaxClimbPathM = 30.0;
-  static constexpr double kClimbRadiusM = 8.0;
-  std::size_t climb_update = static_cast<std::size_t>(-1);  // stats.updates when found
-  std::optional<core::Vec3> climb_up, climb_down;
   static constexpr double kTargetReplanS = 1.0;
   static constexpr double kTargetGiveUpS = 60.0;
   static constexpr double kTargetProgressM = 0.5;
+  // climb_place(): found once per update.
+  std::size_t climb_update = static_cast<std::size_t>(-1);  // stats.updates when found
+  std::optional<core::Vec3> climb_up, climb_down;
 
   // --- helpers ---
   core::Vec3 base_of(const core::Vec3& sensor_position) const {
