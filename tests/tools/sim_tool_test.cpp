@@ -200,6 +200,12 @@ TEST_F(SimTool, AUgvToldToGoUpAFlightClimbsIt) {
   EXPECT_GT(agent.at("final_position")[2].get<double>(), 1.2) << agent.dump();
   EXPECT_GT(agent.at("final_position")[0].get<double>(), 3.8) << agent.dump();
   EXPECT_EQ(agent.at("goals_failed"), 0) << agent.dump();  // not given up
+  // The track: every 10 s, rising up the flight.
+  const auto& track = agent.at("track");
+  ASSERT_EQ(track.size(), 4u);  // 0, 10, 20 s and the end
+  EXPECT_DOUBLE_EQ(track[0][0].get<double>(), 0.0);
+  EXPECT_NEAR(track[0][3].get<double>(), 0.0, 0.05);
+  EXPECT_GT(track[2][3].get<double>(), 1.2);
 }
 
 // Explore-sync (issue 4): with the base station's link short, the UGV

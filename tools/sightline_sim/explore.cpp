@@ -91,6 +91,7 @@ struct Member {
   double compute_s = 0.0;  // every on_scan call: insertion and updates
   std::string phase;       // explore-sync phase, as last seen
   Json sync_events = Json::array();
+  Json track = Json::array();  // [t, x, y, z] of the vehicle every 10 s
 };
 
 double percentile(std::vector<double> v, double q) {
@@ -381,7 +382,11 @@ int run_explore(const ExploreArgs& a) {
         }
       }
       std::size_t frontiers = 0;
-      for (const Member& m : members) frontiers += m.agent.stats().frontiers;
+      for (Member& m : members) {
+        frontiers += m.agent.stats().frontiers;
+        const core::Vec3& p = m.vehicle.pose().position;
+        m.track.push_back({t, p.x(), p.y(), p.z()});
+      }
       frontier_timeline.push_back({{"time_s", t}, {"frontiers", frontiers}});
       if (tty) {
         const double f = static_cast<double>(step) / static_cast<double>(steps);
@@ -440,6 +445,7 @@ int run_explore(const ExploreArgs& a) {
                       {"goals_failed", s.goals_failed},
                       {"paths_not_found", s.paths_not_found},
                       {"sync_events", m.sync_events},
+                      {"track", m.track},
                       {"final_mode", agent::to_string(m.agent.mode())},
                       {"final_status", sim::to_string(m.vehicle.status())},
                       {"final_position",
