@@ -184,7 +184,8 @@ struct Agent::Impl {
   double last_failure_s = -1e9;
   double last_dump_s = -1e9;                     // SL_AGENT_DEBUG_FRONTIERS
   std::optional<core::FrontierKey> arrived_key;  // at this frontier's observer
-  double arrived_s = 0.0;                        // when it got there
+  double arrived_s = 0.0;                        // when it got there ...
+  core::Vec3 arrived_base = core::Vec3::Zero();  // ... and where
   std::size_t arrived_updates = 0;               // stats.updates when it looked again
   bool force_update = false;                     // update at the next scan
   // Where the base has been lately, newest last, kRecentSpacingM apart: the
@@ -228,6 +229,7 @@ struct Agent::Impl {
   /// most kMaxClimbPathM reaches; a goal up or down a stair is reached
   /// within kStairToleranceM.
   static constexpr double kClimbGainM = 0.15;
+  static constexpr double kMinClimbM = 0.5;
   static constexpr double kClimbRadiusM = 8.0;
   static constexpr double kMaxClimbPathM = 30.0;
   static constexpr double kStairToleranceM = 0.3;
@@ -658,9 +660,13 @@ struct Agent::Impl {
     // sensor has swept all round (look_again_s; an update even without d_min
     // of motion); if the same frontier is still chosen with its goal here
     // after that, it cannot be resolved from here.
+    // (An arrival is forgotten once the base has left the place: coming back
+    // later waits and looks again.)
+    if (arrived_key && (base - arrived_base).norm() > options.goal_tolerance_m) arrived_key.reset();
     if (goal_point && goal_frontier && reached(*goal_point)) {
       if (!arrived_key || !(*arrived_key == *goal_frontier)) {
         arrived_key = *goal_frontier;
+        arrived_base = base;
         arrived_s = now;
         arrived_updates = std::numeric_limits<std::size_t>::max();
       } else if (arrived_updates == std::numeric_limits<std::size_t>::max()) {
@@ -740,6 +746,7 @@ struct Agent::Impl {
     std::optional<core::Vec3> q;
     ObserverInfo climbed;
     climbed.observer = observer;
+    climbed.climb = it->second.climb;
     climb_towards(*mean, climbed);
     const bool climbing = climbed.observer && (*climbed.observer - observer).norm() > 1e-6;
     if (climbing) {
@@ -780,8 +787,12 @@ struct Agent::Impl {
                    now, mean.x(), mean.y(), mean.z(), info.observer->x(), info.observer->y(),
                    info.observer->z(), base.z(), qq.x(), qq.y(), qq.z());
     }
-    if (q && (dz > 0.0 ? q->z() >= info.observer->z() + kClimbGainM
-                       : q->z() <= info.observer->z() - kClimbGainM)) {
+    // The first move onto a stair must rise (fall) kMinClimbM, a few
+    // risers: a threshold or a kerb near the agent is no way to another
+    // storey; from a tread on the way, each next tread will do.
+    const double gain = info.climb ? kClimbGainM : kMinClimbM;
+    if (q &&
+        (dz > 0.0 ? q->z() >= info.observer->z() + gain : q->z() <= info.observer->z() - gain)) {
       info.observer = *q;
       info.climb = true;
     }

@@ -174,10 +174,13 @@ Selection FrontierSelector::select(const SelectionContext& ctx) {
   if (next.frontier && pursued && commits() && progress_options_.switch_ratio > 1.0 &&
       next.utility > 0.0 && (next.goal - *pursued).norm() > keep) {
     // Commitment: score the frontiers at the pursued goal on their own.
+    // (By observer or by mean: a selector's goal is one or the other.)
     std::vector<FrontierSummary> here;
     for (const FrontierSummary& f : ctx.frontiers) {
-      const Vec3 g = f.observer.value_or(f.gaussian.mean);
-      if ((g - *pursued).norm() <= keep) here.push_back(f);
+      if ((f.observer && (*f.observer - *pursued).norm() <= keep) ||
+          (f.gaussian.mean - *pursued).norm() <= keep) {
+        here.push_back(f);
+      }
     }
     if (!here.empty()) {
       SelectionContext at = ctx;
@@ -192,15 +195,16 @@ Selection FrontierSelector::select(const SelectionContext& ctx) {
   if (!next.frontier) {
     monitor_.stop();
   } else {
-    // A new goal restarts the monitor: another frontier, or the goal moved
-    // by more than min_progress_m. A frontier the tracker replaced under a
-    // new uid within keep_radius_m is not new: the robot must still get
-    // nearer it in time.
+    // A new goal restarts the monitor: one more than min_progress_m and
+    // keep_radius_m from the pursued goal. A frontier at the same place,
+    // even under a new uid, is not new (the robot must still get nearer it
+    // in time), nor is flipping between goals that close. Without
+    // commitment (keep_radius_m 0) another frontier is new, as in the paper.
     const double moved = pursued ? (next.goal - *pursued).norm() : 0.0;
     const bool other =
         !current_.frontier || *current_.frontier != *next.frontier;  // (reset when absent)
-    if (!pursued || !monitor_.active() || moved > progress_options_.min_progress_m ||
-        (other && moved > keep)) {
+    if (!pursued || !monitor_.active() ||
+        moved > std::max(progress_options_.min_progress_m, keep) || (keep <= 0.0 && other)) {
       monitor_.start(ctx.time_s, next.distance_m);
     }
   }

@@ -320,7 +320,10 @@ std::optional<TraversabilityMap::CellRef> TraversabilityMap::snap(const Vec3& p,
 
 void TraversabilityMap::traversable_within(const Vec3& p, double radius_m, double min_z,
                                            double max_z, std::vector<Vec3>& out) const {
-  if (!p.allFinite() || !(radius_m >= 0.0)) return;
+  if (!p.allFinite() || !(radius_m >= 0.0 && radius_m <= kMaxQueryRadiusM) ||
+      p.head<2>().cwiseAbs().maxCoeff() > kMaxCoordinateM) {
+    return;
+  }
   const double c = options_.cell_m;
   const std::int64_t x0 = column_index(p.x() - radius_m), x1 = column_index(p.x() + radius_m);
   const std::int64_t y0 = column_index(p.y() - radius_m), y1 = column_index(p.y() + radius_m);

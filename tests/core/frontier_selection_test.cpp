@@ -314,6 +314,21 @@ TEST(FrontierSelection, ThePursuedGoalIsKeptUnlessAnotherIsWorthMore) {
   EXPECT_EQ(paper.select(c).frontier->uid, 7u);
   EXPECT_EQ(paper.track(14.0, Vec3::Zero()).progress, GoalProgress::kProgressing);
   EXPECT_EQ(paper.track(15.5, Vec3::Zero()).progress, GoalProgress::kFailed);
+  // Flipping between two goals 1.2 m apart (within keep_radius_m) does not
+  // restart the window either: it runs out 15 s after the first choice.
+  UgvSelector flip;
+  std::vector<FrontierSummary> a = {frontier(1, 11, Vec3(4, 0, 0), 20.0, 2.0)};
+  std::vector<FrontierSummary> b = {frontier(1, 12, Vec3(4, 1.2, 0), 20.0, 2.0)};
+  SelectionContext cf;
+  cf.self = 1;
+  for (int t = 0; t <= 14; ++t) {
+    cf.time_s = t;
+    cf.frontiers =
+        (t % 2 == 0) ? std::span<const FrontierSummary>(a) : std::span<const FrontierSummary>(b);
+    ASSERT_TRUE(flip.select(cf).has_goal());
+    ASSERT_EQ(flip.track(t, Vec3::Zero()).progress, GoalProgress::kProgressing) << t;
+  }
+  EXPECT_EQ(flip.track(15.5, Vec3::Zero()).progress, GoalProgress::kFailed);
   // Worth twice as much: switched.
   UgvSelector again;
   f = {frontier(1, 1, Vec3(4, 0, 0), 20.0, 2.0)};

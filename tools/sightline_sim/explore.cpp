@@ -219,9 +219,11 @@ int run_explore(const ExploreArgs& a) {
     // mount is blind within 30 degrees of the vertical, and sphere points
     // there were frontiers above ceilings and below floors that no scan
     // could remove (docs/benchmarks.md, issue 4, "Ghost frontiers").
-    const sim::ElevationBand band = sim::swept_elevation_band(*lidar);
-    o.pipeline.range_sphere.min_elevation_deg = band.min_deg;
-    o.pipeline.range_sphere.max_elevation_deg = band.max_deg;
+    if (const sim::ElevationBand band = sim::swept_elevation_band(*lidar);
+        band.max_deg > band.min_deg) {  // (a single level beam sweeps no band)
+      o.pipeline.range_sphere.min_elevation_deg = band.min_deg;
+      o.pipeline.range_sphere.max_elevation_deg = band.max_deg;
+    }
     auto vehicle = kind == agent::VehicleKind::kUgv
                        ? sim::Vehicle::create_ugv(ugv_limits, start, *caster, *surface)
                        : sim::Vehicle::create_uav(uav_limits, start, *caster);

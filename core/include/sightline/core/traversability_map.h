@@ -104,7 +104,11 @@ class TraversabilityMap {
 
   /// Appends the ground point of every traversable cell whose column lies
   /// within `radius_m` (horizontally) of `p` and whose height is within
-  /// [min_z, max_z]. Order is deterministic for a given map.
+  /// [min_z, max_z]. Order is deterministic for a given map. Nothing for a
+  /// radius outside [0, kMaxQueryRadiusM] or a point not finite or beyond
+  /// kMaxCoordinateM.
+  static constexpr double kMaxQueryRadiusM = 100.0;
+  static constexpr double kMaxCoordinateM = 1e6;
   void traversable_within(const Vec3& p, double radius_m, double min_z, double max_z,
                           std::vector<Vec3>& out) const;
 
