@@ -104,8 +104,8 @@ struct ObserverInfo {
   core::PoseId anchor = 0;  // OctoMap frontiers: the pose of their last update
   /// UGV: times the agent moved the observer closer (look_closer()).
   int closer_looks = 0;
-  /// UGV: the observer is up or down a stair towards a frontier on another
-  /// storey (climb_towards()): discounted at the frontier's mean.
+  /// UGV: the observer is up a stair towards a frontier on the storey above
+  /// (climb_towards()): discounted at the frontier's mean.
   bool climb = false;
 };
 
@@ -224,10 +224,10 @@ struct Agent::Impl {
   /// radius of the frontier's mean, metres.
   static constexpr int kMaxCloserLooks = 16;
   static constexpr double kCloserRadiusM = 12.0;
-  /// climb_towards(): the highest (lowest) place at least kClimbGainM above
-  /// (below) the base, metres, within kClimbRadiusM of it that a path of at
-  /// most kMaxClimbPathM reaches; a goal up or down a stair is reached
-  /// within kStairToleranceM.
+  /// climb_towards(): the highest place at least kClimbGainM above the base,
+  /// metres, within kClimbRadiusM of it that a path of at most kMaxClimbPathM
+  /// reaches (kMinClimbM above the observer for the first move onto a
+  /// stair); a goal up or down a stair is reached within kStairToleranceM.
   static constexpr double kClimbGainM = 0.15;
   static constexpr double kMinClimbM = 0.5;
   static constexpr double kClimbRadiusM = 8.0;
@@ -243,7 +243,7 @@ struct Agent::Impl {
   static constexpr double kTargetProgressM = 0.5;
   // climb_place(): found once per update.
   std::size_t climb_update = static_cast<std::size_t>(-1);  // stats.updates when found
-  std::optional<core::Vec3> climb_up, climb_down;
+  std::optional<core::Vec3> climb_up;
 
   // --- helpers ---
   core::Vec3 base_of(const core::Vec3& sensor_position) const {
@@ -741,8 +741,8 @@ struct Agent::Impl {
       mean = f->gaussian.mean;
     }
     if (!mean) return false;
-    // Nearer by a metre (heights twice); for a frontier on another level, the
-    // next place up (down) the stair (the treads beyond show only from there).
+    // Nearer by a metre (heights twice); for a frontier on the storey above,
+    // the next place up the stair (the treads beyond show only from there).
     std::optional<core::Vec3> q;
     ObserverInfo climbed;
     climbed.observer = observer;
@@ -767,18 +767,20 @@ struct Agent::Impl {
     return true;
   }
 
-  // UGV: a frontier above (or below) the level of its observer, seen up (or
-  // down) a stair, is not resolved from that level: eq. 10-13 find observers
+  // UGV: a frontier above the level of its observer, seen up a stair from
+  // its foot, is not resolved from that level: eq. 10-13 find observers
   // only on the mesh's flat ground, the treads above the LiDAR are seen only
   // from below, and on a switchback stair the way up first leads away from
-  // the frontier. Its observer becomes the highest (lowest) reachable known
-  // place near the agent when that is higher (lower) than the observer: each
-  // tread reached shows the next ones.
+  // the frontier. Its observer becomes the highest reachable known place
+  // near the agent when that is higher than the observer: each tread reached
+  // shows the next ones. Upwards only: climbing down as well kept a robot
+  // going up and down a stairwell, its void a frontier above and below
+  // (building, run seed 2: 18.2 % explored against 49.1 % up only); the
+  // frontiers of a storey below keep the observers they got there.
   void climb_towards(const core::Vec3& mean, ObserverInfo& info) {
     if (!info.observer) return;
-    const double dz = mean.z() - info.observer->z();
-    if (std::abs(dz) <= options.terrain.body_height_m) return;
-    const std::optional<core::Vec3>& q = climb_place(dz > 0.0);
+    if (mean.z() - info.observer->z() <= options.terrain.body_height_m) return;
+    const std::optional<core::Vec3>& q = climb_place();
     if (std::getenv("SL_AGENT_DEBUG_CLIMB")) {
       const core::Vec3 qq = q.value_or(core::Vec3::Constant(-99));
       std::fprintf(stderr,
@@ -787,40 +789,33 @@ struct Agent::Impl {
                    now, mean.x(), mean.y(), mean.z(), info.observer->x(), info.observer->y(),
                    info.observer->z(), base.z(), qq.x(), qq.y(), qq.z());
     }
-    // The first move onto a stair must rise (fall) kMinClimbM, a few
-    // risers: a threshold or a kerb near the agent is no way to another
-    // storey; from a tread on the way, each next tread will do.
+    // The first move onto a stair must rise kMinClimbM, a few risers: a
+    // threshold or a kerb near the agent is no way to another storey; from a
+    // tread on the way, each next tread will do.
     const double gain = info.climb ? kClimbGainM : kMinClimbM;
-    if (q &&
-        (dz > 0.0 ? q->z() >= info.observer->z() + gain : q->z() <= info.observer->z() - gain)) {
+    if (q && q->z() >= info.observer->z() + gain) {
       info.observer = *q;
       info.climb = true;
     }
   }
 
-  // The highest (up) or lowest traversable place a path of at most
-  // kMaxClimbPathM reaches within kClimbRadiusM of the base, at least
-  // kClimbGainM above (below) it; found once per update.
-  const std::optional<core::Vec3>& climb_place(bool up) {
+  // The highest traversable place a path of at most kMaxClimbPathM reaches
+  // within kClimbRadiusM of the base, at least kClimbGainM above it (nearer
+  // first among places as high); found once per update.
+  const std::optional<core::Vec3>& climb_place() {
     if (climb_update != stats.updates) {
       climb_update = stats.updates;
       climb_up.reset();
-      climb_down.reset();
-      // One bounded search from the base; the highest (lowest) place it
-      // reaches, nearer first among equals (the search order).
       std::vector<core::Vec3> cells;
-      ground.reachable(base, 0.5, kMaxClimbPathM, cells);
+      ground.reachable(base, 0.5, kMaxClimbPathM, cells);  // nearest first
       for (const core::Vec3& q : cells) {
         if ((q - base).head<2>().norm() > kClimbRadiusM) continue;
         if (q.z() >= base.z() + kClimbGainM && (!climb_up || q.z() > climb_up->z() + 0.05)) {
           climb_up = q;
         }
-        if (q.z() <= base.z() - kClimbGainM && (!climb_down || q.z() < climb_down->z() - 0.05)) {
-          climb_down = q;
-        }
       }
     }
-    return up ? climb_up : climb_down;
+    return climb_up;
   }
 
   // An updated frontier whose observer look_closer() moved keeps that
