@@ -206,6 +206,25 @@ HttpResponse respond(int status, const char* content_type, std::string body) {
 
 HttpResponse ok_json(const json& j) { return respond(200, "application/json", dump(j)); }
 
+// The viewpoint that pruned a frontier (TeamPlanner::observed_by), or null.
+json pruned_json(const std::optional<api::ViewpointKey>& by) {
+  if (!by) return nullptr;
+  return {{"agent", by->agent}, {"viewpoint", by->viewpoint_id}};
+}
+
+// A frontier in a list: append_frontier's object with "pruned_by".
+void append_listed_frontier(std::string& out, const core::FrontierSummary& f,
+                            const std::optional<api::ViewpointKey>& by) {
+  append_frontier(out, f);
+  out.pop_back();  // the object's '}'
+  if (by) {
+    fmt::format_to(std::back_inserter(out), R"(,"pruned_by":{{"agent":{},"viewpoint":{}}}}})",
+                   by->agent, by->viewpoint_id);
+  } else {
+    out += R"(,"pruned_by":null})";
+  }
+}
+
 core::Vec3 json_point(const json& j, const char* name) {
   if (!j.is_array() || j.size() != 3)
     throw BadRequest{std::string("'") + name + "' must be [x, y, z]"};
@@ -420,9 +439,17 @@ HttpResponse RestApi::compute(const HttpRequest& request,
           q.count("min_reward") ? parse_double("min_reward", q.at("min_reward")) : -INFINITY;
       std::optional<std::vector<double>> box;
       if (q.count("bbox")) box = parse_box(q.at("bbox"));
-      if (q.count("state") && q.at("state") != "alive") {
-        throw BadRequest{"'state' must be 'alive' (removed frontiers are in the history)"};
+      // alive: every frontier an agent reports; open: those no teammate's
+      // viewpoint has observed; pruned: those one has (the assignment
+      // leaves them out). Each item names its pruning viewpoint or null.
+      const std::string state_filter = q.count("state") ? q.at("state") : "alive";
+      if (state_filter != "alive" && state_filter != "open" && state_filter != "pruned") {
+        throw BadRequest{
+            "'state' must be alive, open or pruned (removed frontiers are in the history)"};
       }
+      const auto planner = planner_for(state);
+      if (!planner) return error_response(500, "internal", "the planner could not be built");
+      const auto pruned_by = [&](const core::FrontierKey& k) { return planner->observed_by(k); };
       const std::size_t limit = q.count("limit")
                                     ? parse_uint("limit", q.at("limit"), options_.max_page)
                                     : options_.default_page;
@@ -432,33 +459,42 @@ HttpResponse RestApi::compute(const HttpRequest& request,
       body.reserve(256 * std::min(limit, state->frontiers.size()) + 64);
       std::size_t total = 0;
       std::size_t listed = 0;
-      const auto list = [&](const core::FrontierSummary& f) {
+      const auto list = [&](const core::FrontierSummary& f,
+                            const std::optional<api::ViewpointKey>& by) {
         if (listed > 0) body += ',';
-        append_frontier(body, f);
+        append_listed_frontier(body, f, by);
         ++listed;
       };
       auto it = state->frontiers.begin();
       if (owner) it = state->frontiers.lower_bound(core::FrontierKey{*owner, 0});
-      const bool unfiltered = !q.count("min_reward") && !box;
+      const bool unfiltered = !q.count("min_reward") && !box && state_filter == "alive";
       if (unfiltered && !owner) {
         // No filter: the total is the map's size, and the page is reached
         // by walking to it (no need to visit what follows).
         total = state->frontiers.size();
         std::advance(it, std::min(offset, total));
-        for (; it != state->frontiers.end() && listed < limit; ++it) list(it->second);
+        for (; it != state->frontiers.end() && listed < limit; ++it) {
+          list(it->second, pruned_by(it->first));
+        }
       } else {
         for (; it != state->frontiers.end(); ++it) {
           const auto& [key, f] = *it;
           if (owner && key.owner != *owner) break;  // keys are ordered by owner
           if (!(f.reward >= min_reward)) continue;
           if (box && !inside(*box, f.gaussian.mean)) continue;
-          if (total >= offset && listed < limit) list(f);
+          const std::optional<api::ViewpointKey> by = pruned_by(key);
+          if ((state_filter == "open" && by) || (state_filter == "pruned" && !by)) continue;
+          if (total >= offset && listed < limit) list(f, by);
           ++total;
         }
       }
       fmt::format_to(std::back_inserter(body), R"(],"total":{},"offset":{},"limit":{}}})", total,
                      offset, limit);
-      return respond(200, "application/json", std::move(body));
+      HttpResponse out = respond(200, "application/json", std::move(body));
+      // Marks from an older planner (rebuilt at most once a period) must not
+      // outlive this revision in the response cache.
+      out.cacheable = planner->revision() == state->revision;
+      return out;
     }
     if (what == "frontiers" && seg.size() == 5) {
       only(*target, {});
@@ -469,7 +505,13 @@ HttpResponse RestApi::compute(const HttpRequest& request,
       if (it == state->frontiers.end()) {
         return error_response(404, "not_found", "no alive frontier " + seg[3] + "/" + seg[4]);
       }
-      return ok_json(frontier_json(it->second));
+      json j = frontier_json(it->second);
+      const auto planner = planner_for(state);
+      if (!planner) return error_response(500, "internal", "the planner could not be built");
+      j["pruned_by"] = pruned_json(planner->observed_by(key));
+      HttpResponse out = ok_json(j);
+      out.cacheable = planner->revision() == state->revision;
+      return out;
     }
     if (what == "agents" && seg.size() == 5 && seg[4] == "autonomy") {
       only(*target, {});
@@ -806,7 +848,10 @@ const std::string& RestApi::openapi_json() {
              json::array({q("owner", "integer", "only this owner's"),
                           q("min_reward", "number", "reward at least this"),
                           q("bbox", "string", "x0,y0,z0,x1,y1,z1: mean inside"),
-                          q("state", "string", "alive (the only state served)"),
+                          q("state", "string",
+                            "alive (default: every reported frontier), open (not observed by a "
+                            "teammate's viewpoint) or pruned (observed by one; each item's "
+                            "pruned_by names it)"),
                           q("limit", "integer", "page size, 1 to the server's maximum"),
                           q("offset", "integer", "items to skip")}))},
         {"/api/v1/frontiers/{owner}/{uid}",

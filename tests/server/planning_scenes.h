@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 
 #include "sightline/server/mission_state.h"
 #include "sightline/server/team_planner.h"
@@ -76,6 +77,40 @@ inline TeamPlannerOptions plain() {
   TeamPlannerOptions o;
   o.discount.rho = 1.0;
   return o;
+}
+
+// A closed cube of half-size h around `at`, each face split into 24 x 24
+// squares (a visible mesh's triangles are small; the index bins them by
+// direction): the visible mesh of a viewpoint that saw h metres all round.
+inline std::shared_ptr<const api::Viewpoint> cube_view(core::AgentId agent, std::uint64_t id,
+                                                       const Vec3& at, double h) {
+  auto v = std::make_shared<api::Viewpoint>();
+  v->agent = agent;
+  v->viewpoint_id = id;
+  v->position = at;
+  constexpr int n = 24;
+  for (int axis = 0; axis < 3; ++axis) {
+    for (const double side : {-1.0, 1.0}) {
+      const auto first = static_cast<std::int32_t>(v->mesh.vertices.size());
+      for (int i = 0; i <= n; ++i) {
+        for (int j = 0; j <= n; ++j) {
+          Vec3 q;
+          q[axis] = side;
+          q[(axis + 1) % 3] = -1.0 + 2.0 * i / n;
+          q[(axis + 2) % 3] = -1.0 + 2.0 * j / n;
+          v->mesh.vertices.push_back(at + h * q);
+        }
+      }
+      for (int i = 0; i < n; ++i) {
+        for (int j = 0; j < n; ++j) {
+          const std::int32_t c = first + i * (n + 1) + j;
+          v->mesh.triangles.push_back({c, c + n + 1, c + n + 2});
+          v->mesh.triangles.push_back({c, c + n + 2, c + 1});
+        }
+      }
+    }
+  }
+  return v;
 }
 
 }  // namespace sightline::server::test

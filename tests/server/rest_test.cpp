@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "http_client.h"
+#include "planning_scenes.h"
 
 #include "sightline/server/http_server.h"
 #include "sightline/server/rest_api.h"
@@ -20,11 +21,11 @@ namespace sightline::server {
 namespace {
 
 using nlohmann::json;
-using test::get;
-using test::Reply;
-using test::request;
+using sightline::test::get;
+using sightline::test::Reply;
+using sightline::test::request;
 
-constexpr const char* kToken = test::kTestToken;
+constexpr const char* kToken = sightline::test::kTestToken;
 
 core::FrontierSummary frontier(core::AgentId owner, std::uint64_t uid, const core::Vec3& mean,
                                double reward, double updated_s) {
@@ -169,7 +170,8 @@ TEST_F(Rest, OpenReadsAllowGetsWithoutTheTokenButNotWrites) {
   ro.open_reads = true;
   start(ro);
   EXPECT_EQ(get(port_, "/api/v1/agents", std::nullopt).status, 200);
-  const Reply post = request(port_, test::Method::kPost, "/api/v1/agents", std::nullopt, "{}");
+  const Reply post =
+      request(port_, sightline::test::Method::kPost, "/api/v1/agents", std::nullopt, "{}");
   EXPECT_EQ(post.status, 401);
   // The stream needs the token always, and its plain GET tells a page
   // whether its token is good (426: upgrade, with it) or not (401).
@@ -230,6 +232,9 @@ TEST_F(Rest, FrontiersFilterAndPage) {
   EXPECT_EQ(p1.at("total"), 4);
   EXPECT_EQ(p1.at("items").at(0).at("owner"), 2);
   EXPECT_EQ(get(port_, "/api/v1/frontiers?state=alive").status, 200);
+  EXPECT_EQ(get(port_, "/api/v1/frontiers?state=open").doc().at("total"), 4);
+  EXPECT_EQ(get(port_, "/api/v1/frontiers?state=pruned").doc().at("total"), 0);
+  EXPECT_TRUE(f.at("pruned_by").is_null());
   // Bad parameters: 400 with a message naming the parameter.
   for (const char* bad : {"limit=abc", "limit=0", "limit=1000000", "offset=-1", "owner=-2",
                           "min_reward=nan", "bbox=1,2,3", "bbox=5,0,0,1,1,1", "state=removed",
@@ -239,6 +244,27 @@ TEST_F(Rest, FrontiersFilterAndPage) {
     EXPECT_EQ(r.code(), "bad_request") << bad;
     EXPECT_FALSE(r.doc().at("error").at("message").get<std::string>().empty());
   }
+}
+
+// A frontier a teammate's viewpoint has observed is listed as pruned, with
+// that viewpoint, and left out of the open ones.
+TEST_F(Rest, FrontiersATeammateHasSeenAreMarkedPruned) {
+  auto next = std::make_shared<MissionState>(*state_);
+  // Agent 2 saw 8 m all round from beside agent 1's frontier 1/2 at (20, 1, 0).
+  next->viewpoints[{2, 5}] = server::test::cube_view(2, 5, core::Vec3(17, 1, 0.5), 8.0);
+  next->revision = 43;
+  state_ = next;
+  start();
+  const json pruned = get(port_, "/api/v1/frontiers?state=pruned").doc();
+  ASSERT_EQ(pruned.at("total"), 1) << pruned.dump();
+  const json& item = pruned.at("items").at(0);
+  EXPECT_EQ(item.at("uid"), 2);
+  EXPECT_EQ(item.at("pruned_by"), json({{"agent", 2}, {"viewpoint", 5}}));
+  EXPECT_EQ(get(port_, "/api/v1/frontiers/1/2").doc(), item);
+  const json open = get(port_, "/api/v1/frontiers?state=open").doc();
+  EXPECT_EQ(open.at("total"), 3);
+  for (const json& f : open.at("items")) EXPECT_TRUE(f.at("pruned_by").is_null()) << f.dump();
+  EXPECT_EQ(get(port_, "/api/v1/frontiers").doc().at("total"), 4);
 }
 
 TEST_F(Rest, ANewStateRevisionIsServedAtOnce) {
@@ -319,19 +345,19 @@ TEST_F(Rest, ErrorsForPathsMethodsBodiesAndNoState) {
   EXPECT_EQ(get(port_, "/api/v1/agents/%4").status, 400);
   // The scheme is case-insensitive; the token is not.
   EXPECT_EQ(get(port_, "/api/v1/agents", std::nullopt).status, 401);
-  EXPECT_EQ(test::request(port_, test::Method::kGet, "/api/v1/agents", std::nullopt, "",
-                          "bearer " + std::string(kToken))
+  EXPECT_EQ(sightline::test::request(port_, sightline::test::Method::kGet, "/api/v1/agents",
+                                     std::nullopt, "", "bearer " + std::string(kToken))
                 .status,
             200);
-  EXPECT_EQ(test::request(port_, test::Method::kGet, "/api/v1/agents", std::nullopt, "",
-                          "Bearer 0123456789ABCDEF")
+  EXPECT_EQ(sightline::test::request(port_, sightline::test::Method::kGet, "/api/v1/agents",
+                                     std::nullopt, "", "Bearer 0123456789ABCDEF")
                 .status,
             401);
-  const Reply post = request(port_, test::Method::kPost, "/api/v1/agents", kToken, "{}");
+  const Reply post = request(port_, sightline::test::Method::kPost, "/api/v1/agents", kToken, "{}");
   EXPECT_EQ(post.status, 405);
   EXPECT_EQ(post.code(), "method_not_allowed");
-  const Reply big =
-      request(port_, test::Method::kPost, "/api/v1/agents", kToken, std::string(4096, 'x'));
+  const Reply big = request(port_, sightline::test::Method::kPost, "/api/v1/agents", kToken,
+                            std::string(4096, 'x'));
   EXPECT_EQ(big.status, 413);
   EXPECT_EQ(big.code(), "payload_too_large");
   state_ = nullptr;
@@ -345,7 +371,7 @@ TEST_F(Rest, ConnectionsBeyondTheLimitAreRefused) {
   ho.max_connections = 1;
   start({}, ho);
   // One client holds its connection open (keep-alive, after one request).
-  test::Connection held(port_);
+  sightline::test::Connection held(port_);
   ASSERT_EQ(held.get("/healthz").status, 200);
   const Reply refused = get(port_, "/healthz", std::nullopt);
   EXPECT_EQ(refused.status, 503);
@@ -354,7 +380,7 @@ TEST_F(Rest, ConnectionsBeyondTheLimitAreRefused) {
 
 Reply post(std::uint16_t port, const std::string& target, const std::string& body,
            std::optional<std::string> token = kToken) {
-  return request(port, test::Method::kPost, target, std::move(token), body);
+  return request(port, sightline::test::Method::kPost, target, std::move(token), body);
 }
 
 TEST_F(Rest, CommandsAreCreatedSentAndListedWithTheirLifecycle) {
@@ -570,9 +596,9 @@ TEST_F(Rest, RequestsBeyondTheRateFromOneAddressGet429) {
   start({}, ho);
   int ok = 0;
   int limited = 0;
-  test::Reply last;
+  sightline::test::Reply last;
   for (int i = 0; i < 40; ++i) {
-    const test::Reply r = get(port_, "/healthz", std::nullopt);
+    const sightline::test::Reply r = get(port_, "/healthz", std::nullopt);
     (r.status == 200 ? ok : limited) += 1;
     if (r.status == 429) last = r;
   }

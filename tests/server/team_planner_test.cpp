@@ -16,6 +16,7 @@ namespace sightline::server {
 namespace {
 
 using core::Vec3;
+using test::cube_view;
 using test::drive;
 using test::frontier;
 using test::plain;
@@ -319,40 +320,6 @@ TEST(TeamPlanner, TrajectoriesAndOtherAgentsGoalsDiscount) {
     ASSERT_EQ(b->tasks.size(), 1u);
     EXPECT_NEAR(b->tasks[0].discount, 1.0, 1e-12);
   }
-}
-
-// A closed cube of half-size h around `at`, each face split into 24 x 24
-// squares (a visible mesh's triangles are small; the index bins them by
-// direction): the visible mesh of a viewpoint that saw h metres all round.
-std::shared_ptr<const api::Viewpoint> cube_view(core::AgentId agent, std::uint64_t id,
-                                                const Vec3& at, double h) {
-  auto v = std::make_shared<api::Viewpoint>();
-  v->agent = agent;
-  v->viewpoint_id = id;
-  v->position = at;
-  constexpr int n = 24;
-  for (int axis = 0; axis < 3; ++axis) {
-    for (const double side : {-1.0, 1.0}) {
-      const auto first = static_cast<std::int32_t>(v->mesh.vertices.size());
-      for (int i = 0; i <= n; ++i) {
-        for (int j = 0; j <= n; ++j) {
-          Vec3 q;
-          q[axis] = side;
-          q[(axis + 1) % 3] = -1.0 + 2.0 * i / n;
-          q[(axis + 2) % 3] = -1.0 + 2.0 * j / n;
-          v->mesh.vertices.push_back(at + h * q);
-        }
-      }
-      for (int i = 0; i < n; ++i) {
-        for (int j = 0; j < n; ++j) {
-          const std::int32_t c = first + i * (n + 1) + j;
-          v->mesh.triangles.push_back({c, c + n + 1, c + n + 2});
-          v->mesh.triangles.push_back({c, c + n + 2, c + 1});
-        }
-      }
-    }
-  }
-  return v;
 }
 
 TEST(TeamPlanner, AFrontierATeammateHasSeenIsNotAssigned) {
