@@ -72,6 +72,10 @@ core::Status validate(const AgentOptions& o) {
     return bad("frontier_source must be visibility or octomap, got '" + o.frontier_source + "'");
   }
   if (auto st = prefixed(validate(o.octomap), "octomap"); !st) return st;
+  if (const auto& a = o.mission_area; a && !(a->first.allFinite() && a->second.allFinite() &&
+                                             (a->first.array() < a->second.array()).all())) {
+    return bad("mission_area needs finite corners with min < max on every axis");
+  }
   if (!(o.observer_fallback_radius_m > 0.0 && o.observer_fallback_radius_m <= 50.0))
     return bad("observer_fallback_radius_m must be in (0, 50]");
   if (!(o.sensor_height_m > 0.0 && o.sensor_height_m <= 5.0))
@@ -291,6 +295,12 @@ struct Agent::Impl {
     std::vector<core::FrontierSummary> all = own_frontiers();
     for (const auto& [other, s] : teammates) {
       all.insert(all.end(), s.frontiers.begin(), s.frontiers.end());
+    }
+    if (const auto& area = options.mission_area) {
+      std::erase_if(all, [&](const core::FrontierSummary& f) {
+        const core::Vec3& m = f.gaussian.mean;
+        return (m.array() < area->first.array()).any() || (m.array() > area->second.array()).any();
+      });
     }
     return all;
   }
@@ -754,8 +764,23 @@ struct Agent::Impl {
     } else {
       q = ground.nearest_traversable(*mean, kCloserRadiusM, 2.0);
       if (q && weighted_distance(*q, *mean) + 1.0 > weighted_distance(observer, *mean)) q.reset();
+      // Up a stair, never back down: the nearest place to a frontier above
+      // is often the floor under it, and going there and up again by turns
+      // spent every look (building seed 1: 16 looks between the foot and
+      // the landing for one frontier).
+      if (q && it->second.climb && q->z() < observer.z() - kClimbGainM) q.reset();
     }
-    if (!q || near(*q) || !ground.path_length(base, *q, 1.0, kMaxClimbPathM)) return false;
+    if (!q || near(*q) || !ground.path_length(base, *q, 1.0, kMaxClimbPathM)) {
+      if (std::getenv("SL_AGENT_DEBUG")) {
+        const core::Vec3 qq = q.value_or(core::Vec3::Constant(-99));
+        std::fprintf(stderr,
+                     "t=%.1f agent %u no closer look at uid %lu (mean %.1f %.1f %.1f, climbing "
+                     "%d): place (%.1f %.1f %.1f) near %d\n",
+                     now, id, static_cast<unsigned long>(key.uid), mean->x(), mean->y(), mean->z(),
+                     climbing ? 1 : 0, qq.x(), qq.y(), qq.z(), q && near(*q) ? 1 : 0);
+      }
+      return false;
+    }
     if (std::getenv("SL_AGENT_DEBUG")) {
       std::fprintf(stderr, "t=%.1f agent %u closer look at uid %lu: (%.1f %.1f %.1f)\n", now, id,
                    static_cast<unsigned long>(key.uid), q->x(), q->y(), q->z());
@@ -780,6 +805,14 @@ struct Agent::Impl {
   void climb_towards(const core::Vec3& mean, ObserverInfo& info) {
     if (!info.observer) return;
     if (mean.z() - info.observer->z() <= options.terrain.body_height_m) return;
+    // Below the ceiling over the observer, the frontier is on its storey
+    // (near a room's ceiling: seen through a doorway, or a hull's ghost
+    // behind a wall), and nearer places on that storey resolve it; a stair
+    // climbed for one led away from it (building, run seed 2: the robot spent
+    // the mission on the stairs for frontiers at 2-3 m in the rooms).
+    if (const auto ceiling = ground.ceiling_over(*info.observer); ceiling && mean.z() < *ceiling) {
+      return;
+    }
     const std::optional<core::Vec3>& q = climb_place();
     if (std::getenv("SL_AGENT_DEBUG_CLIMB")) {
       const core::Vec3 qq = q.value_or(core::Vec3::Constant(-99));

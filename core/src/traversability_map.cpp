@@ -488,6 +488,25 @@ std::optional<double> TraversabilityMap::path_length(const Vec3& from, const Vec
   return len;
 }
 
+std::optional<double> TraversabilityMap::ceiling_over(const Vec3& p, double up_to_m) const {
+  if (!p.allFinite() || p.head<2>().cwiseAbs().maxCoeff() > kMaxCoordinateM) return std::nullopt;
+  const double lo = p.z() + options_.body_height_m;
+  const double hi = p.z() + up_to_m;
+  std::optional<double> lowest;
+  const std::int64_t cx = column_index(p.x()), cy = column_index(p.y());
+  for (std::int64_t dx = -1; dx <= 1; ++dx) {
+    for (std::int64_t dy = -1; dy <= 1; ++dy) {
+      const auto it = obstacles_.find(key(cx + dx, cy + dy));
+      if (it == obstacles_.end()) continue;
+      for (const Vec3f& q : it->second) {
+        const double z = q.z();
+        if (z > lo && z <= hi && (!lowest || z < *lowest)) lowest = z;
+      }
+    }
+  }
+  return lowest;
+}
+
 std::size_t TraversabilityMap::cell_count() const {
   std::size_t n = 0;
   for (const auto& [k, levels] : ground_) n += levels.size();

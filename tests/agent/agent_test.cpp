@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -101,6 +102,33 @@ TEST_P(BothSources, FindTheDoorwayFrontier) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Agent, BothSources, ::testing::Values("visibility", "octomap"));
+
+// Frontiers outside the mission area are tracked but never chosen: the
+// doorway's frontier at x = 6.15 is the goal without an area, and with one
+// that ends at x = 5.5 there is none (the room's other frontiers, if any,
+// are inside and may be chosen, but never one beyond the door).
+TEST(Agent, FrontiersOutsideTheMissionAreaAreNeverChosen) {
+  for (const bool fenced : {false, true}) {
+    AgentOptions o;
+    if (fenced) o.mission_area = std::make_pair(Vec3(0, 0, -1), Vec3(5.5, 6.3, 4));
+    Agent a(1, o, Vec3(3, 3, 0.15));
+    a.explore();
+    feed(a, room(), Vec3(3, 3, 0.15 + o.sensor_height_m), 3);
+    const auto beyond = [](const core::FrontierSummary& f) { return f.gaussian.mean.x() > 5.5; };
+    const std::vector<core::FrontierSummary> fs = a.frontiers();
+    ASSERT_TRUE(std::any_of(fs.begin(), fs.end(), beyond)) << "tracked either way";
+    const std::optional<Vec3> goal = a.goal();
+    if (fenced) {
+      EXPECT_TRUE(!goal || goal->x() < 5.0) << goal->transpose();
+    } else {
+      ASSERT_TRUE(goal.has_value());
+      EXPECT_GT(goal->x(), 5.0) << "the observer of the doorway's frontier";
+    }
+  }
+  AgentOptions bad;
+  bad.mission_area = std::make_pair(Vec3(0, 0, 0), Vec3(5, 0, 3));  // flat
+  EXPECT_NE(validate(bad).error().message.find("mission_area"), std::string::npos);
+}
 
 // Commands change the mode; stop hands the vehicle an empty path; bad
 // targets are ignored; out-of-order scans change nothing.

@@ -328,6 +328,14 @@ TEST(TraversabilityMap, ASurfaceSeenOnlyFromBelowIsNotGround) {
   EXPECT_FALSE(flagged.nearest_traversable(on_mezzanine, 0.5).has_value());
   // The floor under it stays drivable: 2 m of headroom.
   EXPECT_TRUE(flagged.path(Vec3(1.5, 3.0, 0.0), Vec3(8.5, 3.0, 0.0)).has_value());
+  // The mezzanine is the ceiling over the floor under it (the agent's test
+  // of whether a frontier lies on the storey above); the rest has none.
+  const auto ceiling = flagged.ceiling_over(Vec3(2.5, 3.0, 0.0));
+  ASSERT_TRUE(ceiling.has_value());
+  EXPECT_NEAR(*ceiling, 2.0, 0.08);
+  EXPECT_FALSE(flagged.ceiling_over(Vec3(2.5, 3.0, 0.0), 1.5).has_value());
+  EXPECT_FALSE(flagged.ceiling_over(Vec3(8.5, 3.0, 0.0)).has_value());
+  EXPECT_FALSE(flagged.ceiling_over(Vec3(std::nan(""), 3.0, 0.0)).has_value());
   // A size mismatch changes nothing.
   TraversabilityMap mismatched;
   from_above.pop_back();

@@ -212,6 +212,16 @@ TEST_F(AgentProcess, TheRecordingsSensorBandSetsTheRangeSphere) {
     EXPECT_EQ(run_with(bad), 1) << bad;
     EXPECT_NE(log().find("sensor.json"), std::string::npos) << bad << "\n" << log();
   }
+  // A geofence with a corner the wrong way round is refused at start.
+  std::filesystem::remove(dir_ / "scans" / "sensor.json");
+  test::ChildProcess fenced(
+      SIGHTLINE_AGENT_BIN,
+      {"--scans", (dir_ / "scans").string(), "--domain", std::to_string(scope_.domain_id),
+       "--partition", scope_.partition, "--rate", "0", "--exit-when-done", "--mission-area", "0",
+       "0", "0", "10", "-1", "3"},
+      (dir_ / "agent.log").string());
+  EXPECT_EQ(fenced.wait_exit(), 1) << log();
+  EXPECT_NE(log().find("mission_area"), std::string::npos) << log();
 }
 
 }  // namespace

@@ -12,6 +12,8 @@
 #include <cstdio>
 #include <string>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include "agent_node.h"
 #include "replay.h"
@@ -33,6 +35,7 @@ int main(int argc, char** argv) {
   std::string start_mode = "idle";
   std::vector<double> home;
   std::vector<double> sensor_band;
+  std::vector<double> mission_area;
   app.add_option("--scans", scans_dir, "Directory of scan_*.pcd files (and trajectory.csv)")
       ->required()
       ->check(CLI::ExistingDirectory);
@@ -47,6 +50,10 @@ int main(int argc, char** argv) {
                  "there (default: the recording's sensor.json, else every elevation)")
       ->expected(2)
       ->check(CLI::Range(-90.0, 90.0));
+  app.add_option("--mission-area", mission_area,
+                 "Geofence XMIN YMIN ZMIN XMAX YMAX ZMAX (metres, map frame): frontiers outside it "
+                 "are tracked but never chosen (default: no limit)")
+      ->expected(6);
   app.add_option("--domain", options.domain_id, "DDS domain id")
       ->check(CLI::Range(0, 230))
       ->capture_default_str();
@@ -99,6 +106,11 @@ int main(int argc, char** argv) {
   spdlog::info("range sphere over elevations [{}, {}] degrees",
                agent_options.pipeline.range_sphere.min_elevation_deg,
                agent_options.pipeline.range_sphere.max_elevation_deg);
+  if (mission_area.size() == 6) {
+    agent_options.mission_area =
+        std::make_pair(sightline::core::Vec3(mission_area[0], mission_area[1], mission_area[2]),
+                       sightline::core::Vec3(mission_area[3], mission_area[4], mission_area[5]));
+  }
   agent_options.kind =
       kind == "uav" ? sightline::agent::VehicleKind::kUav : sightline::agent::VehicleKind::kUgv;
   if (home.size() == 3) {
@@ -125,6 +137,10 @@ int main(int argc, char** argv) {
   sigaddset(&signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
+  if (auto st = sightline::agent::validate(agent_options); !st) {
+    spdlog::error("agent options: {}", st.error().message);
+    return 1;
+  }
   sightline::agent::Agent agent(id, agent_options, options.home);
   auto node = tools::AgentNode::create(agent, options);
   if (!node) {

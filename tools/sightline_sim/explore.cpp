@@ -14,6 +14,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "agent_node.h"
@@ -215,6 +216,9 @@ int run_explore(const ExploreArgs& a) {
     o.terrain.max_step_m = ugv_limits.max_step_m;
     o.terrain.body_height_m = ugv_limits.height_m;
     o.flight.clearance_m = uav_limits.radius_m + 0.2;
+    // The operator's mission area is the world's explorable box (--bounds),
+    // the volume the ground truth counts.
+    o.mission_area = std::make_pair(world->bounds.min, world->bounds.max);
     // The range sphere covers what the LiDAR sees and no more: the rotating
     // mount is blind within 30 degrees of the vertical, and sphere points
     // there were frontiers above ceilings and below floors that no scan

@@ -133,6 +133,13 @@ class TraversabilityMap {
       const Vec3& from, const Vec3& to, double snap_m = 1.0,
       double max_length_m = std::numeric_limits<double>::infinity()) const;
 
+  /// The lowest sensed surface over `p` (a ceiling, a slab, the flight
+  /// above a stair): the lowest obstacle voxel higher than p.z() +
+  /// body_height_m and at most up_to_m above p, over the 3 x 3 columns around
+  /// p. Nullopt when none was sensed (open sky, a shaft, a stairwell's void)
+  /// or p is not finite.
+  std::optional<double> ceiling_over(const Vec3& p, double up_to_m = 10.0) const;
+
   std::size_t cell_count() const;
   std::size_t traversable_count() const;
 
