@@ -810,7 +810,9 @@ struct Agent::Impl {
     // behind a wall), and nearer places on that storey resolve it; a stair
     // climbed for one led away from it (building, run seed 2: the robot spent
     // the mission on the stairs for frontiers at 2-3 m in the rooms).
-    if (const auto ceiling = ground.ceiling_over(*info.observer); ceiling && mean.z() < *ceiling) {
+    // (Not once on a stair: there the flight above is the ceiling.)
+    if (const auto ceiling = info.climb ? std::nullopt : ground.ceiling_over(*info.observer);
+        ceiling && mean.z() < *ceiling) {
       return;
     }
     const std::optional<core::Vec3>& q = climb_place();

@@ -274,6 +274,13 @@ std::shared_ptr<const TeamPlanner> RestApi::planner_for(
   if (!built) return nullptr;
   planner_ = std::make_shared<const TeamPlanner>(std::move(*built));
   planner_built_at_s_ = t;
+  {
+    // Cached responses carry the old planner's marks (frontiers' pruned_by).
+    const std::lock_guard<std::mutex> cache_lock(cache_mutex_);
+    cache_.clear();
+    cache_order_.clear();
+    ++planner_generation_;
+  }
   return planner_;
 }
 
@@ -356,6 +363,7 @@ HttpResponse RestApi::handle(const HttpRequest& request) const {
       (api && seg.size() >= 5 && seg[2] == "agents" && seg[4] == "commands")) {
     return compute(request, state);
   }
+  std::uint64_t generation = 0;
   {
     const std::lock_guard<std::mutex> lock(cache_mutex_);
     if (cache_revision_ != state->revision) {
@@ -364,11 +372,13 @@ HttpResponse RestApi::handle(const HttpRequest& request) const {
       cache_revision_ = state->revision;
     }
     if (const auto hit = cache_.find(request.target); hit != cache_.end()) return hit->second;
+    generation = planner_generation_;
   }
   HttpResponse out = compute(request, state);
   if (out.status == 200 && out.cacheable) {
     const std::lock_guard<std::mutex> lock(cache_mutex_);
-    if (cache_revision_ == state->revision && cache_.emplace(request.target, out).second) {
+    if (cache_revision_ == state->revision && planner_generation_ == generation &&
+        cache_.emplace(request.target, out).second) {
       cache_order_.push_back(request.target);
       while (cache_order_.size() > options_.response_cache_entries) {
         cache_.erase(cache_order_.front());
@@ -447,14 +457,18 @@ HttpResponse RestApi::compute(const HttpRequest& request,
         throw BadRequest{
             "'state' must be alive, open or pruned (removed frontiers are in the history)"};
       }
-      const auto planner = planner_for(state);
-      if (!planner) return error_response(500, "internal", "the planner could not be built");
-      const auto pruned_by = [&](const core::FrontierKey& k) { return planner->observed_by(k); };
       const std::size_t limit = q.count("limit")
                                     ? parse_uint("limit", q.at("limit"), options_.max_page)
                                     : options_.default_page;
       if (limit == 0) throw BadRequest{"'limit' must be at least 1"};
       const std::size_t offset = q.count("offset") ? parse_uint("offset", q.at("offset")) : 0;
+      // The marks lag the state by at most min_planner_rebuild_s; without a
+      // planner (it could not be built) every mark is null.
+      const auto planner = planner_for(state);
+      const auto pruned_by = [&](const core::FrontierKey& k) -> std::optional<api::ViewpointKey> {
+        return planner ? planner->observed_by(k) : std::nullopt;
+      };
+      const bool by_state = state_filter != "alive";
       std::string body = R"({"items":[)";
       body.reserve(256 * std::min(limit, state->frontiers.size()) + 64);
       std::size_t total = 0;
@@ -482,18 +496,20 @@ HttpResponse RestApi::compute(const HttpRequest& request,
           if (owner && key.owner != *owner) break;  // keys are ordered by owner
           if (!(f.reward >= min_reward)) continue;
           if (box && !inside(*box, f.gaussian.mean)) continue;
-          const std::optional<api::ViewpointKey> by = pruned_by(key);
-          if ((state_filter == "open" && by) || (state_filter == "pruned" && !by)) continue;
-          if (total >= offset && listed < limit) list(f, by);
+          // A mark is looked up only where it decides or is listed.
+          std::optional<api::ViewpointKey> by;
+          if (by_state) {
+            by = pruned_by(key);
+            if ((state_filter == "open" && by) || (state_filter == "pruned" && !by)) continue;
+          }
+          if (total >= offset && listed < limit) list(f, by_state ? by : pruned_by(key));
           ++total;
         }
       }
       fmt::format_to(std::back_inserter(body), R"(],"total":{},"offset":{},"limit":{}}})", total,
                      offset, limit);
       HttpResponse out = respond(200, "application/json", std::move(body));
-      // Marks from an older planner (rebuilt at most once a period) must not
-      // outlive this revision in the response cache.
-      out.cacheable = planner->revision() == state->revision;
+      out.cacheable = planner != nullptr;  // (a new planner clears the cache)
       return out;
     }
     if (what == "frontiers" && seg.size() == 5) {
@@ -507,10 +523,9 @@ HttpResponse RestApi::compute(const HttpRequest& request,
       }
       json j = frontier_json(it->second);
       const auto planner = planner_for(state);
-      if (!planner) return error_response(500, "internal", "the planner could not be built");
-      j["pruned_by"] = pruned_json(planner->observed_by(key));
+      j["pruned_by"] = pruned_json(planner ? planner->observed_by(key) : std::nullopt);
       HttpResponse out = ok_json(j);
-      out.cacheable = planner->revision() == state->revision;
+      out.cacheable = planner != nullptr;  // (a new planner clears the cache)
       return out;
     }
     if (what == "agents" && seg.size() == 5 && seg[4] == "autonomy") {

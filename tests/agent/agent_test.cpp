@@ -117,12 +117,17 @@ TEST(Agent, FrontiersOutsideTheMissionAreaAreNeverChosen) {
     const auto beyond = [](const core::FrontierSummary& f) { return f.gaussian.mean.x() > 5.5; };
     const std::vector<core::FrontierSummary> fs = a.frontiers();
     ASSERT_TRUE(std::any_of(fs.begin(), fs.end(), beyond)) << "tracked either way";
-    const std::optional<Vec3> goal = a.goal();
+    // The chosen frontier (by its mean), if any.
+    const std::optional<core::FrontierKey> key = a.summary(1.0).goal_frontier;
+    const auto chosen = std::find_if(fs.begin(), fs.end(), [&](const core::FrontierSummary& f) {
+      return key && core::key_of(f) == *key;
+    });
     if (fenced) {
-      EXPECT_TRUE(!goal || goal->x() < 5.0) << goal->transpose();
+      EXPECT_TRUE(chosen == fs.end() || !beyond(*chosen)) << chosen->gaussian.mean.transpose();
     } else {
-      ASSERT_TRUE(goal.has_value());
-      EXPECT_GT(goal->x(), 5.0) << "the observer of the doorway's frontier";
+      ASSERT_NE(chosen, fs.end());
+      EXPECT_TRUE(beyond(*chosen))
+          << "the doorway's frontier: " << chosen->gaussian.mean.transpose();
     }
   }
   AgentOptions bad;

@@ -267,6 +267,30 @@ TEST_F(Rest, FrontiersATeammateHasSeenAreMarkedPruned) {
   EXPECT_EQ(get(port_, "/api/v1/frontiers").doc().at("total"), 4);
 }
 
+// The marks come from the REST side's planner, rebuilt for a new revision
+// at most once per min_planner_rebuild_s: within that they lag (the list is
+// served from the older planner, and cached), and a rebuild replaces every
+// cached response.
+TEST_F(Rest, PrunedMarksFollowThePlannersRebuilds) {
+  for (const double rebuild_s : {0.0, 3600.0}) {
+    state_ = mission();
+    RestOptions ro;
+    ro.min_planner_rebuild_s = rebuild_s;
+    start(ro);
+    const std::string target = "/api/v1/frontiers?state=pruned";
+    EXPECT_EQ(get(port_, target).doc().at("total"), 0);
+    EXPECT_EQ(get(port_, target).doc().at("total"), 0);  // cached
+    auto next = std::make_shared<MissionState>(*state_);
+    next->viewpoints[{2, 5}] = server::test::cube_view(2, 5, core::Vec3(17, 1, 0.5), 8.0);
+    next->revision = 43;
+    state_ = next;
+    EXPECT_EQ(get(port_, target).doc().at("total"), rebuild_s == 0.0 ? 1 : 0) << rebuild_s;
+    EXPECT_EQ(get(port_, "/api/v1/frontiers/1/2").doc().at("pruned_by").is_null(),
+              rebuild_s != 0.0);
+    http_.reset();
+  }
+}
+
 TEST_F(Rest, ANewStateRevisionIsServedAtOnce) {
   start();
   EXPECT_EQ(get(port_, "/api/v1/frontiers?limit=2").doc().at("total"), 4);

@@ -143,6 +143,10 @@ class RestApi {
   mutable std::uint64_t cache_revision_ = 0;
   mutable std::map<std::string, HttpResponse> cache_;
   mutable std::deque<std::string> cache_order_;
+  // Bumped (with the cache cleared) each time planner_ is replaced: a
+  // response computed across a rebuild may carry the old planner's marks and
+  // is not cached.
+  mutable std::uint64_t planner_generation_ = 0;  // under cache_mutex_
   mutable std::mutex planner_mutex_;
   mutable std::shared_ptr<const TeamPlanner> planner_;
   mutable double planner_built_at_s_ = -1e300;
