@@ -120,10 +120,18 @@ test('goto on a frontier asks first, names the robot, and the agent acknowledges
   // explored meanwhile): then the agent rejects it or the server refuses
   // it, and the next one is tried.
   for (let attempt = 1; ; ++attempt) {
-    const own = page.locator('[data-testid^=frontier-goto-1-]').first();
-    await own.waitFor();
-    const frontier = (await own.getAttribute('data-testid')).replace('frontier-goto-', '');
-    await own.click();
+    const first = page.locator('[data-testid^=frontier-goto-1-]').first();
+    await first.waitFor();
+    const frontier = (await first.getAttribute('data-testid')).replace('frontier-goto-', '');
+    // Click that frontier's own button: the table refreshes meanwhile, so
+    // `first` may be another row by the time of the click. If the row went
+    // (the frontier was explored), try the next one.
+    try {
+      await page.getByTestId(`frontier-goto-${frontier}`).click({ timeout: 3000 });
+    } catch (e) {
+      assert.ok(attempt < 5, `frontier rows kept vanishing before the click: ${e}`);
+      continue;
+    }
     const dialog = page.getByTestId('confirm-dialog');
     await dialog.waitFor({ state: 'visible' });
     const message = await page.getByTestId('confirm-message').textContent();
@@ -157,7 +165,7 @@ test('goto on a frontier asks first, names the robot, and the agent acknowledges
         (final === 'accepted' && (await entry.getAttribute('data-state')) === 'completed'), 30000);
     }
     if (final === 'accepted' || final === 'completed') break;
-    assert.ok(attempt < 3, `three frontiers in a row were gone before UGV 1 took them`);
+    assert.ok(attempt < 5, `five frontiers in a row were gone before UGV 1 took them`);
   }
   assert.deepEqual(pageErrors, []);
 });
