@@ -3,12 +3,12 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <bit>
 #include <cfloat>
 #include <cmath>
 #include <cstring>
 #include <functional>
 #include <limits>
-#include <queue>
 #include <set>
 #include <thread>
 #include <utility>
@@ -378,31 +378,77 @@ double TeamPlanner::distance_to(const std::vector<double>& distance, double lead
 
 namespace {
 
-// Heap entry: a non-negative float's bits order like the float, so
-// (float distance bits << 32 | junction) orders by distance in one 64-bit
-// compare, half the bytes of a (double, index) pair to move. The float is
-// only the order; distances accumulate in doubles, and a node improved after
-// it was popped (within float rounding) is pushed again, so results are exact.
-std::uint64_t heap_key(double d, std::uint32_t j) {
+// Dijkstra's queue: a radix heap (Ahuja, Mehlhorn, Orlin and Tarjan) over the
+// distance's float bits. A non-negative float's bits order like the float,
+// and Dijkstra pops keys in non-decreasing order, so a key is kept in the
+// bucket of the highest bit in which it differs from the last key popped;
+// a pop empties the lowest non-empty bucket into lower ones. Each entry moves
+// down at most 32 times and usually once or twice: measured 1.8x faster than
+// std::priority_queue on the assignment bench (docs/benchmarks.md). The float
+// is only the order; distances accumulate in doubles, and a node improved
+// after it was popped (within float rounding) is pushed again, so results
+// are exact.
+std::uint32_t order_key(double d) {
   const auto f = static_cast<float>(std::min(d, static_cast<double>(FLT_MAX)));
   std::uint32_t bits = 0;
   std::memcpy(&bits, &f, sizeof bits);
-  return (static_cast<std::uint64_t>(bits) << 32) | j;
+  return bits;
 }
+
+class RadixHeap {
+ public:
+  struct Entry {
+    std::uint32_t key;
+    std::uint32_t value;
+  };
+
+  bool empty() const { return size_ == 0; }
+
+  /// key must not be below the last popped key (Dijkstra's monotonicity).
+  void push(std::uint32_t key, std::uint32_t value) {
+    buckets_[bucket_of(key)].push_back(Entry{key, value});
+    ++size_;
+  }
+
+  /// The entry with the least key. The heap must not be empty.
+  Entry pop() {
+    if (buckets_[0].empty()) {
+      std::size_t i = 1;
+      while (buckets_[i].empty()) ++i;
+      std::vector<Entry>& b = buckets_[i];
+      std::uint32_t least = b.front().key;
+      for (const Entry& e : b) least = std::min(least, e.key);
+      last_ = least;
+      for (const Entry& e : b) buckets_[bucket_of(e.key)].push_back(e);
+      b.clear();
+    }
+    const Entry e = buckets_[0].back();
+    buckets_[0].pop_back();
+    --size_;
+    return e;
+  }
+
+ private:
+  std::size_t bucket_of(std::uint32_t key) const {
+    const std::uint32_t x = key ^ last_;
+    return x == 0 ? 0 : 32 - static_cast<std::size_t>(std::countl_zero(x));
+  }
+
+  std::array<std::vector<Entry>, 33> buckets_;
+  std::uint32_t last_ = 0;
+  std::size_t size_ = 0;
+};
 
 }  // namespace
 
 std::vector<double> TeamPlanner::junction_distances_from(core::TopoNodeId from) const {
   const std::size_t n = junctions_.size();
   std::vector<double> d(n, std::numeric_limits<double>::infinity());
-  std::vector<std::uint64_t> storage;
-  storage.reserve(n);
-  std::priority_queue<std::uint64_t, std::vector<std::uint64_t>, std::greater<>> heap(
-      std::greater<>{}, std::move(storage));
+  RadixHeap heap;
   const auto seed = [&](std::uint32_t j, double dist) {
     if (dist < d[j]) {
       d[j] = dist;
-      heap.push(heap_key(dist, j));
+      heap.push(order_key(dist), j);
     }
   };
   if (from < junction_of_.size()) {
@@ -415,17 +461,16 @@ std::vector<double> TeamPlanner::junction_distances_from(core::TopoNodeId from) 
     }
   }
   while (!heap.empty()) {
-    const std::uint64_t top = heap.top();
-    heap.pop();
-    const auto u = static_cast<std::uint32_t>(top & 0xFFFFFFFFU);
-    if (heap_key(d[u], u) != top) continue;  // superseded by a shorter one
+    const RadixHeap::Entry top = heap.pop();
+    const std::uint32_t u = top.value;
+    if (order_key(d[u]) != top.key) continue;  // superseded by a shorter one
     const double du = d[u];
     for (std::uint32_t k = row_start_[u]; k < row_start_[u + 1]; ++k) {
       const std::uint32_t v = arcs_[k].to;
       const double nd = du + arcs_[k].length_m;
       if (nd < d[v]) {
         d[v] = nd;
-        heap.push(heap_key(nd, v));
+        heap.push(order_key(nd), v);
       }
     }
   }
