@@ -97,6 +97,24 @@ int main(int argc, char** argv) {
   server::RestBackend backend;
   backend.snapshot = [&state] { return state; };
   server::RestApi api(ro, std::move(backend));
+  // As the server runs it: the planner (pruned marks) on its own thread;
+  // measured once it is built.
+  api.start_planner();
+  const auto built_by = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  for (;;) {
+    if (std::chrono::steady_clock::now() > built_by) {
+      std::fprintf(stderr, "the planner was not built within 60 s\n");
+      return 1;
+    }
+    server::HttpRequest m;
+    m.method = "GET";
+    m.target = "/metrics";
+    m.authorization = "Bearer " + token;
+    if (api.handle(m).body.find("sightline_route_planner_builds_total 0\n") == std::string::npos) {
+      break;
+    }
+    std::this_thread::yield();
+  }
   server::HttpServerOptions ho;
   ho.port = 0;
   ho.threads = threads;

@@ -245,6 +245,8 @@ int main(int argc, char** argv) {
                 [team](sightline::core::AgentId a, bool on) { team->set_autonomous(a, on); },
                 [team](sightline::core::AgentId a) { return team->autonomous(a); },
                 [team](sightline::core::AgentId a) { team->on_operator_command(a); }});
+    // Routes and pruned marks: the planner is built off the HTTP threads.
+    rest->start_planner();
     sightline::server::StreamBackend sb;
     sb.snapshot = [ingest] { return ingest->snapshot(); };
     sb.events = [ingest](const sightline::storage::EventQuery& q) {

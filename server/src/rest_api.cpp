@@ -7,10 +7,12 @@
 #include <chrono>
 #include <cmath>
 
+#include <spdlog/spdlog.h>
 #include <iterator>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
+#include <stdexcept>
 #include <string_view>
 #include <vector>
 
@@ -259,29 +261,85 @@ RestApi::RestApi(RestOptions options, RestBackend backend)
   options_.max_page = std::clamp<std::size_t>(options_.max_page, 1, 100000);
   options_.default_page = std::clamp<std::size_t>(options_.default_page, 1, options_.max_page);
   options_.response_cache_entries = std::min<std::size_t>(options_.response_cache_entries, 100000);
+  options_.min_planner_rebuild_s = std::isfinite(options_.min_planner_rebuild_s)
+                                       ? std::clamp(options_.min_planner_rebuild_s, 0.0, 3600.0)
+                                       : 1.0;
+}
+
+RestApi::~RestApi() { stop_planner(); }
+
+std::shared_ptr<const TeamPlanner> RestApi::build_planner(const MissionState& state) const {
+  const std::lock_guard<std::mutex> build_lock(build_mutex_);
+  const double started = now_s();
+  auto built = TeamPlanner::build(state, options_.planner, &viewpoint_index_);
+  viewpoint_index_.prune();
+  const double t = now_s();
+  const std::lock_guard<std::mutex> lock(planner_mutex_);
+  planner_built_at_s_ = t;  // a failed build waits out the period too
+  planner_build_s_ = t - started;
+  if (!built) {
+    spdlog::warn("route planner for revision {}: {}", state.revision, built.error().message);
+    return nullptr;
+  }
+  planner_ = std::make_shared<const TeamPlanner>(std::move(*built));
+  ++planner_generation_;
+  return planner_;
 }
 
 std::shared_ptr<const TeamPlanner> RestApi::planner_for(
     const std::shared_ptr<const MissionState>& state) const {
-  const std::lock_guard<std::mutex> lock(planner_mutex_);
-  const double t = now_s();
-  if (planner_ && (planner_->revision() == state->revision ||
-                   t - planner_built_at_s_ < options_.min_planner_rebuild_s)) {
-    return planner_;
-  }
-  auto built = TeamPlanner::build(*state, options_.planner, &viewpoint_index_);
-  viewpoint_index_.prune();
-  if (!built) return nullptr;
-  planner_ = std::make_shared<const TeamPlanner>(std::move(*built));
-  planner_built_at_s_ = t;
   {
-    // Cached responses carry the old planner's marks (frontiers' pruned_by).
-    const std::lock_guard<std::mutex> cache_lock(cache_mutex_);
-    cache_.clear();
-    cache_order_.clear();
-    ++planner_generation_;
+    const std::lock_guard<std::mutex> lock(planner_mutex_);
+    const bool fresh = planner_ && planner_->revision() == state->revision;
+    const bool too_soon = now_s() - planner_built_at_s_ < options_.min_planner_rebuild_s;
+    if (background_ || fresh || too_soon) return planner_;
   }
+  // On the request's thread (before start_planner()): concurrent requests
+  // that find it stale build one after another, each on its own snapshot.
+  auto built = build_planner(*state);
+  if (built) return built;
+  const std::lock_guard<std::mutex> lock(planner_mutex_);
   return planner_;
+}
+
+void RestApi::start_planner() {
+  background_ = true;
+  planner_worker_.start([this] { run_planner(); });
+}
+
+void RestApi::stop_planner() { planner_worker_.stop(); }
+
+void RestApi::run_planner() {
+  using clock = std::chrono::steady_clock;
+  const auto seconds = [](double s) {
+    return std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(s));
+  };
+  // A changed revision is noticed within `poll`; builds are at least
+  // min_planner_rebuild_s apart.
+  const double poll = std::clamp(options_.min_planner_rebuild_s, 0.02, 0.25);
+  auto next = clock::now();
+  while (planner_worker_.sleep_until(next)) {
+    const auto state = backend_.snapshot ? backend_.snapshot() : nullptr;
+    std::uint64_t have = 0;
+    bool any = false;
+    {
+      const std::lock_guard<std::mutex> lock(planner_mutex_);
+      any = planner_ != nullptr;
+      if (any) have = planner_->revision();
+    }
+    if (!state || (any && have == state->revision)) {
+      next = clock::now() + seconds(poll);
+      continue;
+    }
+    const auto started = clock::now();
+    try {
+      build_planner(*state);
+    } catch (const std::exception& e) {
+      spdlog::error("route planner: {}", e.what());
+    }
+    next =
+        std::max(clock::now() + seconds(poll), started + seconds(options_.min_planner_rebuild_s));
+  }
 }
 
 bool RestApi::autonomous(core::AgentId agent) const {
@@ -363,22 +421,22 @@ HttpResponse RestApi::handle(const HttpRequest& request) const {
       (api && seg.size() >= 5 && seg[2] == "agents" && seg[4] == "commands")) {
     return compute(request, state);
   }
-  std::uint64_t generation = 0;
+  const std::uint64_t generation = planner_generation_.load();
   {
     const std::lock_guard<std::mutex> lock(cache_mutex_);
-    if (cache_revision_ != state->revision) {
+    if (cache_revision_ != state->revision || cache_generation_ != generation) {
       cache_.clear();
       cache_order_.clear();
       cache_revision_ = state->revision;
+      cache_generation_ = generation;
     }
     if (const auto hit = cache_.find(request.target); hit != cache_.end()) return hit->second;
-    generation = planner_generation_;
   }
   HttpResponse out = compute(request, state);
   if (out.status == 200 && out.cacheable) {
     const std::lock_guard<std::mutex> lock(cache_mutex_);
-    if (cache_revision_ == state->revision && planner_generation_ == generation &&
-        cache_.emplace(request.target, out).second) {
+    if (cache_revision_ == state->revision && cache_generation_ == generation &&
+        planner_generation_.load() == generation && cache_.emplace(request.target, out).second) {
       cache_order_.push_back(request.target);
       while (cache_order_.size() > options_.response_cache_entries) {
         cache_.erase(cache_order_.front());
@@ -419,6 +477,20 @@ HttpResponse RestApi::compute(const HttpRequest& request,
         << "# HELP sightline_state_revision Changes applied to the mission state.\n"
         << "# TYPE sightline_state_revision counter\nsightline_state_revision " << state->revision
         << "\n";
+      {
+        const std::lock_guard<std::mutex> lock(planner_mutex_);
+        m << "# HELP sightline_route_planner_builds_total Route planners built (routes, pruned "
+             "marks).\n"
+          << "# TYPE sightline_route_planner_builds_total counter\n"
+          << "sightline_route_planner_builds_total " << planner_generation_.load() << "\n"
+          << "# HELP sightline_route_planner_revision The state revision the planner was built "
+             "from.\n"
+          << "# TYPE sightline_route_planner_revision gauge\n"
+          << "sightline_route_planner_revision " << (planner_ ? planner_->revision() : 0) << "\n"
+          << "# HELP sightline_route_planner_build_seconds The last build's time.\n"
+          << "# TYPE sightline_route_planner_build_seconds gauge\n"
+          << "sightline_route_planner_build_seconds " << planner_build_s_ << "\n";
+      }
       if (backend_.metrics) m << backend_.metrics();
       return respond(200, "text/plain; version=0.0.4", m.str());
     }
@@ -704,7 +776,15 @@ HttpResponse RestApi::compute(const HttpRequest& request,
       const RouteEnd from = parse_route_end("from", q.at("from"));
       const RouteEnd to = parse_route_end("to", q.at("to"));
       const auto planner = planner_for(state);
-      if (!planner) return error_response(500, "internal", "the planner could not be built");
+      if (!planner) {
+        if (background_) {
+          HttpResponse r =
+              error_response(503, "unavailable", "the route planner is not built yet; retry");
+          r.retry_after_s = 1;
+          return r;
+        }
+        return error_response(500, "internal", "the planner could not be built");
+      }
       auto r = planner->route(from, to);
       if (!r) {
         return r.error().code == core::ErrorCode::kNotFound
@@ -841,7 +921,11 @@ const std::string& RestApi::openapi_json() {
                        {{"description", "bad parameters"},
                         {"content", {{"application/json", {{"schema", error_ref}}}}}}},
                       {"401", {{"description", "no or wrong token"}}},
-                      {"404", {{"description", "not found"}}}}}}}};
+                      {"404", {{"description", "not found"}}},
+                      {"503",
+                       {{"description",
+                         "no mission state yet; for a route also: the route planner is not "
+                         "built yet (Retry-After)"}}}}}}}};
     };
     auto q = [](const char* name, const char* type, const char* description) {
       return json{{"name", name},

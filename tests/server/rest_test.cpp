@@ -3,10 +3,14 @@
 // Boost.Beast client, against a hand-built mission state.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <filesystem>
+#include <functional>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "http_client.h"
@@ -127,7 +131,10 @@ class Rest : public ::testing::Test {
   void start(RestOptions ro = {}, HttpServerOptions ho = {}) {
     if (ro.token.empty()) ro.token = kToken;
     RestBackend backend;
-    backend.snapshot = [this] { return state_; };
+    backend.snapshot = [this] {
+      const std::lock_guard<std::mutex> lock(state_mutex_);
+      return state_;
+    };
     backend.metrics = [] { return std::string("extra_metric 1\n"); };
     if (store_) {
       backend.send_command = [this](const api::Command& c, const std::string& p) {
@@ -142,6 +149,12 @@ class Rest : public ::testing::Test {
     http_ = std::move(*h);
     port_ = http_->port();
   }
+  /// A new state while other threads read it (the planner's).
+  void set_state(std::shared_ptr<const MissionState> s) {
+    const std::lock_guard<std::mutex> lock(state_mutex_);
+    state_ = std::move(s);
+  }
+  std::mutex state_mutex_;
   std::shared_ptr<const MissionState> state_ = mission();
   std::filesystem::path dir_;
   std::unique_ptr<storage::MissionStore> store_;
@@ -289,6 +302,55 @@ TEST_F(Rest, PrunedMarksFollowThePlannersRebuilds) {
               rebuild_s != 0.0);
     http_.reset();
   }
+}
+
+// The server's way: the planner is built on its own thread, requests read
+// the latest one. Routes and pruned marks follow a new revision within the
+// rebuild period (waited for with a deadline), and /metrics says which
+// revision the planner has.
+TEST_F(Rest, ThePlannerThreadFollowsTheState) {
+  RestOptions ro;
+  ro.min_planner_rebuild_s = 0.0;
+  start(ro);
+  api_->start_planner();
+  api_->start_planner();  // idempotent
+  const auto eventually = [](const std::function<bool()>& done) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    while (!done()) {
+      if (std::chrono::steady_clock::now() > deadline) return false;
+      std::this_thread::yield();
+    }
+    return true;
+  };
+  const std::string route = "/api/v1/route?from=agent:1&to=frontier:1/2";
+  // Before the first build a route is 503 with Retry-After; then 200.
+  ASSERT_TRUE(eventually([&] {
+    const Reply r = get(port_, route);
+    EXPECT_TRUE(r.status == 200 || r.status == 503) << r.status << r.body;
+    return r.status == 200 && r.doc().at("state_revision") == 42;
+  }));
+  EXPECT_EQ(get(port_, "/api/v1/frontiers?state=pruned").doc().at("total"), 0);
+  auto next = std::make_shared<MissionState>(*state_);
+  next->viewpoints[{2, 5}] = server::test::cube_view(2, 5, core::Vec3(17, 1, 0.5), 8.0);
+  next->revision = 43;
+  set_state(next);
+  ASSERT_TRUE(eventually(
+      [&] { return get(port_, "/api/v1/frontiers?state=pruned").doc().at("total") == 1; }));
+  EXPECT_EQ(get(port_, route).doc().at("state_revision"), 43);
+  const std::string metrics = get(port_, "/metrics").body;
+  EXPECT_NE(metrics.find("sightline_route_planner_revision 43\n"), std::string::npos) << metrics;
+  EXPECT_NE(metrics.find("sightline_route_planner_builds_total 2\n"), std::string::npos)
+      << metrics;  // one per revision: an unchanged state is not rebuilt
+  api_->stop_planner();
+  api_->stop_planner();  // idempotent
+  // Stopped, it keeps the last planner: a request never builds one (with
+  // no rebuild period, one on the request's thread would).
+  auto later = std::make_shared<MissionState>(*next);
+  later->revision = 44;
+  set_state(later);
+  const Reply stale = get(port_, route);
+  EXPECT_EQ(stale.status, 200);
+  EXPECT_EQ(stale.doc().at("state_revision"), 43);
 }
 
 TEST_F(Rest, ANewStateRevisionIsServedAtOnce) {

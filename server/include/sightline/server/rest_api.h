@@ -5,11 +5,13 @@
 // the contract is testable on its own and Beast stays out of this header.
 //
 // Reads work on one MissionState snapshot per request (consistent within a
-// response). Routes use a TeamPlanner built from the snapshot and cached per
-// state revision (at most one build per min_planner_rebuild_s while the
-// state changes). Commands: POST /api/v1/agents/{id}/commands creates one
-// (durable), sends it over DDS and answers 201 with its record, and takes
-// the agent out of autonomous mode; POST /api/v1/agents/{id}/autonomy
+// response). Routes and frontiers' pruned marks use a TeamPlanner built from
+// a snapshot, at most once per min_planner_rebuild_s while the state
+// changes: after start_planner() on a background thread (the server's way:
+// a request never waits for a build, it gets the latest planner, or 503 for
+// a route before the first), before it on the request's thread. Commands: POST
+// /api/v1/agents/{id}/commands creates one (durable), sends it over DDS and answers 201 with its
+// record, and takes the agent out of autonomous mode; POST /api/v1/agents/{id}/autonomy
 // {"enabled": bool} switches the assignment cycle (assigner.h) on or off
 // for it; GET
 // /api/v1/commands[/{id}] shows their lifecycle from the mission database.
@@ -18,6 +20,7 @@
 // 409 a command the agent cannot take now, 413 body too large
 // (http_server.h), 503 no state yet.
 
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <deque>
@@ -29,6 +32,7 @@
 
 #include "sightline/server/mission_state.h"
 #include "sightline/server/team_planner.h"
+#include "sightline/server/worker.h"
 #include "sightline/storage/mission_store.h"
 
 namespace sightline::server {
@@ -79,8 +83,9 @@ struct RestOptions {
   std::size_t max_page = 1000;
   /// Page size when `limit` is absent.
   std::size_t default_page = 100;
-  /// A route waits at most this long for a planner newer than its
-  /// snapshot's: the planner is rebuilt at most once per this period, s.
+  /// The planner is rebuilt at most once per this period, s, so routes and
+  /// pruned marks lag the state by up to this (plus a build's time).
+  /// Range [0, 3600].
   double min_planner_rebuild_s = 1.0;
   /// GET responses kept for the state revision they were computed from
   /// (the dashboard polls the same pages; identical requests on the same
@@ -114,6 +119,18 @@ struct RestBackend {
 class RestApi {
  public:
   RestApi(RestOptions options, RestBackend backend);
+  /// Stops the planner thread.
+  ~RestApi();
+  RestApi(const RestApi&) = delete;
+  RestApi& operator=(const RestApi&) = delete;
+
+  /// From now on the planner is built on a thread of its own whenever the
+  /// state's revision moved (at most once per min_planner_rebuild_s), and
+  /// requests only read the latest one. Idempotent.
+  void start_planner();
+  /// Joins that thread; idempotent, the destructor calls it. Requests then
+  /// keep the last planner.
+  void stop_planner();
 
   /// Any thread, concurrently.
   HttpResponse handle(const HttpRequest& request) const;
@@ -128,6 +145,10 @@ class RestApi {
  private:
   std::shared_ptr<const TeamPlanner> planner_for(
       const std::shared_ptr<const MissionState>& state) const;
+  /// Builds a planner for `state` (under build_mutex_) and publishes it;
+  /// null, with the old one kept, when the build fails.
+  std::shared_ptr<const TeamPlanner> build_planner(const MissionState& state) const;
+  void run_planner();
 
   HttpResponse compute(const HttpRequest& request,
                        const std::shared_ptr<const MissionState>& state) const;
@@ -143,14 +164,19 @@ class RestApi {
   mutable std::uint64_t cache_revision_ = 0;
   mutable std::map<std::string, HttpResponse> cache_;
   mutable std::deque<std::string> cache_order_;
-  // Bumped (with the cache cleared) each time planner_ is replaced: a
-  // response computed across a rebuild may carry the old planner's marks and
-  // is not cached.
-  mutable std::uint64_t planner_generation_ = 0;  // under cache_mutex_
-  mutable std::mutex planner_mutex_;
+  // Bumped each time planner_ is replaced: the cache then empties (its
+  // responses carry the old planner's marks), and a response computed
+  // across a replacement is not cached.
+  mutable std::atomic<std::uint64_t> planner_generation_{0};
+  mutable std::uint64_t cache_generation_ = 0;  // under cache_mutex_
+  mutable std::mutex planner_mutex_;            // planner_, planner_built_at_s_
   mutable std::shared_ptr<const TeamPlanner> planner_;
   mutable double planner_built_at_s_ = -1e300;
+  mutable double planner_build_s_ = 0.0;
+  mutable std::mutex build_mutex_;  // one build at a time; viewpoint_index_
   mutable ViewpointIndexCache viewpoint_index_;
+  std::atomic<bool> background_{false};
+  Worker planner_worker_;
 };
 
 }  // namespace sightline::server
