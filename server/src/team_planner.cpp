@@ -50,6 +50,10 @@ core::Status validate(const TeamPlannerOptions& o) {
   if (!(o.observe_margin_m >= 0.0 && o.observe_margin_m <= 10.0)) {
     return core::Error{core::ErrorCode::kInvalidArgument, "observe_margin_m must be in [0, 10]"};
   }
+  if (!(o.observe_extent_sigmas >= 0.0 && o.observe_extent_sigmas <= 10.0)) {
+    return core::Error{core::ErrorCode::kInvalidArgument,
+                       "observe_extent_sigmas must be in [0, 10]"};
+  }
   if (!(o.observe_range_m > 0.0 && o.observe_range_m <= 1000.0)) {
     return core::Error{core::ErrorCode::kInvalidArgument, "observe_range_m must be in (0, 1000]"};
   }
@@ -192,8 +196,14 @@ core::Result<TeamPlanner> TeamPlanner::build(const MissionState& state,
           if (it == grid.end()) continue;
           for (const api::Viewpoint* v : it->second) {
             if (v->agent == f.owner) continue;  // its own views made it
-            if ((v->position - m).norm() > options.observe_range_m) continue;
-            if (index(v)->observes(m, options.observe_margin_m, options.observe_range_m)) {
+            const double r = (m - v->position).norm();
+            if (!(r > 0.0 && r <= options.observe_range_m)) continue;
+            // The frontier's far side along the teammate's ray.
+            const core::Vec3 u = (m - v->position) / r;
+            const double spread = std::sqrt(std::max(0.0, u.dot(f.gaussian.covariance * u)));
+            const core::Vec3 far = m + options.observe_extent_sigmas * spread * u;
+            if (far.allFinite() &&
+                index(v)->observes(far, options.observe_margin_m, options.observe_range_m)) {
               return api::ViewpointKey{v->agent, v->viewpoint_id};
             }
           }

@@ -367,6 +367,78 @@ TEST(TeamPlanner, AFrontierATeammateHasSeenIsNotAssigned) {
   EXPECT_FALSE(validate(o).ok());
 }
 
+// A cap of the d_max sphere, the typical open frontier, as its owner
+// summarises it: the Gaussian of points spread evenly over the cap (half
+// angle `half_angle` around `axis`, radius `r` about `centre`).
+core::Gaussian3 cap_gaussian(const Vec3& centre, const Vec3& axis, double r, double half_angle) {
+  const Vec3 x = axis.normalized();
+  const Vec3 y = x.unitOrthogonal();
+  const Vec3 z = x.cross(y);
+  std::vector<Vec3> pts;
+  constexpr int rings = 40;
+  constexpr int around = 72;
+  for (int i = 0; i < rings; ++i) {
+    // Even in cos(a): equal areas (Archimedes).
+    const double c = 1.0 - (1.0 - std::cos(half_angle)) * (i + 0.5) / rings;
+    const double s = std::sqrt(1.0 - c * c);
+    for (int j = 0; j < around; ++j) {
+      const double b = 2.0 * M_PI * j / around;
+      pts.push_back(centre + r * (c * x + s * std::cos(b) * y + s * std::sin(b) * z));
+    }
+  }
+  core::Gaussian3 g;
+  g.mean = Vec3::Zero();
+  for (const Vec3& p : pts) g.mean += p;
+  g.mean /= static_cast<double>(pts.size());
+  g.covariance = core::Mat3::Zero();
+  for (const Vec3& p : pts) g.covariance += (p - g.mean) * (p - g.mean).transpose();
+  g.covariance /= static_cast<double>(pts.size());
+  return g;
+}
+
+TEST(TeamPlanner, TeammatesThatSawTheSameBoundaryDoNotPruneEachOther) {
+  // Two robots at the start, 0.2 m apart, each with its first view: space
+  // seen 8.8 m all round (the cube's faces stand for the range sphere).
+  MissionState s;
+  drive(s, 1, Vec3(0, 0, 0), Vec3(3, 0, 0));
+  drive(s, 2, Vec3(0.2, 0, 0), Vec3(3.2, 0, 0));
+  s.viewpoints[{1, 1}] = cube_view(1, 1, Vec3(0, 0, 0), 8.8);
+  s.viewpoints[{2, 1}] = cube_view(2, 1, Vec3(0.2, 0, 0), 8.8);
+  // Each one's open frontier towards +y: a cap of its own sphere, 150 m^2
+  // (half angle 48 degrees); its mean lies 1.3 m short of the sphere.
+  const double half = std::acos(1.0 - 150.0 / (2.0 * M_PI * 8.8 * 8.8));
+  const auto f1 = frontier(s, 1, 1, Vec3(0, 3, 0), 1.0);
+  s.frontiers.at(f1).gaussian = cap_gaussian(Vec3(0, 0, 0), Vec3(0, 1, 0), 8.8, half);
+  const auto f2 = frontier(s, 2, 1, Vec3(0.2, 3, 0), 1.0);
+  s.frontiers.at(f2).gaussian = cap_gaussian(Vec3(0.2, 0, 0), Vec3(0, 1, 0), 8.8, half);
+  ASSERT_LT(s.frontiers.at(f1).gaussian.mean.norm(), 8.8 - 1.0);
+  // A small frontier 4 m out (a doorway seen face-on) that agent 2's view
+  // saw through: that one is pruned.
+  const auto door = frontier(s, 1, 2, Vec3(0, -3, 0), 1.0);
+  s.frontiers.at(door).gaussian.mean = Vec3(0, -4, 0);
+  s.frontiers.at(door).gaussian.covariance = core::Vec3(0.1, 0.01, 0.1).asDiagonal();
+
+  const TeamPlanner p = must_build(s, plain());
+  EXPECT_FALSE(p.observed_by(f1));
+  EXPECT_FALSE(p.observed_by(f2));
+  EXPECT_EQ(p.observed_by(door), (api::ViewpointKey{2, 1}));
+  const std::vector<core::AgentId> both{1, 2};
+  const auto a = p.assign(both);
+  ASSERT_TRUE(a.ok());
+  EXPECT_EQ(a->tasks.size(), 2u);
+  EXPECT_EQ(a->frontiers_pruned, 1u);
+
+  // Testing the mean alone (no extent) prunes both caps: each robot's
+  // frontier "observed" by the other's identical view.
+  TeamPlannerOptions mean_only = plain();
+  mean_only.observe_extent_sigmas = 0.0;
+  const TeamPlanner q = must_build(s, mean_only);
+  EXPECT_TRUE(q.observed_by(f1));
+  EXPECT_TRUE(q.observed_by(f2));
+  mean_only.observe_extent_sigmas = -1.0;
+  EXPECT_FALSE(validate(mean_only).ok());
+}
+
 TEST(TeamPlanner, FrontiersWithoutObserverAreNotAssignedAndLimitsHold) {
   MissionState s;
   drive(s, 1, Vec3(0, 0, 0), Vec3(10, 0, 0));

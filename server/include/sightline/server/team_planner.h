@@ -61,15 +61,28 @@ struct TeamPlannerOptions {
   int threads = 0;
   /// Cross-agent pruning, beyond the paper (whose agents could only discount
   /// near each other's trajectories): a frontier is not assigned when a
-  /// teammate's stored viewpoint observed its mean, i.e. eq. 9's NotVis
-  /// across agents (StarMeshIndex::observes: the teammate's visible mesh
-  /// lies at least observe_margin_m beyond the mean, within observe_range_m
-  /// of its sensor). The frontier stays in the map (routes reach it).
+  /// teammate's stored viewpoint observed it, i.e. eq. 9's NotVis across
+  /// agents on the frontier's summary: StarMeshIndex::observes of the point
+  /// observe_extent_sigmas standard deviations of the frontier's Gaussian
+  /// beyond its mean along the teammate's ray (the teammate's visible mesh
+  /// lies at least observe_margin_m beyond that point, within
+  /// observe_range_m of its sensor). The frontier stays in the map (routes
+  /// reach it).
   bool prune_observed = true;
-  /// Range [0, 10]. A frontier's mean sits on its owner's visibility
-  /// boundary; a teammate that only saw the same boundary has its mesh there
+  /// Range [0, 10]. Where the frontier is seen edge-on, its points lie near
+  /// its mean; a teammate that only saw the same boundary has its mesh there
   /// too, within this.
   double observe_margin_m = 0.25;
+  /// Range [0, 10]. A frontier's mean lies inside its owner's visible
+  /// region, not on its boundary: a cap of the range sphere (the typical
+  /// open frontier) has its mean up to a few metres short of d_max, so a
+  /// teammate at the same place, whose mesh there is the same sphere, would
+  /// "observe" the mean. Measured in the dashboard's office run 10 s in: 60
+  /// of 142 frontiers pruned on the mean, robots at the start pruning each
+  /// other's, and 19 on the far side (docs/architecture.md). Testing it
+  /// instead (the points of a uniform cap lie within about 1.7 sigma of its
+  /// mean along the ray) leaves those alone.
+  double observe_extent_sigmas = 2.0;
   /// d_max of the viewpoints, metres. Range (0, 1000].
   double observe_range_m = 9.0;
 };
