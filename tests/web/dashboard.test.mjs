@@ -3,7 +3,8 @@
 // simulated mission (sightline-sim run over DDS on loopback). Checks that
 // agents and frontiers reach the 3D scene and the table, that a goto sent
 // from a frontier's row is acknowledged by the agent, that an explore-sync
-// from an agent's card reaches the agent, and that the page
+// from an agent's card reaches the agent and runs its cycle, that frontiers
+// a teammate has seen are marked and filtered, and that the page
 // reconnects by itself when its WebSocket drops, both from the client side
 // and when the server restarts. Screenshots of the main views are saved to
 // $SIGHTLINE_ARTIFACTS.
@@ -111,6 +112,31 @@ test('agents and frontiers appear in the scene and in the table', async () => {
   assert.deepEqual(pageErrors, []);
 });
 
+test('frontiers a teammate has seen are marked pruned and filtered by state', async () => {
+  // Three robots in one office: a teammate's stored viewpoint soon covers
+  // someone's frontier (the server's pruned_by).
+  await waitFor('a pruned frontier on the server', async () =>
+    (await mission.api('/api/v1/frontiers?state=pruned&limit=1')).total > 0, 120000);
+  const filter = page.getByTestId('frontier-filter-state');
+  await filter.selectOption('pruned');
+  const rows = () => page.evaluate(() => [...document.querySelectorAll('[data-testid^=frontier-row-]')]
+    .map((tr) => ({ pruned: tr.dataset.pruned, seenBy: tr.children[7].textContent })));
+  // Frontiers come and go: wait for a listing in which every row is pruned
+  // and names the viewpoint that saw it.
+  await waitFor('only pruned rows, each naming its viewpoint', async () => {
+    const r = await rows();
+    return r.length > 0 && r.every((x) => x.pruned === 'true' && /viewpoint \d+/.test(x.seenBy));
+  }, 30000);
+  await page.screenshot({ path: join(artifacts, 'dashboard-pruned.png') });
+  await filter.selectOption('open');
+  await waitFor('only open rows', async () => {
+    const r = await rows();
+    return r.length > 0 && r.every((x) => x.pruned === 'false' && x.seenBy === '—');
+  }, 30000);
+  await filter.selectOption('');
+  assert.deepEqual(pageErrors, []);
+});
+
 test('goto on a frontier asks first, names the robot, and the agent acknowledges', async () => {
   // Select UGV 1 by its name on the card (the card's buttons send commands).
   await page.getByTestId('agent-card-1').locator('.agent-name').click();
@@ -196,6 +222,15 @@ test('explore-sync with a duration goes from the card to the agent', async () =>
     (await page.getByTestId('agent-card-3').getAttribute('data-mode')) === 'explore_sync', 30000);
   await waitFor('the page to show the command accepted', async () =>
     (await page.getByTestId(`command-${command.id}`).getAttribute('data-state')) === 'accepted', 30000);
+  // The cycle as the server sees it: after 20 s of mission time the UAV
+  // turns back to sync (returning until its link is up, then syncing for
+  // its dwell), then goes back to exploring.
+  await waitFor('the UAV to turn back to sync', async () =>
+    ['returning', 'syncing'].includes((await mission.api('/api/v1/agents/3')).sync_phase), 60000);
+  await waitFor('the UAV to explore again after the sync', async () => {
+    const a = await mission.api('/api/v1/agents/3');
+    return a.mode === 'explore_sync' && a.sync_phase === 'exploring';
+  }, 60000);
   assert.deepEqual(pageErrors, []);
 });
 

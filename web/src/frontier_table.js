@@ -1,11 +1,12 @@
-// The frontier table, read from GET /api/v1/frontiers (its owner and
-// min_reward filters, paged through at the server's largest page) and
+// The frontier table, read from GET /api/v1/frontiers (its owner, min_reward
+// and state filters, paged through at the server's largest page) and
 // refreshed when the stream says frontiers changed, at most every 2 s. The
 // server lists in (owner, uid) order only, so sorting by a column happens
 // here, over everything fetched; the table shows one page of it. A row
 // selects its frontier and flies the view there; its Goto button proposes
 // it to the selected agent (disabled, the reason as its title, for a pair
-// the server refuses: GotoFlow.refusal).
+// the server refuses: GotoFlow.refusal). A frontier a teammate's viewpoint
+// has observed (the server's pruned_by) is dimmed and names that viewpoint.
 
 import { agentName, el, fmtNum, fmtPoint, frontierKey, num, setText, uint, vec3 } from './util.js';
 
@@ -35,6 +36,7 @@ export class FrontierTable {
     this.body = this.table.querySelector('tbody');
     this.ownerSelect = panel.querySelector('[data-testid=frontier-filter-agent]');
     this.minReward = panel.querySelector('[data-testid=frontier-filter-min-reward]');
+    this.stateSelect = panel.querySelector('[data-testid=frontier-filter-state]');
     this.summary = panel.querySelector('.frontier-summary');
     this.pageLabel = panel.querySelector('.page-label');
     this.rows = [];       // fetched, sorted
@@ -55,6 +57,7 @@ export class FrontierTable {
     }
     this.ownerSelect.addEventListener('change', () => this.filtersChanged());
     this.minReward.addEventListener('input', () => this.filtersChanged());
+    this.stateSelect.addEventListener('change', () => this.filtersChanged());
     panel.querySelector('[data-testid=frontier-page-prev]').addEventListener('click', () => this.turn(-1));
     panel.querySelector('[data-testid=frontier-page-next]').addEventListener('click', () => this.turn(1));
     const toggle = panel.querySelector('[data-testid=frontier-table-toggle]');
@@ -100,9 +103,11 @@ export class FrontierTable {
   filters() {
     const owner = this.ownerSelect.value;
     const min = this.minReward.value.trim();
+    const state = this.stateSelect.value;
     return {
       owner: owner === '' ? null : owner,
       min_reward: min !== '' && Number.isFinite(Number(min)) ? Number(min) : null,
+      state: state === 'open' || state === 'pruned' ? state : null,
     };
   }
 
@@ -221,7 +226,7 @@ export class FrontierTable {
     let row = this.rowCache.get(key);
     if (!row) {
       const id = `${f.owner}-${f.uid}`;
-      const cells = Array.from({ length: 7 }, (_, i) => el('td', { class: i < 5 ? 'num' : '' }));
+      const cells = Array.from({ length: 8 }, (_, i) => el('td', { class: i < 5 ? 'num' : '' }));
       const gotoButton = el('button', {
         class: 'btn small',
         dataset: { testid: `frontier-goto-${id}` },
@@ -244,9 +249,17 @@ export class FrontierTable {
       this.rowCache.set(key, row);
     }
     row.frontier = f;
+    const seen = prunedBy(f);
+    const seer = seen && (this.store.agents.get(seen.agent) || { id: seen.agent });
     const text = [String(f.owner), String(f.uid), fmtNum(f.area_m2, 2), fmtNum(f.reward, 2),
-      fmtNum(f.updated_s, 1), fmtPoint(f.mean), f.observer ? fmtPoint(f.observer) : 'none'];
+      fmtNum(f.updated_s, 1), fmtPoint(f.mean), f.observer ? fmtPoint(f.observer) : 'none',
+      seen ? `${agentName(seer)} · viewpoint ${seen.viewpoint}` : '—'];
     text.forEach((t, i) => setText(row.cells[i], t));
+    row.tr.classList.toggle('pruned', !!seen);
+    row.tr.dataset.pruned = String(!!seen);
+    row.cells[7].title = seen
+      ? `Observed by ${agentName(seer)}'s viewpoint ${seen.viewpoint}: left out of the team's assignment`
+      : '';
     row.tr.classList.toggle('selected', key === this.selection.frontier);
     const refusal = agent && this.goto.refusal(agent.id, { frontier: f });
     row.gotoButton.disabled = !agent || !!refusal;
@@ -265,4 +278,13 @@ export class FrontierTable {
     this.ownerSelect.replaceChildren(...options.map(([value, text]) => el('option', { value }, text)));
     this.ownerSelect.value = options.some(([v]) => v === current) ? current : '';
   }
+}
+
+// The server's pruned_by mark, if well formed: {agent, viewpoint} or null.
+function prunedBy(f) {
+  const p = f && f.pruned_by;
+  if (!p || typeof p !== 'object') return null;
+  const agent = uint(p.agent);
+  const viewpoint = uint(p.viewpoint);
+  return agent === null || viewpoint === null ? null : { agent, viewpoint };
 }
