@@ -1003,6 +1003,9 @@ Agent& Agent::operator=(Agent&&) noexcept = default;
 
 core::AgentId Agent::id() const { return impl_->id; }
 VehicleKind Agent::kind() const { return impl_->options.kind; }
+std::optional<std::pair<core::Vec3, core::Vec3>> Agent::mission_area() const {
+  return impl_->options.mission_area;
+}
 
 bool Agent::on_scan(double time_s, const std::vector<core::Vec3f>& points,
                     const std::vector<core::Vec3f>& origins, const core::Vec3& sensor_position,

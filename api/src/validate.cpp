@@ -230,6 +230,20 @@ core::Status validate(const msg::AgentStatus& m) {
   c.flag("has_goal_frontier", m.has_goal_frontier);
   c.stamp("stamp_s", m.stamp_s);
   c.magnitude("distance_m", m.distance_m);
+  c.finite("mission_area_min", m.mission_area_min);
+  c.finite("mission_area_max", m.mission_area_max);
+  if (c.flag("has_mission_area", m.has_mission_area)) {
+    c.coordinates("mission_area_min", m.mission_area_min);
+    c.coordinates("mission_area_max", m.mission_area_max);
+    for (std::size_t i = 0; i < 3 && c.ok(); ++i) {
+      if (!(m.mission_area_min[i] < m.mission_area_max[i])) {
+        c.fail(ErrorCode::kInvalidArgument,
+               "mission_area_min[" + std::to_string(i) + "] = " + num(m.mission_area_min[i]) +
+                   " is not below mission_area_max[" + std::to_string(i) +
+                   "] = " + num(m.mission_area_max[i]));
+      }
+    }
+  }
   return std::move(c).status();
 }
 

@@ -60,6 +60,9 @@ json agent_json(const AgentState& a, bool autonomous) {
     j["link"] = api::to_string(s.link);
     j["stamp_s"] = s.stamp_s;
     j["distance_m"] = s.distance_m;
+    j["mission_area"] = s.mission_area ? json{{"min", vec(s.mission_area->first)},
+                                              {"max", vec(s.mission_area->second)}}
+                                       : json(nullptr);
   } else {
     j["position"] = a.latest_pose ? vec(a.latest_pose->pose.translation()) : json(nullptr);
     j["mode"] = nullptr;

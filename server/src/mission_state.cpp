@@ -75,6 +75,9 @@ std::string encode_status_json(const api::AgentStatus& s) {
   j["link"] = api::to_string(s.link);
   j["stamp_s"] = s.stamp_s;
   j["distance_m"] = s.distance_m;
+  j["mission_area"] = s.mission_area ? json{{"min", vec_json(s.mission_area->first)},
+                                            {"max", vec_json(s.mission_area->second)}}
+                                     : json(nullptr);
   return j.dump();
 }
 
@@ -98,6 +101,11 @@ std::optional<api::AgentStatus> decode_status_json(const std::string& text, core
   s.stamp_s = j.value("stamp_s", 0.0);
   s.distance_m = j.value("distance_m", 0.0);
   s.goal = vec_from(j.value("goal", json()));
+  if (const json area = j.value("mission_area", json()); area.is_object()) {
+    const auto lo = vec_from(area.value("min", json()));
+    const auto hi = vec_from(area.value("max", json()));
+    if (lo && hi && (lo->array() < hi->array()).all()) s.mission_area = std::make_pair(*lo, *hi);
+  }
   const json gf = j.value("goal_frontier", json());
   if (gf.is_object()) {
     s.goal_frontier =

@@ -152,7 +152,10 @@ core::Result<TeamPlanner> TeamPlanner::build(const MissionState& state,
     } else {
       continue;
     }
-    if (a.status) place.goal = a.status->goal;
+    if (a.status) {
+      place.goal = a.status->goal;
+      place.mission_area = a.status->mission_area;
+    }
     place.kind = a.kind;
     p.agents_.emplace(id, place);
   }
@@ -222,6 +225,7 @@ core::Result<TeamPlanner> TeamPlanner::build(const MissionState& state,
     }
     e.has_observer = f.observer.has_value();
     e.goal = f.observer ? *f.observer : f.gaussian.mean;
+    e.mean = f.gaussian.mean;
     e.reward = f.reward;
     e.trajectory_discount = trajectory_points.factor(e.goal);
     auto node = p.map_.set_frontier(key, e.goal, f.updated_s);
@@ -556,6 +560,7 @@ core::Result<AssignmentResult> TeamPlanner::assign(std::span<const core::AgentId
   struct Row {
     core::AgentId agent = 0;
     storage::AgentKind kind = storage::AgentKind::kUnknown;
+    std::optional<std::pair<core::Vec3, core::Vec3>> area;
     core::TopoNodeId start = 0;
     double lead = 0.0;             // from the agent to its start node
     std::vector<double> distance;  // per junction, metres from the agent
@@ -568,8 +573,12 @@ core::Result<AssignmentResult> TeamPlanner::assign(std::span<const core::AgentId
       out.agents_not_on_map.push_back(a);
       continue;
     }
-    rows.push_back(Row{
-        a, it->second.kind, *node, (it->second.position - map_.node(*node).position).norm(), {}});
+    rows.push_back(Row{a,
+                       it->second.kind,
+                       it->second.mission_area,
+                       *node,
+                       (it->second.position - map_.node(*node).position).norm(),
+                       {}});
   }
   const std::size_t hardware = std::max(1U, std::thread::hardware_concurrency());
   const std::size_t workers = std::min(
@@ -630,6 +639,12 @@ core::Result<AssignmentResult> TeamPlanner::assign(std::span<const core::AgentId
   for (std::size_t i = 0; i < rows.size(); ++i) {
     for (std::size_t j = 0; j < cols.size(); ++j) {
       if (!can_reach_observer(rows[i].kind, cols[j]->owner_kind)) continue;  // forbidden
+      if (const auto& area = rows[i].area;
+          area && !((cols[j]->mean.array() >= area->first.array()).all() &&
+                    (cols[j]->mean.array() <= area->second.array()).all())) {
+        ++out.outside_mission_area;
+        continue;  // outside the agent's geofence: as it would choose
+      }
       const double dist = distance(rows[i], cols[j]->node);
       if (!std::isfinite(dist)) continue;  // not connected: forbidden
       const double utility =

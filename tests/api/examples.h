@@ -40,6 +40,7 @@ inline AgentStatus example_status(core::AgentId agent = 2) {
   s.link = LinkState::kUp;
   s.stamp_s = 77.5;
   s.distance_m = 142.0;
+  s.mission_area = std::make_pair(core::Vec3(-1, -2, -3), core::Vec3(40, 15.5, 9));
   return s;
 }
 

@@ -65,6 +65,14 @@ TEST(Validation, RejectsNonFiniteNumbers) {
   s = to_msg(testing::example_status());
   s.yaw_rad = kNaN;
   expect_rejected(s, core::ErrorCode::kNonFinite, "yaw_rad");
+  s = to_msg(testing::example_status());
+  s.mission_area_max[1] = kInf;
+  expect_rejected(s, core::ErrorCode::kNonFinite, "mission_area_max[1]");
+  s = to_msg(testing::example_status());
+  s.mission_area_min[2] = s.mission_area_max[2];  // an empty box
+  expect_rejected(s, core::ErrorCode::kInvalidArgument, "mission_area_min[2]");
+  s.has_mission_area = false;  // ignored when absent
+  SIGHTLINE_EXPECT_OK(validate(s));
 
   auto t = to_msg(testing::example_trajectory_sample());
   t.orientation[3] = kNaN;

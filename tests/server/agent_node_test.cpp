@@ -7,6 +7,7 @@
 
 #include "../api/dds_test_support.h"
 #include "sightline/api/publication.h"
+#include "sightline/api/subscription.h"
 
 namespace sightline::tools {
 namespace {
@@ -55,6 +56,28 @@ TEST(AgentNode, AGotoPointWithExploreAfterExploresOnArrivalAndAPlainOneDoesNot) 
   EXPECT_NE(agent.mode(), agent::Mode::kExplore) << "not before it is there";
   node->after_scan(4.0, core::Vec3(0.8, 0, 0), 0.0);
   EXPECT_EQ(agent.mode(), agent::Mode::kExplore);
+}
+
+// The agent's geofence goes out with its status, so that the base station's
+// assignment keeps to it too.
+TEST(AgentNode, TheStatusCarriesTheMissionArea) {
+  const api::ParticipantOptions scope = api::testing::unique_scope();
+  agent::AgentOptions ao;
+  ao.mission_area = std::make_pair(core::Vec3(-1, -2, -3), core::Vec3(10, 20, 30));
+  agent::Agent agent(6, ao, core::Vec3::Zero());
+  auto base = must(api::Participant::create(scope));
+  auto statuses = must(api::Subscription<api::msg::AgentStatus>::create(base));
+  AgentNodeOptions o;
+  o.domain_id = scope.domain_id;
+  o.partition = scope.partition;
+  auto node = must(AgentNode::create(agent, o));
+  node->set_link(0.0, true);
+  node->after_scan(0.0, core::Vec3::Zero(), 0.0);
+  const auto got = api::testing::take_at_least(base, statuses, 1);
+  ASSERT_FALSE(got.empty());
+  ASSERT_TRUE(got.back().value.has_value());
+  EXPECT_EQ(got.back().value->agent, 6u);
+  EXPECT_EQ(got.back().value->mission_area, ao.mission_area);
 }
 
 }  // namespace

@@ -94,6 +94,9 @@ TEST(MissionState, StatusJsonRoundTrips) {
   EXPECT_TRUE(back->goal->isApprox(*s.goal));
   ASSERT_TRUE(back->goal_frontier.has_value());
   EXPECT_EQ(back->goal_frontier->uid, 99u);
+  EXPECT_EQ(back->mission_area, s.mission_area);
+  s.mission_area.reset();
+  EXPECT_FALSE(decode_status_json(encode_status_json(s), 4)->mission_area.has_value());
   EXPECT_FALSE(decode_status_json("{}", 4).has_value());  // a placeholder's
   EXPECT_FALSE(decode_status_json("not json", 4).has_value());
 }

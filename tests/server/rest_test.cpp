@@ -74,6 +74,7 @@ std::shared_ptr<const MissionState> mission() {
   st.mode = api::AgentMode::kExplore;
   st.link = api::LinkState::kUp;
   st.stamp_s = 10.0;
+  st.mission_area = std::make_pair(core::Vec3(-5, -5, -1), core::Vec3(60, 20, 4));
   core::TrajectoryPose pose;
   pose.pose.translation() = core::Vec3(30, 0, 0);
   a1.latest_pose = pose;
@@ -204,6 +205,7 @@ TEST_F(Rest, AgentsListAndOne) {
   EXPECT_EQ(a1.at("link"), "up");
   EXPECT_EQ(a1.at("position"), json::array({30.0, 0.0, 0.0}));
   EXPECT_TRUE(a1.at("reachable").get<bool>());
+  EXPECT_EQ(a1.at("mission_area"), (json{{"min", {-5.0, -5.0, -1.0}}, {"max", {60.0, 20.0, 4.0}}}));
   const json a2 = get(port_, "/api/v1/agents/2").doc();
   EXPECT_EQ(a2.at("kind"), "uav");
   EXPECT_TRUE(a2.at("mode").is_null());

@@ -124,6 +124,41 @@ TEST(TeamPlanner, AssignmentBeatsGreedyChoiceOnAHandBuiltCorridor) {
   EXPECT_NEAR(a->tasks[1].distance_m, 11.0, 0.2);
 }
 
+// An agent's geofence (its status' mission_area) binds the assignment as it
+// binds the agent's own choice: the frontier outside goes to the teammate.
+TEST(TeamPlanner, NoTaskLiesOutsideTheAgentsMissionArea) {
+  MissionState s;
+  drive(s, 1, Vec3(-10, 0, 0), Vec3(30, 0, 0), 1.0);
+  put_agent(s, 1, Vec3(0, 0, 0));
+  put_agent(s, 2, Vec3(20, 0, 0));
+  // F at x = 22 (mean 22.5): agent 2's, by far, without a fence.
+  const auto f = frontier(s, 1, 1, Vec3(22, 0, 0), 10.0, 32.0);
+  const std::vector<core::AgentId> team{1, 2};
+  auto a = must_build(s).assign(team);
+  ASSERT_TRUE(a.ok());
+  ASSERT_EQ(a->tasks.size(), 1u);
+  EXPECT_EQ(a->tasks[0].agent, 2u);
+  // Agent 2 fenced to x <= 22: the mean lies outside; agent 1 takes it.
+  api::AgentStatus& st = s.agents[2].status.emplace();
+  st.agent = 2;
+  st.position = Vec3(20, 0, 0);
+  st.mission_area = std::make_pair(Vec3(-50, -50, -50), Vec3(22, 50, 50));
+  a = must_build(s).assign(team);
+  ASSERT_TRUE(a.ok());
+  ASSERT_EQ(a->tasks.size(), 1u);
+  EXPECT_EQ(a->tasks[0].agent, 1u);
+  EXPECT_EQ(a->tasks[0].frontier, f);
+  EXPECT_EQ(a->outside_mission_area, 1u);
+  // Both fenced out: nobody is sent.
+  api::AgentStatus& one = s.agents[1].status.emplace();
+  one.agent = 1;
+  one.mission_area = st.mission_area;
+  a = must_build(s).assign(team);
+  ASSERT_TRUE(a.ok());
+  EXPECT_TRUE(a->tasks.empty());
+  EXPECT_EQ(a->outside_mission_area, 2u);
+}
+
 TEST(TeamPlanner, NoUgvIsSentToAUavsAirborneObserver) {
   MissionState s;
   drive(s, 1, Vec3(-10, 0, 0), Vec3(30, 0, 0), 1.0);

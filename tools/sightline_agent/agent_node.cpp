@@ -225,6 +225,7 @@ void AgentNode::publish_status(double time_s) {
   st.link = m.link ? api::LinkState::kUp : api::LinkState::kDown;
   st.stamp_s = time_s;
   st.distance_m = m.distance_m;
+  st.mission_area = m.agent.mission_area();
   m.count(m.status->publish(st), "status");
 }
 

@@ -158,6 +158,8 @@ class Agent {
 
   core::AgentId id() const;
   VehicleKind kind() const;
+  /// AgentOptions::mission_area (the agent tells the base station).
+  std::optional<std::pair<core::Vec3, core::Vec3>> mission_area() const;
 
   /// One LiDAR turn: points with the sensor position each was measured from,
   /// and the pose estimate (sensor position, heading) at the end of the turn.

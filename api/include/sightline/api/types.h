@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 
 #include "sightline/core/frontier_summary.h"
 #include "sightline/core/geometry.h"
@@ -73,6 +74,9 @@ struct AgentStatus {
   LinkState link = LinkState::kDown;
   double stamp_s = 0.0;     ///< mission clock
   double distance_m = 0.0;  ///< travelled since the start
+  /// The agent's geofence, min and max corners (world, metres): none of its
+  /// own choices, nor the base station's assignments, lie outside.
+  std::optional<std::pair<core::Vec3, core::Vec3>> mission_area;
 };
 
 /// Topic rt/sightline/trajectory (best effort), one instance per agent.

@@ -143,6 +143,9 @@ struct AssignmentResult {
   std::size_t frontiers_considered = 0;
   /// Agents that could not be placed on the map (no position or no node).
   std::vector<core::AgentId> agents_not_on_map;
+  /// (agent, frontier) pairs left out: the frontier's mean outside the
+  /// agent's mission area (its geofence, which its own selection keeps to).
+  std::size_t outside_mission_area = 0;
   /// Frontiers left out because a teammate's viewpoint observed them.
   std::size_t frontiers_pruned = 0;
 };
@@ -185,11 +188,14 @@ class TeamPlanner {
     core::Vec3 position = core::Vec3::Zero();
     std::optional<core::Vec3> goal;
     storage::AgentKind kind = storage::AgentKind::kUnknown;
+    /// Its geofence (AgentStatus::mission_area): no task outside.
+    std::optional<std::pair<core::Vec3, core::Vec3>> mission_area;
   };
   struct FrontierEntry {
     core::FrontierKey key;
     storage::AgentKind owner_kind = storage::AgentKind::kUnknown;
     core::Vec3 goal = core::Vec3::Zero();
+    core::Vec3 mean = core::Vec3::Zero();  ///< of its Gaussian
     bool has_observer = false;
     double reward = 0.0;
     double trajectory_discount = 1.0;  ///< eq. 14 over trajectory nodes only
