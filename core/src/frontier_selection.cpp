@@ -10,6 +10,9 @@
 namespace sightline::core {
 namespace {
 
+// The nearest selector's utility is 1 / distance, the distance at least this.
+constexpr double kMinUtilityDistanceM = 0.1;
+
 Error range_error(const char* field, const char* range, double value) {
   return make_error(ErrorCode::kInvalidArgument,
                     std::string(field) + " must be in " + range + ", got " + std::to_string(value));
@@ -372,7 +375,13 @@ Selection NearestSelector::choose(const SelectionContext& ctx) {
     best.frontier = key;
     best.version = f.version;
     best.goal = goal;
-    best.utility = -*d;
+    // Nearer is better, and positive: the commitment (select()) compares
+    // utilities by ratio, so the nearest goal is kept until another is
+    // switch_ratio times nearer, as the other selectors keep theirs. (With
+    // -d it never committed and, in the building, flipped between the
+    // frontiers round the start on every update: 1,546 goals in 30 min,
+    // 8.8 % explored.)
+    best.utility = 1.0 / std::max(*d, kMinUtilityDistanceM);
     best.distance_m = *d;
     best_area = f.area_m2;
   }

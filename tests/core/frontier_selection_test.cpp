@@ -491,6 +491,38 @@ TEST(UavSelection, ReachingChiBlacklistOfTheCentreCompletesTheFrontier) {
   EXPECT_EQ(direct.blacklist_size(), 1u);
 }
 
+// The baselines commit too: the nearest goal is kept until another is
+// switch_ratio (1.5) times nearer; the largest until another is 1.5 times
+// larger.
+TEST(FrontierSelection, BaselinesKeepTheirGoalUnlessAnotherIsWorthMore) {
+  std::vector<FrontierSummary> f = {frontier(1, 1, Vec3(4, 0, 0), 2.0, 2.0)};
+  SelectionContext c;
+  c.self = 1;
+  c.frontiers = f;
+  NearestSelector nearest;
+  ASSERT_EQ(nearest.select(c).frontier->uid, 1u);
+  EXPECT_NEAR(nearest.select(c).utility, 1.0 / 4.0, 1e-12);
+  f.push_back(frontier(1, 2, Vec3(0, 3, 0), 2.0, 2.0));  // nearer, not 1.5 x
+  c.frontiers = f;
+  EXPECT_EQ(nearest.select(c).frontier->uid, 1u);
+  NearestSelector fresh;
+  EXPECT_EQ(fresh.select(c).frontier->uid, 2u);
+  f.push_back(frontier(1, 3, Vec3(0, -2.5, 0), 2.0, 2.0));  // 1.6 x nearer
+  c.frontiers = f;
+  EXPECT_EQ(nearest.select(c).frontier->uid, 3u);
+
+  std::vector<FrontierSummary> g = {frontier(1, 1, Vec3(4, 0, 0), 2.0, 2.0)};
+  c.frontiers = g;
+  LargestSelector largest;
+  ASSERT_EQ(largest.select(c).frontier->uid, 1u);
+  g.push_back(frontier(1, 2, Vec3(0, 3, 0), 2.0, 2.8));  // larger, not 1.5 x
+  c.frontiers = g;
+  EXPECT_EQ(largest.select(c).frontier->uid, 1u);
+  g.push_back(frontier(1, 3, Vec3(0, -3, 0), 2.0, 3.2));  // 1.6 x larger
+  c.frontiers = g;
+  EXPECT_EQ(largest.select(c).frontier->uid, 3u);
+}
+
 TEST(FrontierSelection, BaselinesSkipFailedFrontiersUntilUpdated) {
   ThreeFrontiers s;
   NearestSelector nearest;
