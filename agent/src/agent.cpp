@@ -72,9 +72,14 @@ core::Status validate(const AgentOptions& o) {
     return bad("frontier_source must be visibility or octomap, got '" + o.frontier_source + "'");
   }
   if (auto st = prefixed(validate(o.octomap), "octomap"); !st) return st;
+  // Within the wire's coordinate range (api/limits.h kMaxCoordinateM): the
+  // status carries the area, and the base station drops a status beyond it.
+  constexpr double kMaxAreaM = 1.0e6;
   if (const auto& a = o.mission_area; a && !(a->first.allFinite() && a->second.allFinite() &&
-                                             (a->first.array() < a->second.array()).all())) {
-    return bad("mission_area needs finite corners with min < max on every axis");
+                                             (a->first.array() < a->second.array()).all() &&
+                                             a->first.cwiseAbs().maxCoeff() <= kMaxAreaM &&
+                                             a->second.cwiseAbs().maxCoeff() <= kMaxAreaM)) {
+    return bad("mission_area needs finite corners within +-1e6 m with min < max on every axis");
   }
   if (!(o.observer_fallback_radius_m > 0.0 && o.observer_fallback_radius_m <= 50.0))
     return bad("observer_fallback_radius_m must be in (0, 50]");

@@ -270,6 +270,12 @@ RestApi::~RestApi() { stop_planner(); }
 
 std::shared_ptr<const TeamPlanner> RestApi::build_planner(const MissionState& state) const {
   const std::lock_guard<std::mutex> build_lock(build_mutex_);
+  {
+    // Another request (or the thread) built one for this or a newer
+    // revision meanwhile: keep it (never go back to an older state).
+    const std::lock_guard<std::mutex> lock(planner_mutex_);
+    if (planner_ && planner_->revision() >= state.revision) return planner_;
+  }
   const double started = now_s();
   auto built = TeamPlanner::build(state, options_.planner, &viewpoint_index_);
   viewpoint_index_.prune();
@@ -278,9 +284,14 @@ std::shared_ptr<const TeamPlanner> RestApi::build_planner(const MissionState& st
   planner_built_at_s_ = t;  // a failed build waits out the period too
   planner_build_s_ = t - started;
   if (!built) {
-    spdlog::warn("route planner for revision {}: {}", state.revision, built.error().message);
+    // Logged when the reason changes, not every period.
+    if (built.error().message != planner_error_) {
+      spdlog::warn("route planner for revision {}: {}", state.revision, built.error().message);
+    }
+    planner_error_ = built.error().message;
     return nullptr;
   }
+  planner_error_.clear();
   planner_ = std::make_shared<const TeamPlanner>(std::move(*built));
   ++planner_generation_;
   return planner_;
@@ -319,7 +330,12 @@ void RestApi::run_planner() {
   const double poll = std::clamp(options_.min_planner_rebuild_s, 0.02, 0.25);
   auto next = clock::now();
   while (planner_worker_.sleep_until(next)) {
-    const auto state = backend_.snapshot ? backend_.snapshot() : nullptr;
+    std::shared_ptr<const MissionState> state;
+    try {
+      state = backend_.snapshot ? backend_.snapshot() : nullptr;
+    } catch (const std::exception& e) {
+      spdlog::error("route planner: no snapshot: {}", e.what());
+    }
     std::uint64_t have = 0;
     bool any = false;
     {
@@ -424,13 +440,20 @@ HttpResponse RestApi::handle(const HttpRequest& request) const {
   const std::uint64_t generation = planner_generation_.load();
   {
     const std::lock_guard<std::mutex> lock(cache_mutex_);
-    if (cache_revision_ != state->revision || cache_generation_ != generation) {
-      cache_.clear();
-      cache_order_.clear();
-      cache_revision_ = state->revision;
-      cache_generation_ = generation;
+    // A request on an older snapshot, or that read the planner generation
+    // just before a newer planner came, neither clears the newer cache nor
+    // is served from it (nor stored, below).
+    const bool older = state->revision < cache_revision_ ||
+                       (state->revision == cache_revision_ && generation < cache_generation_);
+    if (!older) {
+      if (cache_revision_ != state->revision || cache_generation_ != generation) {
+        cache_.clear();
+        cache_order_.clear();
+        cache_revision_ = state->revision;
+        cache_generation_ = generation;
+      }
+      if (const auto hit = cache_.find(request.target); hit != cache_.end()) return hit->second;
     }
-    if (const auto hit = cache_.find(request.target); hit != cache_.end()) return hit->second;
   }
   HttpResponse out = compute(request, state);
   if (out.status == 200 && out.cacheable) {
@@ -777,13 +800,18 @@ HttpResponse RestApi::compute(const HttpRequest& request,
       const RouteEnd to = parse_route_end("to", q.at("to"));
       const auto planner = planner_for(state);
       if (!planner) {
-        if (background_) {
-          HttpResponse r =
-              error_response(503, "unavailable", "the route planner is not built yet; retry");
-          r.retry_after_s = 1;
-          return r;
+        std::string failed;
+        {
+          const std::lock_guard<std::mutex> lock(planner_mutex_);
+          failed = planner_error_;
         }
-        return error_response(500, "internal", "the planner could not be built");
+        if (!failed.empty()) {
+          return error_response(500, "internal", "the route planner could not be built: " + failed);
+        }
+        HttpResponse r =
+            error_response(503, "unavailable", "the route planner is not built yet; retry");
+        r.retry_after_s = 1;
+        return r;
       }
       auto r = planner->route(from, to);
       if (!r) {

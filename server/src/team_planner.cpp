@@ -203,7 +203,9 @@ core::Result<TeamPlanner> TeamPlanner::build(const MissionState& state,
             if (!(r > 0.0 && r <= options.observe_range_m)) continue;
             // The frontier's far side along the teammate's ray.
             const core::Vec3 u = (m - v->position) / r;
-            const double spread = std::sqrt(std::max(0.0, u.dot(f.gaussian.covariance * u)));
+            const double q = u.dot(f.gaussian.covariance * u);
+            if (!std::isfinite(q)) continue;  // (ingest rejects such covariances)
+            const double spread = std::sqrt(std::max(0.0, q));
             const core::Vec3 far = m + options.observe_extent_sigmas * spread * u;
             if (far.allFinite() &&
                 index(v)->observes(far, options.observe_margin_m, options.observe_range_m)) {

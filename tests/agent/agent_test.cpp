@@ -133,6 +133,8 @@ TEST(Agent, FrontiersOutsideTheMissionAreaAreNeverChosen) {
   AgentOptions bad;
   bad.mission_area = std::make_pair(Vec3(0, 0, 0), Vec3(5, 0, 3));  // flat
   EXPECT_NE(validate(bad).error().message.find("mission_area"), std::string::npos);
+  bad.mission_area = std::make_pair(Vec3(-2e6, 0, 0), Vec3(5, 1, 3));  // beyond the wire's range
+  EXPECT_NE(validate(bad).error().message.find("mission_area"), std::string::npos);
 }
 
 // Commands change the mode; stop hands the vehicle an empty path; bad

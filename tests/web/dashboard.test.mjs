@@ -118,22 +118,25 @@ test('frontiers a teammate has seen are marked pruned and filtered by state', as
   await waitFor('a pruned frontier on the server', async () =>
     (await mission.api('/api/v1/frontiers?state=pruned&limit=1')).total > 0, 120000);
   const filter = page.getByTestId('frontier-filter-state');
-  await filter.selectOption('pruned');
-  const rows = () => page.evaluate(() => [...document.querySelectorAll('[data-testid^=frontier-row-]')]
-    .map((tr) => ({ pruned: tr.dataset.pruned, seenBy: tr.children[7].textContent })));
-  // Frontiers come and go: wait for a listing in which every row is pruned
-  // and names the viewpoint that saw it.
-  await waitFor('only pruned rows, each naming its viewpoint', async () => {
-    const r = await rows();
-    return r.length > 0 && r.every((x) => x.pruned === 'true' && /viewpoint \d+/.test(x.seenBy));
-  }, 30000);
-  await page.screenshot({ path: join(artifacts, 'dashboard-pruned.png') });
-  await filter.selectOption('open');
-  await waitFor('only open rows', async () => {
-    const r = await rows();
-    return r.length > 0 && r.every((x) => x.pruned === 'false' && x.seenBy === '—');
-  }, 30000);
-  await filter.selectOption('');
+  try {
+    await filter.selectOption('pruned');
+    const rows = () => page.evaluate(() => [...document.querySelectorAll('[data-testid^=frontier-row-]')]
+      .map((tr) => ({ pruned: tr.dataset.pruned, seenBy: tr.children[7].textContent })));
+    // Frontiers come and go: wait for a listing in which every row is pruned
+    // and names the viewpoint that saw it.
+    await waitFor('only pruned rows, each naming its viewpoint', async () => {
+      const r = await rows();
+      return r.length > 0 && r.every((x) => x.pruned === 'true' && /viewpoint \d+/.test(x.seenBy));
+    }, 30000);
+    await page.screenshot({ path: join(artifacts, 'dashboard-pruned.png') });
+    await filter.selectOption('open');
+    await waitFor('only open rows', async () => {
+      const r = await rows();
+      return r.length > 0 && r.every((x) => x.pruned === 'false' && x.seenBy === '—');
+    }, 30000);
+  } finally {
+    await filter.selectOption('');  // the later tests read every row
+  }
   assert.deepEqual(pageErrors, []);
 });
 

@@ -173,7 +173,8 @@ class RestApi {
   mutable std::shared_ptr<const TeamPlanner> planner_;
   mutable double planner_built_at_s_ = -1e300;
   mutable double planner_build_s_ = 0.0;
-  mutable std::mutex build_mutex_;  // one build at a time; viewpoint_index_
+  mutable std::string planner_error_;  ///< why the last build failed, if it did
+  mutable std::mutex build_mutex_;     // one build at a time; viewpoint_index_
   mutable ViewpointIndexCache viewpoint_index_;
   std::atomic<bool> background_{false};
   Worker planner_worker_;
