@@ -24,15 +24,21 @@ void serve_until(AgentNode& node, std::size_t count, double time_s) {
   ASSERT_EQ(node.stats().commands_received, count);
 }
 
-TEST(AgentNode, AGotoPointWithExploreAfterExploresOnArrivalAndAPlainOneDoesNot) {
-  const api::ParticipantOptions scope = api::testing::unique_scope();
-  agent::Agent agent(5, agent::AgentOptions{}, core::Vec3::Zero());
+// A node for `agent` in `scope`, its link up, after a first scan at the origin.
+std::unique_ptr<AgentNode> started_node(agent::Agent& agent, const api::ParticipantOptions& scope) {
   AgentNodeOptions o;
   o.domain_id = scope.domain_id;
   o.partition = scope.partition;
   auto node = must(AgentNode::create(agent, o));
   node->set_link(0.0, true);
   node->after_scan(0.0, core::Vec3::Zero(), 0.0);
+  return node;
+}
+
+TEST(AgentNode, AGotoPointWithExploreAfterExploresOnArrivalAndAPlainOneDoesNot) {
+  const api::ParticipantOptions scope = api::testing::unique_scope();
+  agent::Agent agent(5, agent::AgentOptions{}, core::Vec3::Zero());
+  auto node = started_node(agent, scope);
   auto base = must(api::Participant::create(scope));
   auto commands = must(api::Publication<api::msg::Command>::create(base));
 
@@ -67,12 +73,7 @@ TEST(AgentNode, TheStatusCarriesTheMissionArea) {
   agent::Agent agent(6, ao, core::Vec3::Zero());
   auto base = must(api::Participant::create(scope));
   auto statuses = must(api::Subscription<api::msg::AgentStatus>::create(base));
-  AgentNodeOptions o;
-  o.domain_id = scope.domain_id;
-  o.partition = scope.partition;
-  auto node = must(AgentNode::create(agent, o));
-  node->set_link(0.0, true);
-  node->after_scan(0.0, core::Vec3::Zero(), 0.0);
+  auto node = started_node(agent, scope);
   const auto got = api::testing::take_at_least(base, statuses, 1);
   ASSERT_FALSE(got.empty());
   ASSERT_TRUE(got.back().value.has_value());

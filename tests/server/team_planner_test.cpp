@@ -94,15 +94,21 @@ TEST(TeamPlanner, DisconnectedMapsGiveNoRouteAndNoTask) {
   EXPECT_EQ(a->tasks[0].agent, 2u);  // only agent 2 can reach it
 }
 
+// One corridor x = -10 .. 30 (agent 1's nodes every metre, stamped x + 10);
+// agent 1 at x = 0, agent 2 at x = 20.
+MissionState corridor_of_two() {
+  MissionState s;
+  drive(s, 1, Vec3(-10, 0, 0), Vec3(30, 0, 0), 1.0);
+  put_agent(s, 1, Vec3(0, 0, 0));
+  put_agent(s, 2, Vec3(20, 0, 0));
+  return s;
+}
+
 // Where each robot choosing greedily sends both to the same frontier, or the
 // first to choose takes what the second needed, the team assignment is
 // better.
 TEST(TeamPlanner, AssignmentBeatsGreedyChoiceOnAHandBuiltCorridor) {
-  MissionState s;
-  // One corridor x = -10 .. 30; agent 1 at x = 0, agent 2 at x = 20.
-  drive(s, 1, Vec3(-10, 0, 0), Vec3(30, 0, 0), 1.0);
-  put_agent(s, 1, Vec3(0, 0, 0));
-  put_agent(s, 2, Vec3(20, 0, 0));
+  MissionState s = corridor_of_two();
   // F1 at x = 9, reward 10: agent 1 sees 10/9 = 1.11, agent 2 10/11 = 0.91.
   // F2 at x = -2, reward 2: agent 1 sees 2/2 = 1.0, agent 2 2/22 = 0.09.
   // (Each hangs from the node at its own x: node stamps are x + 10.)
@@ -127,10 +133,7 @@ TEST(TeamPlanner, AssignmentBeatsGreedyChoiceOnAHandBuiltCorridor) {
 // An agent's geofence (its status' mission_area) binds the assignment as it
 // binds the agent's own choice: the frontier outside goes to the teammate.
 TEST(TeamPlanner, NoTaskLiesOutsideTheAgentsMissionArea) {
-  MissionState s;
-  drive(s, 1, Vec3(-10, 0, 0), Vec3(30, 0, 0), 1.0);
-  put_agent(s, 1, Vec3(0, 0, 0));
-  put_agent(s, 2, Vec3(20, 0, 0));
+  MissionState s = corridor_of_two();
   // F at x = 22 (mean 22.5): agent 2's, by far, without a fence.
   const auto f = frontier(s, 1, 1, Vec3(22, 0, 0), 10.0, 32.0);
   const std::vector<core::AgentId> team{1, 2};
