@@ -1,6 +1,7 @@
 #include "sightline/server/ingest_server.h"
 
 #include <spdlog/spdlog.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <atomic>
@@ -228,6 +229,23 @@ core::Result<storage::CommandRecord> IngestServer::send_command(api::Command com
     return written.error();
   }
   if (impl_->options.on_command) impl_->options.on_command(*sent);
+  {
+    // The timeline names who sent it: the team assignment marks its own.
+    const auto params = nlohmann::json::parse(params_json, nullptr, /*allow_exceptions=*/false);
+    const bool assigned = params.is_object() && params.contains("source") &&
+                          params["source"].is_string() && params["source"] == "assignment";
+    storage::WriteBatch b;
+    storage::EventRecord e;
+    e.stamp_s = now;
+    e.source = assigned ? "assignment" : "operator";
+    e.message = "command " + std::to_string(sent->id) + " (" + sent->kind + ") sent to agent " +
+                std::to_string(sent->agent);
+    if (auto s = b.append_event(std::move(e)); s) {
+      if (auto w = impl_->store->write(std::move(b)); !w) {
+        spdlog::error("mission database: command event not stored: {}", w.error().message);
+      }
+    }
+  }
   return *sent;
 }
 
@@ -349,10 +367,25 @@ std::size_t IngestServer::Impl::round(storage::WriteBatch& batch) {
     batch = storage::WriteBatch();
   }
   // Acknowledgements move commands (created by issue 6's dispatcher) through
-  // their lifecycle, durably and behind the batch above.
+  // their lifecycle, durably and behind the batch above; each step is also an
+  // event of the agent's (a rejection or a failure a warning, with why).
+  storage::WriteBatch events;
   for (const api::CommandAck& a : new_acks) {
     auto r = store->transition_command(static_cast<storage::CommandId>(a.command_id),
                                        command_state_of(a.state), now, a.reason);
+    if (r) {
+      const bool bad = r->state == storage::CommandState::kRejected ||
+                       r->state == storage::CommandState::kFailed;
+      storage::EventRecord e;
+      e.stamp_s = now;
+      e.severity = bad ? storage::Severity::kWarning : storage::Severity::kInfo;
+      e.source = "agent/" + std::to_string(a.agent);
+      e.message = "command " + std::to_string(r->id) + " (" + r->kind + ") " +
+                  storage::to_string(r->state) + (r->reason.empty() ? "" : ": " + r->reason);
+      if (auto s = events.append_event(std::move(e)); !s) {
+        spdlog::debug("command {}: no event: {}", r->id, s.error().message);
+      }
+    }
     if (r && options.on_command) options.on_command(*r);
     if (!r && r.error().code != storage::ErrorCode::kNotFound &&
         r.error().code != storage::ErrorCode::kIllegalTransition) {
@@ -360,6 +393,11 @@ std::size_t IngestServer::Impl::round(storage::WriteBatch& batch) {
     } else if (!r) {
       spdlog::debug("ack of command {} from agent {}: {}", a.command_id, a.agent,
                     r.error().message);
+    }
+  }
+  if (!events.empty()) {
+    if (auto s = store->write(std::move(events)); !s) {
+      spdlog::error("mission database: command events not stored: {}", s.error().message);
     }
   }
   return count;

@@ -214,13 +214,33 @@ void MissionFolder::check(const storage::Status& s) {
 void MissionFolder::on_status(const api::AgentStatus& status, double now_s,
                               storage::WriteBatch& batch) {
   AgentState& a = agent(status.agent);
-  if (!a.reachable) {
+  const auto event = [&](storage::Severity severity, std::string message) {
     storage::EventRecord e;
     e.stamp_s = now_s;
-    e.severity = storage::Severity::kInfo;
+    e.severity = severity;
     e.source = "agent/" + std::to_string(status.agent);
-    e.message = a.status ? "agent reachable again" : "agent joined";
+    e.message = std::move(message);
     check(batch.append_event(std::move(e)));
+  };
+  if (!a.reachable) {
+    event(storage::Severity::kInfo, a.status ? "agent reachable again" : "agent joined");
+  }
+  // What the operator watches for: the agent's own view of its link, its
+  // mode and the explore-sync cycle, as they change.
+  if (const auto& was = a.status) {
+    if (was->link != status.link) {
+      event(status.link == api::LinkState::kUp ? storage::Severity::kInfo
+                                               : storage::Severity::kWarning,
+            std::string("link ") + api::to_string(status.link));
+    }
+    if (was->mode != status.mode) {
+      event(storage::Severity::kInfo, std::string("mode ") + api::to_string(was->mode) + " -> " +
+                                          api::to_string(status.mode));
+    } else if (status.mode == api::AgentMode::kExploreSync &&
+               was->sync_phase != status.sync_phase) {
+      event(storage::Severity::kInfo,
+            std::string("explore-sync: ") + api::to_string(status.sync_phase));
+    }
   }
   a.kind = storage_kind(status.kind);
   a.status = status;

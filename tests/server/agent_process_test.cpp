@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <thread>
 
 #include "../api/dds_test_support.h"
 #include "../api/expect_ok.h"
@@ -284,6 +285,23 @@ TEST_F(AgentProcess, CommandRoundTripFromRestToTheAgentAndBack) {
     EXPECT_EQ(states, (std::vector<std::string>{"created", "sent", "completed"}));
   }
   EXPECT_FALSE(doc.at("completed_s").is_null());
+  // The event timeline says who sent it and how it ended (written behind
+  // the command's transitions).
+  const std::string name = "command " + std::to_string(id) + " (stop) ";
+  bool sent_event = false;
+  bool completed_event = false;
+  const auto events_deadline = api::deadline_in(kWaitLimit);
+  while (!(sent_event && completed_event) && std::chrono::steady_clock::now() < events_deadline) {
+    auto page = server->store().list_events();
+    ASSERT_TRUE(page.ok()) << page.error().message;
+    for (const storage::EventRecord& e : page->events) {
+      sent_event |= e.source == "operator" && e.message == name + "sent to agent 4";
+      completed_event |= e.source == "agent/4" && e.message == name + "completed";
+    }
+    std::this_thread::yield();
+  }
+  EXPECT_TRUE(sent_event);
+  EXPECT_TRUE(completed_event);
 
   // One the agent refuses: a goto to a point is accepted, a frontier it does
   // not have is refused by the server before anything is sent.

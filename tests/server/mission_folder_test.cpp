@@ -1,10 +1,16 @@
 // MissionFolder and the state's round trip through storage records, without
-// DDS or a database: the rules the ingest applies to every sample.
+// DDS (and but for the events' test, without a database): the rules the
+// ingest applies to every sample.
 
 #include <gtest/gtest.h>
 
+#include <string>
+#include <vector>
+
 #include "../api/examples.h"
 #include "sightline/server/mission_state.h"
+#include "sightline/storage/mission_store.h"
+#include "test_dir.h"
 
 namespace sightline::server {
 namespace {
@@ -54,6 +60,39 @@ TEST(MissionFolder, StatusMakesTheAgentReachableAndNoWritersMarksItUnreachable) 
   folder.on_agent_unreachable(2, 60.0, batch);
   EXPECT_FALSE(folder.state().agents.at(2).reachable);
   EXPECT_TRUE(folder.state().agents.at(2).status.has_value());  // kept
+}
+
+// The timeline's events from statuses: joining, and then only changes of the
+// link, the mode and the explore-sync phase (a repeated status adds none).
+TEST(MissionFolder, StatusChangesAreEvents) {
+  const auto dir = sightline::test::fresh_test_dir("sightline_folder_");
+  auto store = storage::open_mission_store(dir / "mission.db");
+  ASSERT_TRUE(store.ok()) << store.error().message;
+  MissionFolder folder;
+  storage::WriteBatch batch;
+  api::AgentStatus s = api::testing::example_status(2);  // explore-sync, returning, link up
+  folder.on_status(s, 50.0, batch);
+  folder.on_status(s, 51.0, batch);  // nothing new
+  s.sync_phase = api::SyncPhase::kSyncing;
+  folder.on_status(s, 52.0, batch);
+  s.link = api::LinkState::kDown;
+  s.mode = api::AgentMode::kExplore;
+  s.sync_phase = api::SyncPhase::kExploring;
+  folder.on_status(s, 53.0, batch);
+  ASSERT_TRUE((*store)->write(std::move(batch)).ok());
+  ASSERT_TRUE((*store)->flush().ok());
+  auto page = (*store)->list_events();
+  ASSERT_TRUE(page.ok()) << page.error().message;
+  std::vector<std::string> messages;
+  for (const auto& e : page->events) {
+    messages.push_back(e.message);
+    EXPECT_EQ(e.source, "agent/2");
+  }
+  EXPECT_EQ(messages, (std::vector<std::string>{"agent joined", "explore-sync: syncing",
+                                                "link down", "mode explore_sync -> explore"}));
+  ASSERT_EQ(page->events.size(), 4u);
+  EXPECT_EQ(page->events[2].severity, storage::Severity::kWarning);  // the link lost
+  EXPECT_EQ(page->events[3].severity, storage::Severity::kInfo);
 }
 
 TEST(MissionFolder, ACorrectionKeepsThePoseStampAndMarksItCorrected) {
