@@ -399,7 +399,7 @@ namespace {
 // and Dijkstra pops keys in non-decreasing order, so a key is kept in the
 // bucket of the highest bit in which it differs from the last key popped;
 // a pop empties the lowest non-empty bucket into lower ones. Each entry moves
-// down at most 32 times and usually once or twice: measured 1.8x faster than
+// down at most 32 times and usually once or twice: about 20 % faster than
 // std::priority_queue on the assignment bench (docs/benchmarks.md). The float
 // is only the order; distances accumulate in doubles, and a node improved
 // after it was popped (within float rounding) is pushed again, so results
