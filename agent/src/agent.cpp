@@ -149,7 +149,15 @@ struct Agent::Impl {
                                  : o.selector;
     selector = std::move(core::make_selector(name).value());
     if (o.kind == VehicleKind::kUgv) ground.add_footprint(home);
-    if (o.frontier_source == "octomap") octo = std::make_unique<OctomapFrontierMap>(o.octomap);
+    // The mission area bounds the frontiers at their source (both kinds): a
+    // frontier is only the part of an opening inside it.
+    if (options.mission_area && !options.pipeline.frontier_region) {
+      options.pipeline.frontier_region = options.mission_area;
+    }
+    if (options.mission_area && !options.octomap.region)
+      options.octomap.region = options.mission_area;
+    if (o.frontier_source == "octomap")
+      octo = std::make_unique<OctomapFrontierMap>(options.octomap);
   }
 
   // --- state ---
@@ -458,7 +466,10 @@ struct Agent::Impl {
   void select_and_plan() {
     for (int attempt = 0; attempt < 5; ++attempt) {
       const std::vector<core::FrontierSummary> frontiers = candidate_frontiers();
-      if (std::getenv("SL_AGENT_DEBUG_FRONTIERS") && now - last_dump_s >= 20.0) {
+      // SL_AGENT_DEBUG_FRONTIERS=PERIOD_S (20 when not a number above 0).
+      const char* dump = std::getenv("SL_AGENT_DEBUG_FRONTIERS");
+      const double dump_period_s = dump && std::atof(dump) > 0.0 ? std::atof(dump) : 20.0;
+      if (dump && now - last_dump_s >= dump_period_s) {
         last_dump_s = now;
         for (const auto& f : frontiers) {
           const core::Vec3 m = f.gaussian.mean;
@@ -942,6 +953,22 @@ struct Agent::Impl {
     if (!vf) return;  // too few points so far (e.g. the first scans)
     auto report = tracker.update(*vf, anchor, now, store);
     if (!report) return;
+    if (std::getenv("SL_AGENT_DEBUG_TRACKER")) {
+      std::fprintf(stderr,
+                   "t=%.1f agent %u update at (%.1f %.1f %.1f): %zu candidates (%zu tris, %zu "
+                   "removed by %zu stored viewpoints), old %zu in range %zu updated %zu tris "
+                   "removed, %zu clusters %zu below area, +%zu -%zu\n",
+                   now, id, sensor.x(), sensor.y(), sensor.z(), report->candidates,
+                   report->candidate_triangles, report->candidate_triangles_removed,
+                   report->viewpoints_consulted, report->old_frontiers_in_range,
+                   report->old_frontiers_updated, report->old_triangles_removed, report->clusters,
+                   report->clusters_below_area, report->added.size(), report->removed.size());
+      for (const auto& c : vf->frontiers) {
+        const core::Vec3 m = c.gaussian.mean;
+        std::fprintf(stderr, "t=%.1f agent %u   candidate mean (%.1f %.1f %.1f) area %.1f\n", now,
+                     id, m.x(), m.y(), m.z(), c.area_m2);
+      }
+    }
     ++stats.updates;
     for (const std::uint64_t uid : report->removed) {
       observers.erase(uid);

@@ -26,6 +26,9 @@ core::Status validate(const OctomapFrontierOptions& o) {
     return bad("max_diameter_m must be in (0, 100]");
   if (!(o.min_area_m2 >= 0.0 && o.min_area_m2 <= 1e6))
     return bad("min_area_m2 must be in [0, 1e6]");
+  if (o.region && !(o.region->first.allFinite() && o.region->second.allFinite() &&
+                    (o.region->second.array() > o.region->first.array()).all()))
+    return bad("region needs finite corners with min < max on every axis");
   return core::Ok{};
 }
 
@@ -68,6 +71,13 @@ struct OctomapFrontierMap::Impl {
     return {c.x(), c.y(), c.z()};
   }
 
+  bool outside_region(const octomap::point3d& c) const {
+    if (!options.region) return false;
+    const core::Vec3 p(c.x(), c.y(), c.z());
+    return (p.array() < options.region->first.array()).any() ||
+           (p.array() > options.region->second.array()).any();
+  }
+
   // Free leaves within `radius` of `a` with an unknown 6-neighbour, at the
   // finest resolution (a pruned free leaf contributes the voxels on its faces).
   void extract_keys(const core::Vec3& a, double radius, std::vector<Key>& out) const {
@@ -93,6 +103,7 @@ struct OctomapFrontierMap::Impl {
             const octomap::point3d c = tree.keyToCoord(k);
             const double dx = c.x() - a.x(), dy = c.y() - a.y(), dz = c.z() - a.z();
             if (dx * dx + dy * dy + dz * dz > r2) continue;
+            if (outside_region(c)) continue;
             bool frontier = false;
             for (int axis = 0; axis < 3 && !frontier; ++axis) {
               for (int sgn = -1; sgn <= 1 && !frontier; sgn += 2) {

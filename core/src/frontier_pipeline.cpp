@@ -48,6 +48,17 @@ Result<ViewpointFrontiers> run(std::span<const VoxelStats> voxels, const Vec3& v
     surfaces = SurfaceIndex(means, o.discontinuity.surface_check_radius_m);
   }
   out.discontinuity_counts = split_long_edges(out.mesh, o.discontinuity, &surfaces);
+  if (o.frontier_region) {
+    const auto& [lo, hi] = *o.frontier_region;
+    for (std::size_t v = 0; v < out.mesh.vertices.size(); ++v) {
+      const Vec3& x = out.mesh.vertices[v];
+      if (out.mesh.is_frontier[v] &&
+          ((x.array() < lo.array()).any() || (x.array() > hi.array()).any())) {
+        out.mesh.is_frontier[v] = 0;
+        ++out.discontinuity_counts.outside_region;
+      }
+    }
+  }
   notify(observer, PipelineStage::kDiscontinuity);
 
   out.frontiers = segment_frontiers(out.mesh, o.segmentation, first_uid, &out.segmentation_counts);
@@ -80,6 +91,16 @@ Status validate(const FrontierPipelineOptions& o) {
   if (auto st = prefixed(validate(o.visibility), "visibility"); !st) return st;
   if (auto st = prefixed(validate(o.discontinuity), "discontinuity"); !st) return st;
   if (auto st = prefixed(validate(o.segmentation), "segmentation"); !st) return st;
+  if (o.frontier_region) {
+    const auto& [lo, hi] = *o.frontier_region;
+    if (!lo.allFinite() || !hi.allFinite()) {
+      return make_error(ErrorCode::kInvalidArgument, "frontier_region corners must be finite");
+    }
+    if (!(hi.array() > lo.array()).all()) {
+      return make_error(ErrorCode::kInvalidArgument,
+                        "frontier_region must have min < max on every axis");
+    }
+  }
   return Ok{};
 }
 

@@ -103,20 +103,23 @@ TEST_P(BothSources, FindTheDoorwayFrontier) {
 
 INSTANTIATE_TEST_SUITE_P(Agent, BothSources, ::testing::Values("visibility", "octomap"));
 
-// Frontiers outside the mission area are tracked but never chosen: the
-// doorway's frontier at x = 6.15 is the goal without an area, and with one
-// that ends at x = 5.5 there is none (the room's other frontiers, if any,
-// are inside and may be chosen, but never one beyond the door).
-TEST(Agent, FrontiersOutsideTheMissionAreaAreNeverChosen) {
+// The mission area bounds the frontiers at their source: without an area the
+// doorway's frontier (mean at x = 8.2 through the door in the x = 6.15 wall;
+// OctoMap's at x = 5.4, free voxels in and before the doorway) is tracked
+// and chosen; with one that ends at x = 5 its points (voxels) beyond are not
+// frontier points, so no frontier beyond the fence is tracked, let alone
+// chosen (the room's other frontiers, if any, are inside and may be chosen).
+TEST_P(BothSources, TheMissionAreaBoundsTheFrontiers) {
   for (const bool fenced : {false, true}) {
     AgentOptions o;
-    if (fenced) o.mission_area = std::make_pair(Vec3(0, 0, -1), Vec3(5.5, 6.3, 4));
+    o.frontier_source = GetParam();
+    if (fenced) o.mission_area = std::make_pair(Vec3(0, 0, -1), Vec3(5.0, 6.3, 4));
     Agent a(1, o, Vec3(3, 3, 0.15));
     a.explore();
     feed(a, room(), Vec3(3, 3, 0.15 + o.sensor_height_m), 3);
-    const auto beyond = [](const core::FrontierSummary& f) { return f.gaussian.mean.x() > 5.5; };
+    const auto beyond = [](const core::FrontierSummary& f) { return f.gaussian.mean.x() > 5.0; };
     const std::vector<core::FrontierSummary> fs = a.frontiers();
-    ASSERT_TRUE(std::any_of(fs.begin(), fs.end(), beyond)) << "tracked either way";
+    EXPECT_EQ(std::any_of(fs.begin(), fs.end(), beyond), !fenced);
     // The chosen frontier (by its mean), if any.
     const std::optional<core::FrontierKey> key = a.summary(1.0).goal_frontier;
     const auto chosen = std::find_if(fs.begin(), fs.end(), [&](const core::FrontierSummary& f) {
@@ -135,6 +138,12 @@ TEST(Agent, FrontiersOutsideTheMissionAreaAreNeverChosen) {
   EXPECT_NE(validate(bad).error().message.find("mission_area"), std::string::npos);
   bad.mission_area = std::make_pair(Vec3(-2e6, 0, 0), Vec3(5, 1, 3));  // beyond the wire's range
   EXPECT_NE(validate(bad).error().message.find("mission_area"), std::string::npos);
+  AgentOptions region;
+  region.octomap.region = std::make_pair(Vec3(0, 0, 0), Vec3(5, 0, 3));
+  EXPECT_NE(validate(region).error().message.find("octomap.region"), std::string::npos);
+  region = AgentOptions{};
+  region.pipeline.frontier_region = core::Box3{Vec3(0, 0, 0), Vec3(5, 1, std::nan(""))};
+  EXPECT_NE(validate(region).error().message.find("frontier_region"), std::string::npos);
 }
 
 // Commands change the mode; stop hands the vehicle an empty path; bad

@@ -195,5 +195,43 @@ TEST(FrontierScenes, ElevationBandLimitsTheSphere) {
   EXPECT_FALSE(r->frontiers.empty());
 }
 
+TEST(FrontierScenes, TheFrontierRegionKeepsTheSkyOverAnOpenTopOut) {
+  // The corridor without its ceiling, as the mine's drifts (walls only): the
+  // sky's cap joins the caps down the corridor.
+  Scene scene;
+  scene.add_box(Box{Vec3(-20, -1, 0), Vec3(20, 1, 2.5)},
+                {Box{Vec3(-21, -1.1, 2.4), Vec3(21, 1.1, 2.6)}});
+  const Vec3 eye(0.3, 0.1, 1.0);
+  const ViewpointFrontiers open = run(scene, eye);
+  std::size_t above = 0;
+  for (const core::Frontier& f : open.frontiers) {
+    for (const auto idx : f.frontier_points) above += f.vertices[idx].z() > 2.5 ? 1 : 0;
+  }
+  EXPECT_GT(above, 0u) << "the scene should show the sky";
+
+  FrontierPipelineOptions o;
+  o.frontier_region = core::Box3{Vec3(-30, -30, -0.5), Vec3(30, 30, 2.5)};
+  const ViewpointFrontiers r = run(scene, eye, o);
+  EXPECT_GT(r.discontinuity_counts.outside_region, 0u);
+  bool plus = false;
+  bool minus = false;
+  for (const core::Frontier& f : r.frontiers) {
+    for (const auto idx : f.frontier_points) {
+      EXPECT_LE(f.vertices[idx].z(), 2.5) << "frontier point outside the region";
+    }
+    const Vec3& m = f.gaussian.mean;
+    if (m.x() - eye.x() > 6.0 && m.z() < 2.5) plus = true;
+    if (m.x() - eye.x() < -6.0 && m.z() < 2.5) minus = true;
+  }
+  EXPECT_TRUE(plus) << "no frontier down the corridor (+x) inside the region";
+  EXPECT_TRUE(minus) << "no frontier down the corridor (-x) inside the region";
+
+  o.frontier_region = core::Box3{Vec3(0, 0, 0), Vec3(1, 0, 1)};
+  core::VoxelCache empty;
+  auto bad = core::compute_viewpoint_frontiers(empty, eye, o);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("frontier_region"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace sightline::test

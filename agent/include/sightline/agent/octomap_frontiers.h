@@ -20,6 +20,7 @@
 #include <memory>
 #include <optional>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "sightline/core/geometry.h"
@@ -42,6 +43,10 @@ struct OctomapFrontierOptions {
   /// eta_area, square metres: groups whose voxel-face area (count x
   /// resolution^2) is at most this are dropped. Range [0, 1e6].
   double min_area_m2 = 0.2;
+  /// The region worth exploring, as core::FrontierPipelineOptions::
+  /// frontier_region: free voxels whose centres lie outside it are never
+  /// frontier voxels. Unset: everywhere. Corners finite, min < max.
+  std::optional<std::pair<core::Vec3, core::Vec3>> region;
 };
 
 core::Status validate(const OctomapFrontierOptions& options);

@@ -62,6 +62,8 @@ struct DiscontinuityCounts {
   std::size_t triangles_one_long = 0;
   std::size_t triangles_two_long = 0;
   std::size_t triangles_three_long = 0;
+  /// Frontier points outside FrontierPipelineOptions::frontier_region, unmarked.
+  std::size_t outside_region = 0;
 };
 
 /// Splits every edge longer than long_edge_m at its midpoint, adds the

@@ -6,8 +6,10 @@
 // (eq. 7-8) -> segmentation (Algorithm 1).
 
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "sightline/core/frontier_mesh.h"
@@ -22,6 +24,9 @@ namespace sightline::core {
 
 /// Every parameter of the single-viewpoint pipeline, the paper's values as
 /// defaults. Loadable from JSON (options_json.h).
+/// An axis-aligned box, world coordinates: min and max corners.
+using Box3 = std::pair<Vec3, Vec3>;
+
 struct FrontierPipelineOptions {
   VoxelCacheOptions voxel_cache;
   PointSetOptions point_set;
@@ -29,6 +34,13 @@ struct FrontierPipelineOptions {
   VisibilityOptions visibility;
   DiscontinuityOptions discontinuity;
   SegmentationOptions segmentation;
+  /// Beyond the paper: the region worth exploring (an agent's mission area).
+  /// Frontier points outside it (sphere samples and split midpoints, eq. 6-7)
+  /// are not frontier points, so a frontier is the part of an opening inside
+  /// it: the sky over an open-topped mine, whose cap joins the one down each
+  /// drift, or the street beyond a building's outer wall, never is. Unset:
+  /// everywhere. Corners finite, min < max on every axis.
+  std::optional<Box3> frontier_region;
 };
 
 /// Validates every component; the message names the component and field,
