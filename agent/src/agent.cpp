@@ -195,6 +195,7 @@ struct Agent::Impl {
   std::optional<core::Vec3> target;  // goto / return / resume target
 
   std::optional<core::Vec3> goal_point;            // where the current path leads
+  std::optional<core::Vec3> selected_goal;         // the selection's goal (a UAV may stop short)
   std::optional<core::FrontierKey> goal_frontier;  // when it is a frontier's
   std::optional<std::vector<core::Vec3>> pending_path;
   double last_plan_s = -1e9;
@@ -333,6 +334,15 @@ struct Agent::Impl {
     if (options.kind == VehicleKind::kUav) {
       auto p = core::plan_flight(frontier_cache, base, goal, options.flight);
       if (!p) ++stats.paths_not_found;
+      if (!p && std::getenv("SL_AGENT_DEBUG")) {
+        std::fprintf(stderr, "t=%.1f agent %u no flight: start %s, goal %s\n", now, id,
+                     core::segment_clear(frontier_cache, base, base, options.flight.clearance_m)
+                         ? "clear"
+                         : "BLOCKED",
+                     core::segment_clear(frontier_cache, goal, goal, options.flight.clearance_m)
+                         ? "clear"
+                         : "blocked");
+      }
       return p;
     }
     if (auto p = ground.path(base, goal, 1.5)) {
@@ -418,6 +428,7 @@ struct Agent::Impl {
 
   void clear_goal() {
     goal_point.reset();
+    selected_goal.reset();
     goal_frontier.reset();
     blocks_on_goal = 0;
     backing_off = false;
@@ -516,8 +527,8 @@ struct Agent::Impl {
         set_path(std::vector<core::Vec3>{});
         return;
       }
-      const bool same = goal_frontier && *goal_frontier == *sel.frontier && goal_point &&
-                        (*goal_point - sel.goal).norm() < 0.5;
+      const bool same = goal_frontier && *goal_frontier == *sel.frontier && selected_goal &&
+                        (*selected_goal - sel.goal).norm() < 0.5;
       if (same && now - last_plan_s < options.replan_period_s) return;
       auto path = plan(sel.goal, sel.frontier);
       if (std::getenv("SL_AGENT_DEBUG")) {
@@ -534,7 +545,10 @@ struct Agent::Impl {
         // between updates), so moving it does not dodge the third block.
         if (!(goal_frontier && *goal_frontier == *sel.frontier)) blocks_on_goal = 0;
         backing_off = false;
-        goal_point = sel.goal;
+        // A UAV's path may end short of a goal near a surface (the flight
+        // planner's goal_tolerance_m): it arrives where the path ends.
+        goal_point = options.kind == VehicleKind::kUav && !path->empty() ? path->back() : sel.goal;
+        selected_goal = sel.goal;
         goal_frontier = sel.frontier;
         discount.set_current_goal(id, sel.goal);
         set_path(std::move(path));

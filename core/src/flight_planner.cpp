@@ -22,6 +22,9 @@ Status validate(const FlightPlannerOptions& o) {
   if (o.max_expansions < 1 || o.max_expansions > 100'000'000) {
     return bad("max_expansions must be in [1, 1e8]");
   }
+  if (!(o.goal_tolerance_m >= 0.0 && o.goal_tolerance_m <= 5.0)) {
+    return bad("goal_tolerance_m must be in [0, 5]");
+  }
   return Ok{};
 }
 
@@ -98,15 +101,14 @@ bool segment_clear(const VoxelCache& cache, const Vec3& a, const Vec3& b, double
 }
 
 std::optional<std::vector<Vec3>> plan_flight(const VoxelCache& cache, const Vec3& from,
-                                             const Vec3& to, const FlightPlannerOptions& o) {
+                                             const Vec3& goal_in, const FlightPlannerOptions& o) {
   if (auto st = validate(o); !st) throw std::invalid_argument(st.error().message);
-  if (!from.allFinite() || !to.allFinite()) return std::nullopt;
-  const Vec3 lo = from.cwiseMin(to) - Vec3::Constant(o.search_margin_m);
-  const Vec3 hi = from.cwiseMax(to) + Vec3::Constant(o.search_margin_m);
+  if (!from.allFinite() || !goal_in.allFinite()) return std::nullopt;
+  const Vec3 margin = Vec3::Constant(o.search_margin_m + o.goal_tolerance_m);
+  const Vec3 lo = from.cwiseMin(goal_in) - margin;
+  const Vec3 hi = from.cwiseMax(goal_in) + margin;
   const Obstacles obs(cache, lo, hi, o.clearance_m);
   const double check_step = std::max(0.05, 0.25 * std::min(o.clearance_m, o.cell_m));
-  if (obs.near(to)) return std::nullopt;
-  if (clear_between(obs, from, to, check_step)) return std::vector<Vec3>{from, to};
 
   const double c = o.cell_m;
   auto cell_of = [&](const Vec3& p) {
@@ -118,6 +120,29 @@ std::optional<std::vector<Vec3>> plan_flight(const VoxelCache& cache, const Vec3
     return Vec3((static_cast<double>(k[0]) + 0.5) * c, (static_cast<double>(k[1]) + 0.5) * c,
                 (static_cast<double>(k[2]) + 0.5) * c);
   };
+  Vec3 to = goal_in;
+  if (obs.near(to)) {
+    // The free cell centre nearest the goal within the tolerance.
+    const auto g = cell_of(to);
+    const auto r = static_cast<std::int64_t>(std::ceil(o.goal_tolerance_m / c));
+    double best_d = o.goal_tolerance_m;
+    std::optional<Vec3> free;
+    for (std::int64_t dx = -r; dx <= r; ++dx) {
+      for (std::int64_t dy = -r; dy <= r; ++dy) {
+        for (std::int64_t dz = -r; dz <= r; ++dz) {
+          const Vec3 p = centre({g[0] + dx, g[1] + dy, g[2] + dz});
+          const double d = (p - goal_in).norm();
+          if (d <= best_d && !obs.near(p)) {
+            best_d = d;
+            free = p;
+          }
+        }
+      }
+    }
+    if (!free) return std::nullopt;
+    to = *free;
+  }
+  if (clear_between(obs, from, to, check_step)) return std::vector<Vec3>{from, to};
   const auto start = cell_of(from);
   const auto goal = cell_of(to);
   const Key goal_key = pack(goal[0], goal[1], goal[2]);

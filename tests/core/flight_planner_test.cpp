@@ -67,12 +67,50 @@ TEST(FlightPlanner, NoPathThroughASolidWallWithinTheSearchBox) {
   FlightPlannerOptions o;
   o.search_margin_m = 2.0;  // the wall's ends (y = -10, 20) are beyond the box
   EXPECT_FALSE(plan_flight(cache, Vec3(2, 5, 3), Vec3(8, 5, 3), o).has_value());
-  // A goal on the wall itself is never reachable.
-  EXPECT_FALSE(
-      plan_flight(cache, Vec3(2, 5, 3), Vec3(5.0, 5, 3), FlightPlannerOptions{}).has_value());
+  // A goal on the wall itself: unreachable by the old rule (no tolerance);
+  // by default the path ends at the free place nearest it, on the near side
+  // (the far side's is as near, but the box holds no way round).
+  FlightPlannerOptions exact;
+  exact.goal_tolerance_m = 0.0;
+  EXPECT_FALSE(plan_flight(cache, Vec3(2, 5, 3), Vec3(5.0, 5, 3), exact).has_value());
+  const FlightPlannerOptions tolerant;
+  const auto near_wall = plan_flight(cache, Vec3(2, 5, 3), Vec3(5.0, 5, 3), tolerant);
+  ASSERT_TRUE(near_wall.has_value());
+  EXPECT_LE((near_wall->back() - Vec3(5.0, 5, 3)).norm(), tolerant.goal_tolerance_m);
+  EXPECT_GE(clearance(cache, near_wall->back()), tolerant.clearance_m);
+  EXPECT_LT(near_wall->back().x(), 5.0);
+  // Nothing free within the tolerance: no path.
+  FlightPlannerOptions tight;
+  tight.goal_tolerance_m = 0.3;
+  EXPECT_FALSE(plan_flight(cache, Vec3(2, 5, 3), Vec3(5.0, 5, 3), tight).has_value());
   // Given room to fly round the end of the wall (or over it), it does.
   o.search_margin_m = 16.0;
   EXPECT_TRUE(plan_flight(cache, Vec3(2, 5, 3), Vec3(8, 5, 3), o).has_value());
+}
+
+// A door 0.9 m wide (y 4.5 to 5.4, on voxel boundaries; the surfaces' voxel
+// means sit half a voxel back, so the gap between means is 1.2 m): a 0.4 m
+// lattice with 0.6 m of clearance has no cell line through it (the rooms of
+// the simulator's building were sealed to the UAV); a 0.25 m lattice with
+// 0.45 m (the simulated UAV's radius and 5 cm, as sightline-sim sets) does.
+TEST(FlightPlanner, ThroughADoorWithAFineEnoughLattice) {
+  Scene s;
+  s.add(Rect{
+      0, 5.0, Vec3(0, -10, 0), Vec3(0, 20, 6), {Box{Vec3(4.9, 4.5, -0.1), Vec3(5.1, 5.4, 2.2)}}});
+  s.add(Rect{2, 0.0, Vec3(-2, -10, 0), Vec3(12, 20, 0), {}});
+  VoxelCache cache;
+  (void)cache.insert(s.sample(0.05), Vec3f(3, 5, 1.2));
+  FlightPlannerOptions coarse;
+  coarse.search_margin_m = 2.0;  // no way round or over the wall
+  EXPECT_FALSE(plan_flight(cache, Vec3(3, 3.5, 1.2), Vec3(7, 6.5, 1.2), coarse).has_value());
+  FlightPlannerOptions fine = coarse;
+  fine.cell_m = 0.25;
+  fine.clearance_m = 0.45;
+  const auto p = plan_flight(cache, Vec3(3, 3.5, 1.2), Vec3(7, 6.5, 1.2), fine);
+  ASSERT_TRUE(p.has_value());
+  for (std::size_t i = 1; i < p->size(); ++i) {
+    EXPECT_TRUE(segment_clear(cache, (*p)[i - 1], (*p)[i], fine.clearance_m - 0.05));
+  }
 }
 
 TEST(FlightPlanner, RejectsBadInput) {
@@ -82,6 +120,9 @@ TEST(FlightPlanner, RejectsBadInput) {
   o.cell_m = 0;
   EXPECT_FALSE(validate(o).ok());
   EXPECT_THROW((void)plan_flight(cache, Vec3::Zero(), Vec3::Ones(), o), std::invalid_argument);
+  o = FlightPlannerOptions{};
+  o.goal_tolerance_m = 6.0;
+  EXPECT_NE(validate(o).error().message.find("goal_tolerance_m"), std::string::npos);
 }
 
 }  // namespace

@@ -27,13 +27,20 @@ struct FlightPlannerOptions {
   double search_margin_m = 8.0;
   /// Largest number of cells A* expands. Range [1, 1e8].
   std::size_t max_expansions = 300'000;
+  /// A goal within the clearance of a sensed surface (a frontier's mean on a
+  /// door frame, or just beyond a wall's sampled edge) is replaced by the
+  /// free lattice cell nearest it within this distance, metres; 0 keeps the
+  /// old rule (no path to such a goal). Range [0, 5].
+  double goal_tolerance_m = 1.2;
 };
 
 Status validate(const FlightPlannerOptions& options);
 
 /// A collision-free (with respect to `cache`) path from `from` to `to`, both
-/// included, simplified to the corners of the lattice path; nullopt when the
-/// goal is blocked, enclosed or beyond the expansion limit. Throws
+/// included, simplified to the corners of the lattice path; a goal near a
+/// surface is replaced first (goal_tolerance_m), and the path then ends at
+/// the replacement. nullopt when the goal is blocked with no free cell within
+/// the tolerance, enclosed or beyond the expansion limit. Throws
 /// std::invalid_argument on options that fail validate().
 std::optional<std::vector<Vec3>> plan_flight(const VoxelCache& cache, const Vec3& from,
                                              const Vec3& to, const FlightPlannerOptions& options);
