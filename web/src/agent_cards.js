@@ -1,8 +1,10 @@
 // One card per agent: kind and name, mode (and explore-sync phase), goal,
-// link and time since last heard, distance travelled, and its commands
+// link and time since last heard, distance travelled, its mission area
+// (geofence; the 3D view draws it as a box), and its commands
 // (stop, explore, explore-sync for a duration, return home, goto, the
 // autonomy switch). Cards are built once and updated in place.
 
+import { missionArea } from './mission_area_layer.js';
 import { agentColour, agentName, el, fmtAge, fmtNum, fmtPoint, nowSeconds, num, setText, str, vec3 } from './util.js';
 
 const HEARD_WARN_S = 5;    // the assignment cycle's contact timeout
@@ -71,6 +73,7 @@ export class AgentCards {
         el('dt', {}, 'Heard'), (f.heard = el('dd', {})),
         el('dt', {}, 'Goal'), (f.goal = el('dd', { class: 'goal' })),
         el('dt', {}, 'Travelled'), (f.distance = el('dd', {})),
+        el('dt', {}, 'Area'), (f.area = el('dd', { class: 'area', dataset: { testid: `agent-area-${id}` } })),
         (f.routeLabel = el('dt', { hidden: true }, 'Route')), (f.route = el('dd', { hidden: true }))),
       el('div', { class: 'actions' },
         button('stop', 'Stop', 'Stop this robot now', () => this.commands.stop(id), { class: 'danger' }),
@@ -137,11 +140,32 @@ export class AgentCards {
       ? `frontier ${a.goal_frontier.owner}/${a.goal_frontier.uid} ` : '';
     setText(f.goal, vec3(a.goal) ? `${goalFrontier}${fmtPoint(a.goal)}` : goalFrontier || 'none');
     setText(f.distance, num(a.distance_m) !== null ? `${fmtNum(a.distance_m)} m` : '–');
+    this.renderArea(a, f);
     f.autonomy.dataset.on = String(a.autonomous === true);
     f.autonomy.setAttribute('aria-pressed', String(a.autonomous === true));
     setText(f.autonomy, a.autonomous === true ? 'Auto on' : 'Auto off');
     this.renderHeard(a, f);
     this.renderRoute(id);
+  }
+
+  // The mission area's corners, its size and who shares it (the title).
+  renderArea(a, f) {
+    const area = missionArea(a);
+    f.area.dataset.set = String(!!area);
+    let title;
+    if (!area) {
+      // (No status yet: nothing known about it.)
+      setText(f.area, a.mission_area === undefined ? '–' : 'none');
+      title = a.mission_area === undefined ? '' : 'No mission area: the agent may choose frontiers anywhere';
+    } else {
+      setText(f.area, `${fmtPoint(area.min)} – ${fmtPoint(area.max)}`);
+      const same = (b) => b && b.min.every((v, i) => v === area.min[i]) && b.max.every((v, i) => v === area.max[i]);
+      const sharers = [...this.store.agents.values()].filter((b) => b.id !== a.id && same(missionArea(b)));
+      const size = area.max.map((v, i) => fmtNum(v - area.min[i])).join(' × ');
+      title = `Mission area (geofence): ${size} m, the box drawn in the view`
+        + (sharers.length ? `; shared with ${sharers.map(agentName).join(', ')}` : '');
+    }
+    if (f.area.title !== title) f.area.title = title;
   }
 
   // "Heard" and the link line, which both age without a delta.

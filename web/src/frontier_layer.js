@@ -2,7 +2,9 @@
 // sphere mapped to the frontier's covariance ellipsoid, or a sphere sized by
 // reward): thousands of frontiers are one draw call. Deltas update the
 // touched instances only; a removal moves the last instance into the freed
-// slot; the buffers grow by doubling. Picking intersects the ray with each
+// slot; the buffers grow by doubling. When the reward reference moves, only
+// what depends on it is rewritten (colours, opacities, the spheres sized by
+// reward), not the ellipsoids' eigen-decompositions. Picking intersects the ray with each
 // instance's ellipsoid analytically (a few multiplications per frontier)
 // instead of with the sphere's triangles.
 
@@ -18,7 +20,7 @@ const HALF_AXIS_RANGE_M = [0.2, 1.8];   // clamp: visible, and no frontier fills
 const REWARD_RADIUS_RANGE_M = [0.25, 1.4];
 // The reward reference follows the frontiers: recomputed at most this
 // often, or at once when the count moved by REF_COUNT_CHANGE of it; the
-// instances are re-encoded only when it moved by more than REF_TOLERANCE.
+// instances are restyled only when it moved by more than REF_TOLERANCE.
 const REF_INTERVAL_MS = 1000;
 const REF_COUNT_CHANGE = 0.1;
 const REF_TOLERANCE = 0.05;
@@ -66,6 +68,7 @@ ${shader.fragmentShader.replace('vec4 diffuseColor = vec4( diffuse, opacity );',
     this.items = [];              // slot -> frontier JSON
     this.slots = new Map();       // "owner/uid" -> slot
     this.inverse = new Float32Array(0);  // slot -> 12 floats: unit-sphere space, row-major 3x4
+    this.byReward = new Uint8Array(0);   // slot -> 1 when its size follows the reward (a sphere)
     this.mesh = null;
     this.grow(INITIAL_CAPACITY);
   }
@@ -99,7 +102,7 @@ ${shader.fragmentShader.replace('vec4 diffuseColor = vec4( diffuse, opacity );',
 
   // Recomputes the reference from the current frontiers when due (a
   // reference kept from earlier would let one outlier dim everything) and
-  // re-encodes the instances when it moved. Meanwhile a reward above it
+  // restyles the instances when it moved. Meanwhile a reward above it
   // just shows at full strength.
   refreshRewardRef() {
     const due = performance.now() - this.refAt >= REF_INTERVAL_MS
@@ -107,7 +110,7 @@ ${shader.fragmentShader.replace('vec4 diffuseColor = vec4( diffuse, opacity );',
     if (!due) return;
     const before = this.rewardRef;
     this.setRewardRef(this.items);
-    if (Math.abs(this.rewardRef - before) > REF_TOLERANCE * before) this.reencode();
+    if (Math.abs(this.rewardRef - before) > REF_TOLERANCE * before) this.restyle();
   }
 
   /** Shows only the frontiers whose mean lies in [zMin, zMax]. */
@@ -162,22 +165,44 @@ ${shader.fragmentShader.replace('vec4 diffuseColor = vec4( diffuse, opacity );',
     for (let i = 0; i < this.count; i += 1) this.encode(i);
   }
 
+  // The reward reference moved: what depends on it, for every instance (an
+  // ellipsoid's shape does not; its eigen-decomposition is most of encode()).
+  restyle() {
+    for (let i = 0; i < this.count; i += 1) {
+      const f = this.items[i];
+      const strength = this.strength(f);
+      if (this.byReward[i]) this.setShape(i, this.rewardSphere(f, strength));
+      this.setStyle(i, strength);
+    }
+  }
+
+  strength(f) {
+    return Math.min(1, Math.max(0, num(f.reward, 0) / this.rewardRef));
+  }
+
+  rewardSphere(f, strength) {
+    const [lo, hi] = REWARD_RADIUS_RANGE_M;
+    return sphereMatrix(vec3(f.mean), lo + (hi - lo) * Math.sqrt(strength));
+  }
+
   // Writes slot's matrix, colour, opacity and picking inverse.
   encode(slot) {
     const f = this.items[slot];
-    const mean = vec3(f.mean);
-    const strength = Math.min(1, Math.max(0, num(f.reward, 0) / this.rewardRef));
+    const strength = this.strength(f);
     let e = null;
     if (this.sizeMode === 'ellipsoid') {
-      e = ellipsoidMatrix(mean, f.covariance, {
+      e = ellipsoidMatrix(vec3(f.mean), f.covariance, {
         sigmas: SIGMAS, minHalfAxis: HALF_AXIS_RANGE_M[0], maxHalfAxis: HALF_AXIS_RANGE_M[1],
       });
     }
-    if (!e) {
-      // Sized by reward (also when the covariance is degenerate).
-      const [lo, hi] = REWARD_RADIUS_RANGE_M;
-      e = sphereMatrix(mean, lo + (hi - lo) * Math.sqrt(strength));
-    }
+    // Sized by reward (also when the covariance is degenerate).
+    this.byReward[slot] = e ? 0 : 1;
+    this.setShape(slot, e || this.rewardSphere(f, strength));
+    this.setStyle(slot, strength);
+  }
+
+  // The instance matrix (column-major 4x4 `e`) and its picking inverse.
+  setShape(slot, e) {
     _m.fromArray(e);
     this.mesh.setMatrixAt(slot, _m);
     _inv.copy(_m).invert();
@@ -189,6 +214,9 @@ ${shader.fragmentShader.replace('vec4 diffuseColor = vec4( diffuse, opacity );',
       this.inverse[o + r * 4 + 2] = t[8 + r];
       this.inverse[o + r * 4 + 3] = t[12 + r];
     }
+  }
+
+  setStyle(slot, strength) {
     _c.copy(MAGENTA).multiplyScalar(0.55 + 0.45 * strength);
     this.mesh.setColorAt(slot, _c);
     this.opacity.array[slot] = 0.12 + 0.5 * strength;
@@ -201,6 +229,7 @@ ${shader.fragmentShader.replace('vec4 diffuseColor = vec4( diffuse, opacity );',
     c.copyWithin(to * 3, from * 3, from * 3 + 3);
     this.opacity.array[to] = this.opacity.array[from];
     this.inverse.copyWithin(to * 12, from * 12, from * 12 + 12);
+    this.byReward[to] = this.byReward[from];
   }
 
   // Uploads the buffers (whole: removals scatter changes over them; 5,000
@@ -228,11 +257,13 @@ ${shader.fragmentShader.replace('vec4 diffuseColor = vec4( diffuse, opacity );',
     mesh.frustumCulled = false;
     mesh.renderOrder = 2;
     const inverse = new Float32Array(capacity * 12);
+    const byReward = new Uint8Array(capacity);
     if (old) {
       mesh.instanceMatrix.array.set(old.instanceMatrix.array.subarray(0, this.count * 16));
       mesh.instanceColor.array.set(old.instanceColor.array.subarray(0, this.count * 3));
       opacity.array.set(this.opacity.array.subarray(0, this.count));
       inverse.set(this.inverse.subarray(0, this.count * 12));
+      byReward.set(this.byReward.subarray(0, this.count));
       this.group.remove(old);
       old.geometry.dispose();
       old.dispose();
@@ -240,6 +271,7 @@ ${shader.fragmentShader.replace('vec4 diffuseColor = vec4( diffuse, opacity );',
     this.mesh = mesh;
     this.opacity = opacity;
     this.inverse = inverse;
+    this.byReward = byReward;
     this.capacity = capacity;
     mesh.count = this.count;
     this.group.add(mesh);
@@ -302,8 +334,16 @@ function unitSphere() {
 }
 
 // The 95th percentile of the rewards: one outlier does not dim the rest.
+// (A typed array sorts numerically without a comparator: several times
+// faster at thousands of frontiers, and this runs once a second.)
 function rewardReference(list) {
-  const rewards = list.map((f) => num(f.reward, 0)).filter((r) => r > 0).sort((a, b) => a - b);
-  if (!rewards.length) return 1;
-  return rewards[Math.min(rewards.length - 1, Math.floor(rewards.length * 0.95))];
+  const all = new Float64Array(list.length);
+  let n = 0;
+  for (const f of list) {
+    const r = num(f.reward, 0);
+    if (r > 0) all[n++] = r;
+  }
+  if (!n) return 1;
+  const rewards = all.subarray(0, n).sort();
+  return rewards[Math.min(n - 1, Math.floor(n * 0.95))];
 }

@@ -80,6 +80,12 @@ const state = {
   get selectedAgent() { return selection.agent; },
   get selectedFrontier() { return selection.frontier; },
   get gotoArmed() { return goto.armed; },
+  // The goto preview as drawn: {point: [x,y,z]|null, routePoints}.
+  get gotoPreview() { return scene.ok ? scene.previewInfo() : { point: null, routePoints: 0 }; },
+  // The mission areas drawn, one per distinct area: [{min, max, agents}];
+  // missionAreasShown is their count while the layer is on.
+  get missionAreas() { return scene.ok ? scene.areas.describe() : []; },
+  get missionAreasShown() { return scene.ok && scene.areas.group.visible ? scene.areas.count : 0; },
 };
 
 // -- selection and clicks in the view ---------------------------------------

@@ -1,9 +1,10 @@
 // The 3D view: renderer, camera (Z up, top-down by default), orbit controls,
 // the height clip, and the layers (graph, trajectories, frontiers,
-// viewpoint meshes, agents, the selected agent's planned path, the goto
-// preview). It follows the store by itself and draws only when something
-// changed (render on demand). Picking returns what lies under a click; what
-// a click means (select, goto target) is the caller's.
+// viewpoint meshes, the agents' mission areas, agents, the selected agent's
+// planned path, the goto preview). It follows the store by itself and
+// draws only when something changed (render on demand). Picking returns
+// what lies under a click; what a click means (select, goto target) is the
+// caller's.
 //
 // Events: 'click' (detail: {clientX, clientY}: a click without a drag),
 // 'bounds' (the map's extent changed: detail THREE.Box3).
@@ -17,6 +18,7 @@ import { LineMaterial } from 'three/addons/lines/LineMaterial.js';
 import { AgentLayer } from './agent_layer.js';
 import { FrontierLayer } from './frontier_layer.js';
 import { GraphLayer, TrajectoryLayer, ViewpointLayer } from './map_layers.js';
+import { MissionAreaLayer } from './mission_area_layer.js';
 import { frontierKey, vec3 } from './util.js';
 
 const REBUILD_INTERVAL_MS = 300;  // graph and trajectories at most this often
@@ -90,8 +92,9 @@ export class SceneView extends EventTarget {
     this.trajectories = new TrajectoryLayer(planes);
     this.frontiers = new FrontierLayer();
     this.viewpoints = new ViewpointLayer(api, planes, () => { this.dataDirty = true; });
+    this.areas = new MissionAreaLayer(planes);
     this.agents = new AgentLayer(planes);
-    for (const layer of [this.viewpoints, this.graph, this.trajectories, this.frontiers, this.agents]) {
+    for (const layer of [this.viewpoints, this.areas, this.graph, this.trajectories, this.frontiers, this.agents]) {
       this.scene.add(layer.group);
     }
 
@@ -101,6 +104,7 @@ export class SceneView extends EventTarget {
     this.frontierMarker = makeMarker(0xfff176);
     this.scene.add(this.route, this.previewRoute, this.previewMarker, this.frontierMarker);
     this.selectedFrontier = null;
+    this.previewRoutePoints = 0;
 
     this.dataDirty = true;   // the mission changed: redraw when the budget allows
     this.viewDirty = true;   // the camera moved: redraw now
@@ -132,6 +136,7 @@ export class SceneView extends EventTarget {
   onReset() {
     this.frontiers.reset(this.store.frontiers.values());
     this.agents.update(this.store.agents);
+    this.areas.update(this.store.agents);
     this.viewpoints.sync(this.store);
     this.graphDirty = true;
     this.trajectoriesDirty = true;
@@ -147,6 +152,7 @@ export class SceneView extends EventTarget {
     }
     if (ch.agents.size) {
       this.agents.update(this.store.agents);
+      this.areas.update(this.store.agents);  // (rebuilt only when an area changed)
       this.trajectoriesDirty = true;  // their live ends moved
       this.dataDirty = true;
     }
@@ -318,7 +324,9 @@ export class SceneView extends EventTarget {
     if (!this.ok) return;
     if (name === 'viewpoints') this.viewpoints.setEnabled(on, this.store);
     else {
-      const layer = { graph: this.graph, trajectories: this.trajectories, frontiers: this.frontiers }[name];
+      const layer = {
+        graph: this.graph, trajectories: this.trajectories, frontiers: this.frontiers, areas: this.areas,
+      }[name];
       if (layer) layer.group.visible = on;
     }
     this.requestRender();
@@ -359,8 +367,17 @@ export class SceneView extends EventTarget {
     if (!this.ok) return;
     this.previewMarker.visible = !!point;
     if (point) this.previewMarker.position.set(...point);
-    setPath(this.previewRoute, waypoints);
+    this.previewRoutePoints = setPath(this.previewRoute, waypoints);
     this.requestRender();
+  }
+
+  /** The goto preview as drawn, for tests: {point: [x,y,z]|null, routePoints}. */
+  previewInfo() {
+    if (!this.ok) return { point: null, routePoints: 0 };
+    return {
+      point: this.previewMarker.visible ? this.previewMarker.position.toArray() : null,
+      routePoints: this.previewRoute.visible ? this.previewRoutePoints : 0,
+    };
   }
 
   listenForClicks(canvas) {
@@ -496,15 +513,17 @@ function makePathLine(colour, widthPx, dashed) {
   return line;
 }
 
+// Draws the path through `waypoints`; returns how many points it has.
 function setPath(line, waypoints) {
   const points = (Array.isArray(waypoints) ? waypoints : []).map(vec3).filter(Boolean);
   line.visible = points.length >= 2;
-  if (!line.visible) return;
+  if (!line.visible) return points.length;
   const geometry = new LineGeometry();
   geometry.setPositions(points.flat());
   line.geometry.dispose();
   line.geometry = geometry;
   if (line.material.dashed) line.computeLineDistances();
+  return points.length;
 }
 
 // A ring on the floor with a short pin: where a goto would go, or the

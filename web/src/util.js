@@ -58,14 +58,20 @@ export function setText(node, text) {
   if (node.textContent !== t) node.textContent = t;
 }
 
+// x.toFixed(digits) without a minus on what rounds to zero ("-0.0").
+function fixed(x, digits) {
+  const s = x.toFixed(digits);
+  return Number(s) === 0 && s.startsWith('-') ? s.slice(1) : s;
+}
+
 export function fmtNum(v, digits = 1) {
   const n = num(v);
-  return n === null ? '–' : n.toFixed(digits);
+  return n === null ? '–' : fixed(n, digits);
 }
 
 export function fmtPoint(p, digits = 1) {
   const v = vec3(p);
-  return v ? `(${v.map((c) => c.toFixed(digits)).join(', ')})` : '–';
+  return v ? `(${v.map((c) => fixed(c, digits)).join(', ')})` : '–';
 }
 
 /** "4 s", "3 min 20 s", "2 h 05 min". */
