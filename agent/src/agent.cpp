@@ -1261,6 +1261,8 @@ Mode Agent::mode() const { return impl_->mode; }
 SyncPhase Agent::sync_phase() const { return impl_->phase; }
 std::optional<core::Vec3> Agent::goal() const { return impl_->goal_point; }
 
+bool Agent::arrived_at(const core::Vec3& p) const { return p.allFinite() && impl_->near(p); }
+
 std::optional<std::vector<core::Vec3>> Agent::take_path() {
   auto p = std::move(impl_->pending_path);
   impl_->pending_path.reset();

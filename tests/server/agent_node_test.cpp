@@ -64,6 +64,42 @@ TEST(AgentNode, AGotoPointWithExploreAfterExploresOnArrivalAndAPlainOneDoesNot) 
   EXPECT_EQ(agent.mode(), agent::Mode::kExplore);
 }
 
+// A goto to a point on the floor completes where the agent stops: its base
+// within its goal tolerance (0.75 m here), though its sensor, 0.7 m higher,
+// is 1.03 m from the point, beyond the node's arrive_tolerance_m; the node
+// judged by the sensor alone and acknowledged such gotos as failed.
+TEST(AgentNode, AGotoToAFloorPointCompletesWhereTheAgentStops) {
+  const api::ParticipantOptions scope = api::testing::unique_scope();
+  const agent::AgentOptions ao;
+  agent::Agent agent(7, ao, core::Vec3::Zero());
+  auto node = started_node(agent, scope);
+  auto base = must(api::Participant::create(scope));
+  auto commands = must(api::Publication<api::msg::Command>::create(base));
+  auto acks = must(api::Subscription<api::msg::CommandAck>::create(base));
+  api::Command go;
+  go.command_id = 1;
+  go.target = 7;
+  go.kind = api::CommandKind::kGotoPoint;
+  go.target_point = core::Vec3(0.75, 0, 0);
+  SIGHTLINE_EXPECT_OK(commands.publish(go));
+  serve_until(*node, 1, 1.0);
+  const core::Vec3 sensor(0, 0, ao.sensor_height_m);
+  ASSERT_GT((sensor - go.target_point).norm(), AgentNodeOptions{}.arrive_tolerance_m);
+  (void)agent.on_scan(2.0, {}, {}, sensor, 0.0);  // the agent is there: it stops
+  EXPECT_EQ(agent.mode(), agent::Mode::kIdle);
+  node->after_scan(2.0, sensor, 0.0);
+  std::optional<api::AckState> last;
+  const auto deadline = api::deadline_in(kWaitLimit);
+  while (std::chrono::steady_clock::now() < deadline &&
+         !(last && (*last == api::AckState::kCompleted || *last == api::AckState::kFailed))) {
+    for (const auto& u : api::testing::take_at_least(base, acks, 1)) {
+      if (u.value && u.value->command_id == 1) last = u.value->state;
+    }
+  }
+  ASSERT_TRUE(last.has_value());
+  EXPECT_EQ(*last, api::AckState::kCompleted);
+}
+
 // The agent's geofence goes out with its status, so that the base station's
 // assignment keeps to it too.
 TEST(AgentNode, TheStatusCarriesTheMissionArea) {

@@ -330,14 +330,11 @@ test('goto to a point clicked in the view is previewed, confirmed and acknowledg
     await waitFor('the page to show it accepted', async () =>
       ['accepted', 'completed', 'failed'].includes(await entry.getAttribute('data-state'))
       && (await entry.locator('.step-accepted').count()) === 1, 30000);
-    // The lifecycle to its end, on the server and on the page (not under
-    // the sanitizers: the simulator runs far below its 2x there). Completed
-    // is not required: the UGV stops within the agent's goal_tolerance_m
-    // (0.8 m) of the point, measured from its base, while sightline-agent's
-    // node judges arrival from the sensor 0.7 m above it with
-    // arrive_tolerance_m (1.0 m), so a goto to a point on the floor (a
-    // trajectory node) that ends between 0.71 and 0.8 m away is acknowledged
-    // "failed: goal abandoned" on arrival.
+    // The lifecycle to its end, completed, on the server and on the page
+    // (not under the sanitizers: the simulator runs far below its 2x there).
+    // A trajectory node is a place UGV 2 drove through. (The node once judged
+    // arrival from the sensor, 0.7 m above the base the agent stops by, and
+    // acknowledged a stop 0.72 m from a point on the floor as failed.)
     if (!process.env.SIGHTLINE_SANITIZED) {
       const final = await waitFor('the goto to end', async () => {
         const c = await mission.api(`/api/v1/commands/${command.id}`);
@@ -346,6 +343,7 @@ test('goto to a point clicked in the view is previewed, confirmed and acknowledg
       const at = (await mission.api(`/api/v1/agents/${id}`)).position;
       t.diagnostic(`goto ${final.state}${final.reason ? ` (${final.reason})` : ''}; UGV 2 at `
         + `${fmtPoint(at)}, ${Math.hypot(at[0] - point[0], at[1] - point[1]).toFixed(2)} m from the point across`);
+      assert.equal(final.state, 'completed', `the goto ended ${final.state}: ${final.reason}`);
       await waitFor(`the page to show it ${final.state}`, async () =>
         (await entry.getAttribute('data-state')) === final.state, 30000);
     }

@@ -428,7 +428,12 @@ void AgentNode::Impl::execute(const api::Command& c, double time_s) {
 
 void AgentNode::Impl::watch_active(double time_s) {
   if (!active) return;
-  const bool near = (position - active->target).norm() <= options.arrive_tolerance_m;
+  // The agent's own rule (its base within its goal tolerance: it stops
+  // there), or the sensor within arrive_tolerance_m. The sensor alone judged
+  // a UGV that stopped 0.72 m from a point on the floor, its sensor 0.7 m
+  // higher, as short of it: the goto was acknowledged failed on arrival.
+  const bool near = agent.arrived_at(active->target) ||
+                    (position - active->target).norm() <= options.arrive_tolerance_m;
   const agent::Mode expected =
       active->kind == api::CommandKind::kReturnHome ? agent::Mode::kReturnHome : agent::Mode::kGoto;
   if (near) {

@@ -34,7 +34,9 @@ struct AgentNodeOptions {
   core::Vec3 home = core::Vec3::Zero();
   std::uint32_t domain_id = 0;
   std::string partition;
-  /// A goto or return-home completes within this distance of its target, metres.
+  /// A goto or return-home completes when the agent counts its target
+  /// reached (Agent::arrived_at) or its sensor is within this distance of
+  /// it, metres.
   double arrive_tolerance_m = 1.0;
   /// Acknowledgement instances kept registered (older ones are unregistered).
   std::size_t acks_kept = 16;

@@ -187,6 +187,10 @@ class Agent {
   SyncPhase sync_phase() const;
   /// The goal the agent is heading for, if any.
   std::optional<core::Vec3> goal() const;
+  /// True when the agent counts `p` as reached, the rule its goto and
+  /// return-home end by: its base (a UGV's ground point under the sensor, a
+  /// UAV's centre) within goal_tolerance_m.
+  bool arrived_at(const core::Vec3& p) const;
   /// A new path for the vehicle (base positions, start first) when the agent
   /// changed its plan since the last call; an empty path means stop.
   std::optional<std::vector<core::Vec3>> take_path();
