@@ -185,6 +185,10 @@ TEST_F(SimTool, ClosedLoopUgvExploresMostOfTheOfficeFloor) {
   EXPECT_GT(doc->at("final").at("fraction").get<double>(), 0.8) << doc->at("final").dump();
   EXPECT_FALSE(doc->at("timeline").empty());
   EXPECT_GT(doc->at("update_compute_ms").at("count").get<int>(), 10);
+  // Updates in its first 100 m, none after a kilometre (150 s at 1 m/s).
+  EXPECT_GT(doc->at("update_compute_ms").at("count_first_100m").get<int>(), 10);
+  EXPECT_GT(doc->at("update_compute_ms").at("median_first_100m").get<double>(), 0.0);
+  EXPECT_EQ(doc->at("update_compute_ms").at("count_after_1km").get<int>(), 0);
 }
 
 // Navigation from sensing alone: a UGV at the foot of the building's

@@ -290,6 +290,8 @@ int run_explore(const ExploreArgs& a) {
   const double dt = sim::scan_period_s(*lidar);
   const auto steps = static_cast<std::size_t>(std::ceil(a.duration_s / dt));
   std::vector<double> update_ms;
+  std::vector<double> update_ms_first_100m;  // updates of agents that had driven < 100 m
+  std::vector<double> update_ms_after_1km;   // ... >= 1 km
   Json frontier_timeline = Json::array();
   sim::Scan scan;
   const bool tty = a.progress && ::isatty(STDERR_FILENO) != 0;
@@ -341,7 +343,15 @@ int run_explore(const ExploreArgs& a) {
                                            m.sensor_pose.yaw_rad);
       const auto c1 = Clock::now();
       m.compute_s += std::chrono::duration<double>(c1 - c0).count();
-      if (updated) update_ms.push_back(std::chrono::duration<double, std::milli>(c1 - c0).count());
+      if (updated) {
+        const double ms = std::chrono::duration<double, std::milli>(c1 - c0).count();
+        update_ms.push_back(ms);
+        // For the flatness check: the cost of an agent's updates in
+        // its first 100 m against after its first kilometre.
+        const double travelled = m.vehicle.distance_travelled_m();
+        if (travelled < 100.0) update_ms_first_100m.push_back(ms);
+        if (travelled >= 1000.0) update_ms_after_1km.push_back(ms);
+      }
       if (status == sim::MotionStatus::kBlocked && std::getenv("SL_AGENT_DEBUG")) {
         std::fprintf(stderr, "t=%.1f vehicle %zu blocked at (%.2f %.2f %.2f): %s\n", t, i,
                      m.vehicle.pose().position.x(), m.vehicle.pose().position.y(),
@@ -468,7 +478,11 @@ int run_explore(const ExploreArgs& a) {
   doc["update_compute_ms"] = {{"count", update_ms.size()},
                               {"median", percentile(update_ms, 0.5)},
                               {"p95", percentile(update_ms, 0.95)},
-                              {"max", percentile(update_ms, 1.0)}};
+                              {"max", percentile(update_ms, 1.0)},
+                              {"count_first_100m", update_ms_first_100m.size()},
+                              {"median_first_100m", percentile(update_ms_first_100m, 0.5)},
+                              {"count_after_1km", update_ms_after_1km.size()},
+                              {"median_after_1km", percentile(update_ms_after_1km, 0.5)}};
   doc["final"] = {{"observed_free_m3", truth.observed_free_m3()},
                   {"fraction", truth.observed_fraction()},
                   {"cmu_m3", truth.cmu_volume_m3()}};
