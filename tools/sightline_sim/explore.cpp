@@ -218,8 +218,9 @@ int run_explore(const ExploreArgs& a) {
     // The UAV keeps its radius and 5 cm from sensed surfaces, on a 0.25 m
     // lattice: every door of 1.2 m or more has a lattice line through it
     // (with 0.2 m more and a 0.4 m lattice no door under 1.6 m did, every
-    // room was sealed, and the UAV failed 148 of 199 goals in 300 s on the
-    // building for want of a path; docs/benchmarks.md, issue 4).
+    // room was sealed, and the UAV failed 82 goals, nearly all for want of a
+    // path, against 30 pursued in 300 s on the building; docs/benchmarks.md,
+    // issue 4).
     o.flight.clearance_m = uav_limits.radius_m + 0.05;
     o.flight.cell_m = 0.25;
     // The operator's mission area is the world's explorable box (--bounds),
