@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <queue>
 #include <stdexcept>
 #include <string>
@@ -104,12 +105,6 @@ std::optional<std::vector<Vec3>> plan_flight(const VoxelCache& cache, const Vec3
                                              const Vec3& goal_in, const FlightPlannerOptions& o) {
   if (auto st = validate(o); !st) throw std::invalid_argument(st.error().message);
   if (!from.allFinite() || !goal_in.allFinite()) return std::nullopt;
-  const Vec3 margin = Vec3::Constant(o.search_margin_m + o.goal_tolerance_m);
-  const Vec3 lo = from.cwiseMin(goal_in) - margin;
-  const Vec3 hi = from.cwiseMax(goal_in) + margin;
-  const Obstacles obs(cache, lo, hi, o.clearance_m);
-  const double check_step = std::max(0.05, 0.25 * std::min(o.clearance_m, o.cell_m));
-
   const double c = o.cell_m;
   auto cell_of = [&](const Vec3& p) {
     return std::array<std::int64_t, 3>{static_cast<std::int64_t>(std::floor(p.x() / c)),
@@ -121,27 +116,40 @@ std::optional<std::vector<Vec3>> plan_flight(const VoxelCache& cache, const Vec3
                 (static_cast<double>(k[2]) + 0.5) * c);
   };
   Vec3 to = goal_in;
-  if (obs.near(to)) {
-    // The free cell centre nearest the goal within the tolerance.
-    const auto g = cell_of(to);
-    const auto r = static_cast<std::int64_t>(std::ceil(o.goal_tolerance_m / c));
-    double best_d = o.goal_tolerance_m;
-    std::optional<Vec3> free;
-    for (std::int64_t dx = -r; dx <= r; ++dx) {
-      for (std::int64_t dy = -r; dy <= r; ++dy) {
-        for (std::int64_t dz = -r; dz <= r; ++dz) {
-          const Vec3 p = centre({g[0] + dx, g[1] + dy, g[2] + dz});
-          const double d = (p - goal_in).norm();
-          if (d <= best_d && !obs.near(p)) {
-            best_d = d;
-            free = p;
+  if (o.goal_tolerance_m > 0.0) {
+    const Vec3 reach = Vec3::Constant(o.goal_tolerance_m + c);
+    const Obstacles around(cache, goal_in - reach, goal_in + reach, o.clearance_m);
+    if (around.near(goal_in)) {
+      // The free cell centre nearest the goal within the tolerance; of
+      // about equally near ones, the one nearer `from` (a goal on a wall
+      // has free cells on both sides, and the far side's may be sealed).
+      const auto g = cell_of(goal_in);
+      const auto r = static_cast<std::int64_t>(std::ceil(o.goal_tolerance_m / c));
+      double best = std::numeric_limits<double>::infinity();
+      std::optional<Vec3> free;
+      for (std::int64_t dx = -r; dx <= r; ++dx) {
+        for (std::int64_t dy = -r; dy <= r; ++dy) {
+          for (std::int64_t dz = -r; dz <= r; ++dz) {
+            const Vec3 p = centre({g[0] + dx, g[1] + dy, g[2] + dz});
+            const double d = (p - goal_in).norm();
+            const double score = d + 0.1 * (p - from).norm();
+            if (d <= o.goal_tolerance_m && score < best && !around.near(p)) {
+              best = score;
+              free = p;
+            }
           }
         }
       }
+      if (!free) return std::nullopt;
+      to = *free;
     }
-    if (!free) return std::nullopt;
-    to = *free;
   }
+  // The search box: start and (moved) goal, search_margin_m round them.
+  const Vec3 lo = from.cwiseMin(to) - Vec3::Constant(o.search_margin_m);
+  const Vec3 hi = from.cwiseMax(to) + Vec3::Constant(o.search_margin_m);
+  const Obstacles obs(cache, lo, hi, o.clearance_m);
+  const double check_step = std::max(0.05, 0.25 * std::min(o.clearance_m, o.cell_m));
+  if (obs.near(to)) return std::nullopt;  // (goal_tolerance_m = 0: the old rule)
   if (clear_between(obs, from, to, check_step)) return std::vector<Vec3>{from, to};
   const auto start = cell_of(from);
   const auto goal = cell_of(to);

@@ -146,6 +146,36 @@ TEST_P(BothSources, TheMissionAreaBoundsTheFrontiers) {
   EXPECT_NE(validate(region).error().message.find("frontier_region"), std::string::npos);
 }
 
+// A teammate's frontier whose mean lies outside the area is never chosen,
+// though it is by far the best on offer; without an area it is chosen.
+TEST(Agent, ATeammatesFrontierOutsideTheMissionAreaIsNeverChosen) {
+  for (const bool fenced : {false, true}) {
+    AgentOptions o;
+    if (fenced) o.mission_area = std::make_pair(Vec3(0, 0, -1), Vec3(5.0, 6.3, 4));
+    Agent a(1, o, Vec3(3, 3, 0.15));
+    AgentSummary mate;
+    mate.id = 2;
+    mate.time_s = 0.05;
+    mate.position = Vec3(3.5, 3, 0.15);
+    core::FrontierSummary f;
+    f.owner = 2;
+    f.uid = 1;
+    f.version = 1;
+    f.gaussian.mean = Vec3(5.6, 3.15, 1.0);
+    f.gaussian.covariance = core::Mat3::Identity() * 0.1;
+    f.area_m2 = 50.0;
+    f.observer = Vec3(4.5, 3.15, 0.15);
+    f.reward = 1000.0;
+    mate.frontiers = {f};
+    a.receive(mate);
+    a.explore();
+    feed(a, room(), Vec3(3, 3, 0.15 + o.sensor_height_m), 3);
+    const std::optional<core::FrontierKey> key = a.summary(1.0).goal_frontier;
+    const bool chose_mates = key && key->owner == 2 && key->uid == 1;
+    EXPECT_EQ(chose_mates, !fenced) << (fenced ? "fenced" : "open");
+  }
+}
+
 // Commands change the mode; stop hands the vehicle an empty path; bad
 // targets are ignored; out-of-order scans change nothing.
 TEST(Agent, CommandsAndBadSamples) {

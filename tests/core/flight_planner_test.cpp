@@ -69,7 +69,8 @@ TEST(FlightPlanner, NoPathThroughASolidWallWithinTheSearchBox) {
   EXPECT_FALSE(plan_flight(cache, Vec3(2, 5, 3), Vec3(8, 5, 3), o).has_value());
   // A goal on the wall itself: unreachable by the old rule (no tolerance);
   // by default the path ends at the free place nearest it, on the near side
-  // (the far side's is as near, but the box holds no way round).
+  // (the far side's is as near; of equally near places the one nearer the
+  // start wins).
   FlightPlannerOptions exact;
   exact.goal_tolerance_m = 0.0;
   EXPECT_FALSE(plan_flight(cache, Vec3(2, 5, 3), Vec3(5.0, 5, 3), exact).has_value());

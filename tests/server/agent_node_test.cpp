@@ -65,7 +65,7 @@ TEST(AgentNode, AGotoPointWithExploreAfterExploresOnArrivalAndAPlainOneDoesNot) 
 }
 
 // A goto to a point on the floor completes where the agent stops: its base
-// within its goal tolerance (0.75 m here), though its sensor, 0.7 m higher,
+// 0.75 m from it, within its goal tolerance (0.8 m), though its sensor, 0.7 m higher,
 // is 1.03 m from the point, beyond the node's arrive_tolerance_m; the node
 // judged by the sensor alone and acknowledged such gotos as failed.
 TEST(AgentNode, AGotoToAFloorPointCompletesWhereTheAgentStops) {

@@ -189,6 +189,7 @@ TEST_F(SimTool, ClosedLoopUgvExploresMostOfTheOfficeFloor) {
   EXPECT_GT(doc->at("update_compute_ms").at("count_first_100m").get<int>(), 10);
   EXPECT_GT(doc->at("update_compute_ms").at("median_first_100m").get<double>(), 0.0);
   EXPECT_EQ(doc->at("update_compute_ms").at("count_after_1km").get<int>(), 0);
+  EXPECT_TRUE(doc->at("update_compute_ms").at("median_after_1km").is_null());
 }
 
 // Navigation from sensing alone: a UGV at the foot of the building's

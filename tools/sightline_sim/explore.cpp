@@ -102,6 +102,12 @@ double percentile(std::vector<double> v, double q) {
   return v[std::min(v.size() - 1, i)];
 }
 
+// The median, or null when there is nothing to take it of (not a 0 that
+// reads like a measurement).
+Json median_or_null(const std::vector<double>& v) {
+  return v.empty() ? Json(nullptr) : Json(percentile(v, 0.5));
+}
+
 }  // namespace
 
 int run_explore(const ExploreArgs& a) {
@@ -481,9 +487,9 @@ int run_explore(const ExploreArgs& a) {
                               {"p95", percentile(update_ms, 0.95)},
                               {"max", percentile(update_ms, 1.0)},
                               {"count_first_100m", update_ms_first_100m.size()},
-                              {"median_first_100m", percentile(update_ms_first_100m, 0.5)},
+                              {"median_first_100m", median_or_null(update_ms_first_100m)},
                               {"count_after_1km", update_ms_after_1km.size()},
-                              {"median_after_1km", percentile(update_ms_after_1km, 0.5)}};
+                              {"median_after_1km", median_or_null(update_ms_after_1km)}};
   doc["final"] = {{"observed_free_m3", truth.observed_free_m3()},
                   {"fraction", truth.observed_fraction()},
                   {"cmu_m3", truth.cmu_volume_m3()}};

@@ -93,11 +93,14 @@ struct AgentOptions {
   /// sweep of the sensor (the simulator's rotating mount turns in 2 s; a
   /// single scan sees a slice of the sphere). Seconds, range [0, 60].
   double look_again_s = 2.0;
-  /// The mission area (a geofence), min and max corners in the map frame:
-  /// frontiers whose mean lies outside it are never chosen, though they are
-  /// still tracked and shared. A LiDAR sees out of the area through windows
-  /// and doorways, and the hull of a sparsely sampled outer wall shows sphere
-  /// points beyond it; neither is the mission's. Unset: no limit.
+  /// The mission area (a geofence), min and max corners in the map frame.
+  /// It bounds the frontiers at their source (the pipeline's
+  /// frontier_region and OctoMap's region, unless those are set): frontier
+  /// points outside it are not frontier points. Frontiers whose mean still
+  /// lies outside (a teammate's, or one straddling the fence) are never
+  /// chosen. A LiDAR sees out of the area through windows and doorways, and
+  /// the hull of a sparsely sampled outer wall shows sphere points beyond
+  /// it; neither is the mission's. Unset: no limit.
   std::optional<std::pair<core::Vec3, core::Vec3>> mission_area;
 };
 

@@ -22,11 +22,12 @@
 
 namespace sightline::core {
 
-/// Every parameter of the single-viewpoint pipeline, the paper's values as
-/// defaults. Loadable from JSON (options_json.h).
 /// An axis-aligned box, world coordinates: min and max corners.
 using Box3 = std::pair<Vec3, Vec3>;
 
+/// Every parameter of the single-viewpoint pipeline, the paper's values as
+/// defaults. Loadable from JSON (options_json.h), except frontier_region,
+/// which belongs to the mission (an agent sets it from its mission area).
 struct FrontierPipelineOptions {
   VoxelCacheOptions voxel_cache;
   PointSetOptions point_set;
@@ -36,10 +37,12 @@ struct FrontierPipelineOptions {
   SegmentationOptions segmentation;
   /// Beyond the paper: the region worth exploring (an agent's mission area).
   /// Frontier points outside it (sphere samples and split midpoints, eq. 6-7)
-  /// are not frontier points, so a frontier is the part of an opening inside
-  /// it: the sky over an open-topped mine, whose cap joins the one down each
-  /// drift, or the street beyond a building's outer wall, never is. Unset:
-  /// everywhere. Corners finite, min < max on every axis.
+  /// are not frontier points, so frontiers grow only from frontier points
+  /// inside it: the sky over an open-topped mine, whose cap joined the one
+  /// down each drift, or the street beyond a building's outer wall, is none.
+  /// (A triangle with one frontier point inside still counts whole, so a
+  /// frontier at the fence reaches a little beyond it.) Unset: everywhere.
+  /// Corners finite, min < max on every axis.
   std::optional<Box3> frontier_region;
 };
 
