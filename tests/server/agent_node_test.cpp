@@ -35,6 +35,16 @@ std::unique_ptr<AgentNode> started_node(agent::Agent& agent, const api::Particip
   return node;
 }
 
+// A goto-point command.
+api::Command goto_point(std::uint64_t command_id, core::AgentId target, const core::Vec3& p) {
+  api::Command go;
+  go.command_id = command_id;
+  go.target = target;
+  go.kind = api::CommandKind::kGotoPoint;
+  go.target_point = p;
+  return go;
+}
+
 TEST(AgentNode, AGotoPointWithExploreAfterExploresOnArrivalAndAPlainOneDoesNot) {
   const api::ParticipantOptions scope = api::testing::unique_scope();
   agent::Agent agent(5, agent::AgentOptions{}, core::Vec3::Zero());
@@ -43,11 +53,7 @@ TEST(AgentNode, AGotoPointWithExploreAfterExploresOnArrivalAndAPlainOneDoesNot) 
   auto commands = must(api::Publication<api::msg::Command>::create(base));
 
   // The operator's point: the agent waits there.
-  api::Command go;
-  go.command_id = 1;
-  go.target = 5;
-  go.kind = api::CommandKind::kGotoPoint;
-  go.target_point = core::Vec3(0.5, 0, 0);
+  api::Command go = goto_point(1, 5, core::Vec3(0.5, 0, 0));
   SIGHTLINE_EXPECT_OK(commands.publish(go));
   serve_until(*node, 1, 1.0);
   node->after_scan(2.0, core::Vec3(0.5, 0, 0), 0.0);  // arrived
@@ -76,11 +82,7 @@ TEST(AgentNode, AGotoToAFloorPointCompletesWhereTheAgentStops) {
   auto base = must(api::Participant::create(scope));
   auto commands = must(api::Publication<api::msg::Command>::create(base));
   auto acks = must(api::Subscription<api::msg::CommandAck>::create(base));
-  api::Command go;
-  go.command_id = 1;
-  go.target = 7;
-  go.kind = api::CommandKind::kGotoPoint;
-  go.target_point = core::Vec3(0.75, 0, 0);
+  const api::Command go = goto_point(1, 7, core::Vec3(0.75, 0, 0));
   SIGHTLINE_EXPECT_OK(commands.publish(go));
   serve_until(*node, 1, 1.0);
   const core::Vec3 sensor(0, 0, ao.sensor_height_m);
