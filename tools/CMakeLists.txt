@@ -12,7 +12,8 @@ target_link_libraries(sightline-frontiers PRIVATE
 # sightline-sim run; and one robot's onboard process on a replay of
 # recorded scans.
 find_package(spdlog REQUIRED)
-add_library(sightline_agent_node STATIC sightline_agent/agent_node.cpp)
+add_library(sightline_agent_node STATIC sightline_agent/agent_node.cpp
+  sightline_agent/boot_counter.cpp)
 target_include_directories(sightline_agent_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/sightline_agent)
 target_link_libraries(sightline_agent_node PUBLIC sightline::agent sightline::api
                       PRIVATE spdlog::spdlog sightline_warnings)

@@ -55,6 +55,9 @@ core::Status validate(const AgentOptions& o) {
     return core::make_error(st.error().code, std::string(what) + "." + st.error().message);
   };
   if (auto st = prefixed(core::validate(o.pipeline), "pipeline"); !st) return st;
+  if (o.boot > core::kMaxBoot) return core::make_error(core::ErrorCode::kInvalidArgument,
+                                                       "boot must lie in [0, " +
+                                                           std::to_string(core::kMaxBoot) + "]");
   if (auto st = prefixed(core::validate(o.tracker), "tracker"); !st) return st;
   if (auto st = prefixed(core::validate(o.schedule), "schedule"); !st) return st;
   if (auto st = prefixed(core::validate(o.observers), "observers"); !st) return st;
@@ -130,6 +133,13 @@ core::VoxelCache make_cache(double voxel_m) {
   return core::VoxelCache(o);
 }
 
+// The tracker numbers from the boot's base (AgentOptions::boot).
+core::TrackerOptions tracker_options(const AgentOptions& o) {
+  core::TrackerOptions t = o.tracker;
+  t.id_base = core::boot_id_base(o.boot);
+  return t;
+}
+
 }  // namespace
 
 struct Agent::Impl {
@@ -139,7 +149,7 @@ struct Agent::Impl {
         home(home_base),
         frontier_cache(o.pipeline.voxel_cache),
         ground_cache(make_cache(o.terrain.cell_m)),
-        tracker(trajectory, o.tracker),
+        tracker(trajectory, tracker_options(o)),
         scheduler(o.schedule),
         ground(o.terrain),
         topo(o.topometric),
@@ -156,8 +166,10 @@ struct Agent::Impl {
     }
     if (options.mission_area && !options.octomap.region)
       options.octomap.region = options.mission_area;
+    options.octomap.id_base = core::boot_id_base(o.boot);
     if (o.frontier_source == "octomap")
       octo = std::make_unique<OctomapFrontierMap>(options.octomap);
+    next_pose = core::boot_id_base(o.boot) + 1;
   }
 
   // --- state ---
@@ -1262,6 +1274,13 @@ SyncPhase Agent::sync_phase() const { return impl_->phase; }
 std::optional<core::Vec3> Agent::goal() const { return impl_->goal_point; }
 
 bool Agent::arrived_at(const core::Vec3& p) const { return p.allFinite() && impl_->near(p); }
+
+core::Boot Agent::boot() const { return impl_->options.boot; }
+
+core::PoseId Agent::latest_pose_id() const {
+  const auto latest = impl_->trajectory.latest();
+  return latest ? latest->id : 0;
+}
 
 std::optional<std::vector<core::Vec3>> Agent::take_path() {
   auto p = std::move(impl_->pending_path);

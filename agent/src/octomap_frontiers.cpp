@@ -29,6 +29,7 @@ core::Status validate(const OctomapFrontierOptions& o) {
   if (o.region && !(o.region->first.allFinite() && o.region->second.allFinite() &&
                     (o.region->second.array() > o.region->first.array()).all()))
     return bad("region needs finite corners with min < max on every axis");
+  if (o.id_base > (std::uint64_t{1} << 62)) return bad("id_base must lie in [0, 2^62]");
   return core::Ok{};
 }
 
@@ -57,14 +58,15 @@ struct Group {
 }  // namespace
 
 struct OctomapFrontierMap::Impl {
-  explicit Impl(const OctomapFrontierOptions& o) : options(o), tree(o.resolution_m) {}
+  explicit Impl(const OctomapFrontierOptions& o)
+      : options(o), tree(o.resolution_m), next_uid(o.id_base + 1) {}
 
   OctomapFrontierOptions options;
   octomap::OcTree tree;
   std::unordered_set<Key> frontier_keys;
   std::unordered_map<Key, std::uint64_t> owner;  // voxel -> group uid
   std::map<std::uint64_t, Group> groups;
-  std::uint64_t next_uid = 1;
+  std::uint64_t next_uid;
 
   core::Vec3 centre(Key k) const {
     const octomap::point3d c = tree.keyToCoord(unpack(k));

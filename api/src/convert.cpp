@@ -83,6 +83,7 @@ msg::AgentStatus to_msg(const AgentStatus& v) {
   m.link = enum_to_wire(v.link);
   m.stamp_s = v.stamp_s;
   m.distance_m = v.distance_m;
+  m.boot = v.boot;
   m.has_mission_area = v.mission_area.has_value();
   if (v.mission_area) {
     put(v.mission_area->first, m.mission_area_min);
@@ -107,6 +108,7 @@ AgentStatus from_msg(const msg::AgentStatus& m) {
   v.link = enum_from_wire<LinkState>(m.link, sightline_msg_dds__AgentStatus_Constants_LINK_UP);
   v.stamp_s = m.stamp_s;
   v.distance_m = m.distance_m;
+  v.boot = m.boot;
   if (flag(m.has_mission_area)) {
     v.mission_area = std::make_pair(get(m.mission_area_min), get(m.mission_area_max));
   }

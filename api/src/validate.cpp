@@ -230,6 +230,10 @@ core::Status validate(const msg::AgentStatus& m) {
   c.flag("has_goal_frontier", m.has_goal_frontier);
   c.stamp("stamp_s", m.stamp_s);
   c.magnitude("distance_m", m.distance_m);
+  if (c.ok() && m.boot > core::kMaxBoot) {
+    c.fail(ErrorCode::kInvalidArgument, "boot = " + std::to_string(m.boot) + " is above " +
+                                       std::to_string(core::kMaxBoot));
+  }
   c.finite("mission_area_min", m.mission_area_min);
   c.finite("mission_area_max", m.mission_area_max);
   if (c.flag("has_mission_area", m.has_mission_area)) {

@@ -172,6 +172,9 @@ Status validate(const TrackerOptions& o) {
     return s;
   }
   if (Status s = check_count("max_frontiers", o.max_frontiers, 1, 10'000'000); !s.ok()) return s;
+  if (o.id_base > (std::uint64_t{1} << 62)) {
+    return make_error(ErrorCode::kInvalidArgument, "id_base must lie in [0, 2^62]");
+  }
   return check_range("viewpoint_grid_cell_m", o.viewpoint_grid_cell_m, 0.5, 1000.0);
 }
 
@@ -346,6 +349,8 @@ FrontierTracker::FrontierTracker(const Trajectory& trajectory, const TrackerOpti
     throw std::invalid_argument("TrackerOptions: " + s.error().message);
   }
   cache_revision_ = trajectory.revision();
+  next_uid_ = options.id_base + 1;
+  next_viewpoint_id_ = options.id_base;
 }
 
 bool FrontierTracker::cache_fresh() const { return cache_revision_ == trajectory_->revision(); }

@@ -60,6 +60,7 @@ json agent_json(const AgentState& a, bool autonomous) {
     j["link"] = api::to_string(s.link);
     j["stamp_s"] = s.stamp_s;
     j["distance_m"] = s.distance_m;
+    j["boot"] = s.boot;
     j["mission_area"] = s.mission_area ? json{{"min", vec(s.mission_area->first)},
                                               {"max", vec(s.mission_area->second)}}
                                        : json(nullptr);

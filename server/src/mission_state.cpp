@@ -75,6 +75,7 @@ std::string encode_status_json(const api::AgentStatus& s) {
   j["link"] = api::to_string(s.link);
   j["stamp_s"] = s.stamp_s;
   j["distance_m"] = s.distance_m;
+  j["boot"] = s.boot;
   j["mission_area"] = s.mission_area ? json{{"min", vec_json(s.mission_area->first)},
                                             {"max", vec_json(s.mission_area->second)}}
                                      : json(nullptr);
@@ -100,6 +101,14 @@ std::optional<api::AgentStatus> decode_status_json(const std::string& text, core
   s.yaw_rad = j.value("yaw_rad", 0.0);
   s.stamp_s = j.value("stamp_s", 0.0);
   s.distance_m = j.value("distance_m", 0.0);
+  // Rows written before boots existed have none: boot 0.
+  if (const json boot = j.value("boot", json(0));
+      boot.is_number_integer() && boot.get<std::int64_t>() >= 0 &&
+      boot.get<std::int64_t>() <= std::int64_t{core::kMaxBoot}) {
+    s.boot = boot.get<core::Boot>();
+  } else {
+    return std::nullopt;
+  }
   s.goal = vec_from(j.value("goal", json()));
   if (const json area = j.value("mission_area", json()); area.is_object()) {
     const auto lo = vec_from(area.value("min", json()));
@@ -122,6 +131,7 @@ MissionState state_from_snapshot(const storage::MissionSnapshot& snap) {
     s.kind = a.kind;
     s.last_heard_s = a.last_heard_s;
     s.status = decode_status_json(a.status_json, a.id);
+    if (s.status) s.boot = s.status->boot;
   }
   for (const auto& p : snap.poses) {
     AgentState& s = st.agents[p.agent];
@@ -214,6 +224,10 @@ void MissionFolder::check(const storage::Status& s) {
 void MissionFolder::on_status(const api::AgentStatus& status, double now_s,
                               storage::WriteBatch& batch) {
   AgentState& a = agent(status.agent);
+  if (status.boot < a.boot) {  // a process that has since restarted
+    ++stats_.stale_boot;
+    return;
+  }
   const auto event = [&](storage::Severity severity, std::string message) {
     storage::EventRecord e;
     e.stamp_s = now_s;
@@ -222,6 +236,30 @@ void MissionFolder::on_status(const api::AgentStatus& status, double now_s,
     e.message = std::move(message);
     check(batch.append_event(std::move(e)));
   };
+  if (status.boot > a.boot) {
+    // A new boot knows nothing of its predecessors' frontiers: nothing
+    // will ever update or dispose them. Retire them (removed, with their
+    // history kept), so no one is sent to a frontier no agent tracks.
+    std::size_t retired = 0;
+    for (auto it = state_.frontiers.lower_bound(core::FrontierKey{status.agent, 0});
+         it != state_.frontiers.end() && it->first.owner == status.agent;) {
+      if (core::boot_of_id(it->first.uid) >= status.boot) {
+        ++it;
+        continue;
+      }
+      check(batch.remove_frontier(it->first.owner, it->first.uid, now_s));
+      it = state_.frontiers.erase(it);
+      ++retired;
+    }
+    stats_.retired_frontiers += retired;
+    if (a.status || retired > 0) {
+      event(storage::Severity::kWarning,
+            "agent restarted: boot " + std::to_string(a.boot) + " -> " +
+                std::to_string(status.boot) + ", " + std::to_string(retired) +
+                " frontiers of earlier boots retired");
+    }
+  }
+  a.boot = status.boot;
   if (!a.reachable) {
     event(storage::Severity::kInfo, a.status ? "agent reachable again" : "agent joined");
   }
@@ -296,7 +334,10 @@ void MissionFolder::on_pose_correction(const api::PoseCorrection& c, storage::Wr
 }
 
 void MissionFolder::on_frontier(const core::FrontierSummary& f, storage::WriteBatch& batch) {
-  agent(f.owner);
+  if (core::boot_of_id(f.uid) < agent(f.owner).boot) {  // its process has since restarted
+    ++stats_.stale_boot;
+    return;
+  }
   auto [it, inserted] = state_.frontiers.try_emplace(core::key_of(f), f);
   if (!inserted) {
     if (f.version <= it->second.version) {

@@ -101,6 +101,26 @@ TEST_P(BothSources, FindTheDoorwayFrontier) {
   EXPECT_TRUE(towards_door);
 }
 
+// Every id either source makes carries the boot (docs/api.md "Identity
+// across restarts"): frontier uids, viewpoint ids and pose ids.
+TEST_P(BothSources, IdsCarryTheBoot) {
+  AgentOptions o;
+  o.frontier_source = GetParam();
+  o.boot = 12;
+  Agent a(7, o, Vec3(3, 3, 0.15));
+  feed(a, room(), Vec3(3, 3, 0.15 + o.sensor_height_m), 3);
+  const std::vector<core::FrontierSummary> fs = a.frontiers();
+  ASSERT_FALSE(fs.empty());
+  for (const auto& f : fs) {
+    EXPECT_EQ(core::boot_of_id(f.uid), 12u) << f.uid;
+    EXPECT_GT(f.uid, core::boot_id_base(12));
+  }
+  for (const auto& v : a.viewpoints()) EXPECT_EQ(core::boot_of_id(v.id), 12u) << v.id;
+  EXPECT_EQ(core::boot_of_id(a.latest_pose_id()), 12u);
+  o.boot = core::kMaxBoot + 1;
+  EXPECT_NE(validate(o).error().message.find("boot"), std::string::npos);
+}
+
 INSTANTIATE_TEST_SUITE_P(Agent, BothSources, ::testing::Values("visibility", "octomap"));
 
 // The mission area bounds the frontiers at their source: without an area the

@@ -36,6 +36,7 @@ inline void expect_equal(const AgentStatus& a, const AgentStatus& b) {
   EXPECT_EQ(a.link, b.link);
   EXPECT_EQ(a.stamp_s, b.stamp_s);
   EXPECT_EQ(a.distance_m, b.distance_m);
+  EXPECT_EQ(a.boot, b.boot);
   EXPECT_EQ(a.mission_area, b.mission_area);
 }
 

@@ -42,7 +42,8 @@ TEST(Convert, CovarianceIsRowMajorOnTheWire) {
 }
 
 TEST(Convert, AgentStatusRoundTrips) {
-  const AgentStatus s = testing::example_status();
+  AgentStatus s = testing::example_status();
+  s.boot = 3;
   expect_equal(from_msg(to_msg(s)), s);
   AgentStatus idle;
   expect_equal(from_msg(to_msg(idle)), idle);

@@ -222,6 +222,11 @@ TEST(Validation, RejectsValuesOutOfRange) {
   s.distance_m = -0.5;
   expect_rejected(s, core::ErrorCode::kInvalidArgument, "distance_m");
   s = to_msg(testing::example_status());
+  s.boot = core::kMaxBoot + 1;
+  expect_rejected(s, core::ErrorCode::kInvalidArgument, "boot");
+  s.boot = core::kMaxBoot;
+  SIGHTLINE_EXPECT_OK(validate(s));
+  s = to_msg(testing::example_status());
   s.goal[1] = 1e7;  // has_goal: checked
   expect_rejected(s, core::ErrorCode::kInvalidArgument, "goal[1]");
   s.has_goal = false;  // no goal: only finiteness matters

@@ -40,6 +40,9 @@ void expect_round_trip(const typename MessageTraits<Msg>::Value& value) {
 
 TEST(WireRoundTrip, AgentStatus) {
   expect_round_trip<msg::AgentStatus>(testing::example_status());
+  AgentStatus restarted = testing::example_status();
+  restarted.boot = core::kMaxBoot;
+  expect_round_trip<msg::AgentStatus>(restarted);
   AgentStatus no_goal = testing::example_status();
   no_goal.goal.reset();
   no_goal.goal_frontier.reset();

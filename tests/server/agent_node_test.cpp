@@ -2,12 +2,16 @@
 // real DDS (own domain and partition), positions fed by hand.
 
 #include "agent_node.h"
+#include "boot_counter.h"
 
 #include <gtest/gtest.h>
+
+#include <fstream>
 
 #include "../api/dds_test_support.h"
 #include "sightline/api/publication.h"
 #include "sightline/api/subscription.h"
+#include "test_dir.h"
 
 namespace sightline::tools {
 namespace {
@@ -117,6 +121,64 @@ TEST(AgentNode, TheStatusCarriesTheMissionArea) {
   ASSERT_TRUE(got.back().value.has_value());
   EXPECT_EQ(got.back().value->agent, 6u);
   EXPECT_EQ(got.back().value->mission_area, ao.mission_area);
+}
+
+// The boot counter: each start takes the next boot of its agent and leaves
+// the one after it on disk; a damaged or exhausted counter is refused with
+// the file named, never silently restarted at 0 (whose ids the base station
+// may hold).
+TEST(BootCounter, EachStartTakesTheNextBootAndABadCounterIsRefused) {
+  const auto dir = sightline::test::fresh_test_dir("sightline_boot_") / "state";
+  EXPECT_EQ(must(take_boot(dir, 4)), 0u);  // the directory is made
+  EXPECT_EQ(must(take_boot(dir, 4)), 1u);
+  EXPECT_EQ(must(take_boot(dir, 4)), 2u);
+  EXPECT_EQ(must(take_boot(dir, 5)), 0u);  // per agent
+  const auto file = dir / "agent-4.boot";
+  auto contents = [&] {
+    std::ifstream in(file);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  EXPECT_EQ(contents(), "3\n");
+  for (const std::string bad : {"", "x", "-1", "12 ", "99999999999", "4097"}) {
+    std::ofstream(file, std::ios::trunc) << bad;
+    auto r = take_boot(dir, 4);
+    ASSERT_FALSE(r.ok()) << bad;
+    EXPECT_EQ(r.error().code, core::ErrorCode::kParse) << bad;
+    EXPECT_NE(r.error().message.find("agent-4.boot"), std::string::npos) << r.error().message;
+    EXPECT_EQ(contents(), bad) << "a refused counter is left as it was";
+  }
+  std::ofstream(file, std::ios::trunc) << core::kMaxBoot << "\n";
+  EXPECT_EQ(must(take_boot(dir, 4)), core::kMaxBoot);
+  auto r = take_boot(dir, 4);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, core::ErrorCode::kLimitExceeded);
+  // A state directory that is a file cannot hold counters.
+  std::ofstream(dir / "file") << "x";
+  EXPECT_FALSE(take_boot(dir / "file", 4).ok());
+}
+
+// The ids an agent sends carry its boot: its poses and its topometric nodes
+// on the wire, and the boot in its status.
+TEST(AgentNode, TheWireIdsCarryTheBoot) {
+  const api::ParticipantOptions scope = api::testing::unique_scope();
+  agent::AgentOptions ao;
+  ao.boot = 7;
+  agent::Agent agent(6, ao, core::Vec3::Zero());
+  auto base = must(api::Participant::create(scope));
+  auto statuses = must(api::Subscription<api::msg::AgentStatus>::create(base));
+  auto nodes = must(api::Subscription<api::msg::TopoNode>::create(base));
+  (void)agent.on_scan(0.0, {}, {}, core::Vec3(0, 0, ao.sensor_height_m), 0.0);
+  auto node = started_node(agent, scope);
+  EXPECT_EQ(agent.latest_pose_id(), core::boot_id_base(7) + 1);
+  const auto status = api::testing::take_at_least(base, statuses, 1);
+  ASSERT_FALSE(status.empty());
+  ASSERT_TRUE(status.back().value.has_value());
+  EXPECT_EQ(status.back().value->boot, 7u);
+  const auto got = api::testing::take_at_least(base, nodes, 1);
+  ASSERT_FALSE(got.empty());
+  ASSERT_TRUE(got.front().value.has_value());
+  EXPECT_EQ(got.front().value->node_id, 7u << core::kBootShift32);
+  EXPECT_EQ(got.front().value->pose, core::boot_id_base(7) + 1);
 }
 
 }  // namespace

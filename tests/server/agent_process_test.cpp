@@ -79,7 +79,7 @@ class AgentProcess : public ::testing::Test {
   // sightline-agent replaying dir_/scans as fast as it can, logging to agent.log.
   test::ChildProcess start_agent(int id) const {
     return test::ChildProcess(SIGHTLINE_AGENT_BIN,
-                              {"--scans", (dir_ / "scans").string(), "--id", std::to_string(id),
+                              {"--scans", (dir_ / "scans").string(), "--state-dir", (dir_ / "state").string(), "--id", std::to_string(id),
                                "--domain", std::to_string(scope_.domain_id), "--partition",
                                scope_.partition, "--rate", "0", "--progress"},
                               (dir_ / "agent.log").string());
@@ -190,6 +190,89 @@ TEST_F(AgentProcess, ReplaysScansPublishesStateAndAcknowledgesCommands) {
   EXPECT_EQ(agent.wait_exit(), 0) << log();
 }
 
+// Issue 5, agent restart identity: the process counts its boots in its state
+// directory, and a restarted one numbers every id from its new boot, so
+// nothing it sends overwrites what the first boot sent. The base station
+// retires the first boot's frontiers (no one will update or dispose them)
+// and keeps its viewpoints, poses and topometric nodes.
+TEST_F(AgentProcess, ARestartedAgentNeverReusesAnIdAndRetiresItsOldFrontiers) {
+  write_scans(6);
+  auto server = must(IngestServer::start(ingest_options()));
+  auto frontiers_of_boot = [](const MissionState& s, core::Boot boot) {
+    std::vector<core::FrontierKey> keys;
+    for (const auto& [key, f] : s.frontiers) {
+      if (key.owner == 9 && core::boot_of_id(key.uid) == boot) keys.push_back(key);
+    }
+    return keys;
+  };
+  auto nodes_of_boot = [](const MissionState& s, core::Boot boot) {
+    std::size_t n = 0;
+    for (const auto& [key, node] : s.topo_nodes) {
+      n += key.agent == 9 && core::boot_of_id32(key.node_id) == boot ? 1 : 0;
+    }
+    return n;
+  };
+  auto run_once = [&](core::Boot boot) {
+    test::ChildProcess agent = start_agent(9);
+    ASSERT_TRUE(agent.started());
+    ASSERT_TRUE(agent.wait_for_line("done", api::deadline_in(6 * kWaitLimit)).has_value())
+        << log();
+    ASSERT_TRUE(server->wait_for(
+        [&](const MissionState& s) {
+          const auto it = s.agents.find(9);
+          return it != s.agents.end() && it->second.status && it->second.status->boot == boot &&
+                 it->second.status->stamp_s >= 0.5 && !frontiers_of_boot(s, boot).empty() &&
+                 nodes_of_boot(s, boot) >= 1;
+        },
+        api::deadline_in(kWaitLimit)))
+        << log();
+    ASSERT_TRUE(agent.signal(SIGTERM));
+    EXPECT_EQ(agent.wait_exit(), 0) << log();
+  };
+  run_once(0);
+  const std::vector<core::FrontierKey> first = frontiers_of_boot(*server->snapshot(), 0);
+  const std::size_t first_nodes = nodes_of_boot(*server->snapshot(), 0);
+  run_once(1);
+  EXPECT_NE(log().find("agent 9 boot 1"), std::string::npos) << log();
+
+  const auto snap = server->snapshot();
+  EXPECT_TRUE(frontiers_of_boot(*snap, 0).empty()) << "the first boot's frontiers are retired";
+  EXPECT_EQ(nodes_of_boot(*snap, 0), first_nodes) << "its map stays";
+  std::size_t viewpoints_of_boot0 = 0;
+  for (const auto& [key, v] : snap->viewpoints) {
+    viewpoints_of_boot0 += core::boot_of_id(key.viewpoint_id) == 0 ? 1 : 0;
+  }
+  EXPECT_GT(viewpoints_of_boot0, 0u);
+  SIGHTLINE_EXPECT_OK(server->store().flush());
+  auto stored = server->store().load_mission();
+  ASSERT_TRUE(stored.ok()) << stored.error().message;
+  std::size_t poses[2] = {0, 0};
+  for (const auto& p : stored->poses) {
+    ASSERT_LE(core::boot_of_id(p.id), 1u);
+    ++poses[core::boot_of_id(p.id)];
+  }
+  EXPECT_GT(poses[0], 0u);
+  EXPECT_GT(poses[1], 0u);
+  // The first boot's frontiers are history, removed, not lost.
+  for (const core::FrontierKey& key : first) {
+    auto history = server->store().frontier_history(key.owner, key.uid);
+    ASSERT_TRUE(history.ok()) << history.error().message;
+    ASSERT_FALSE(history->empty());
+    EXPECT_EQ(history->back().state, storage::FrontierState::kRemoved);
+  }
+  auto events = server->store().list_events();
+  ASSERT_TRUE(events.ok());
+  bool restarted = false;
+  for (const auto& e : events->events) {
+    restarted = restarted || e.message.rfind("agent restarted: boot 0 -> 1", 0) == 0;
+  }
+  EXPECT_TRUE(restarted);
+  std::ifstream counter(dir_ / "state" / "agent-9.boot");
+  std::string next;
+  counter >> next;
+  EXPECT_EQ(next, "2");
+}
+
 // The recording's sensor.json sets the range sphere's band; a broken one stops
 // the agent at start with the file named, before any DDS traffic.
 TEST_F(AgentProcess, TheRecordingsSensorBandSetsTheRangeSphere) {
@@ -198,7 +281,7 @@ TEST_F(AgentProcess, TheRecordingsSensorBandSetsTheRangeSphere) {
     std::ofstream(dir_ / "scans" / "sensor.json") << sensor_json;
     test::ChildProcess agent(
         SIGHTLINE_AGENT_BIN,
-        {"--scans", (dir_ / "scans").string(), "--domain", std::to_string(scope_.domain_id),
+        {"--scans", (dir_ / "scans").string(), "--state-dir", (dir_ / "state").string(), "--domain", std::to_string(scope_.domain_id),
          "--partition", scope_.partition, "--rate", "0", "--exit-when-done"},
         (dir_ / "agent.log").string());
     return agent.wait_exit();
@@ -217,7 +300,7 @@ TEST_F(AgentProcess, TheRecordingsSensorBandSetsTheRangeSphere) {
   std::filesystem::remove(dir_ / "scans" / "sensor.json");
   test::ChildProcess fenced(
       SIGHTLINE_AGENT_BIN,
-      {"--scans", (dir_ / "scans").string(), "--domain", std::to_string(scope_.domain_id),
+      {"--scans", (dir_ / "scans").string(), "--state-dir", (dir_ / "state").string(), "--domain", std::to_string(scope_.domain_id),
        "--partition", scope_.partition, "--rate", "0", "--exit-when-done", "--mission-area", "0",
        "0", "0", "10", "-1", "3"},
       (dir_ / "agent.log").string());

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <string>
 #include <vector>
 
@@ -116,8 +118,67 @@ TEST(MissionFolder, ACorrectionKeepsThePoseStampAndMarksItCorrected) {
   EXPECT_EQ(batch.size(), 2u);
 }
 
+// Issue 5, agent restart identity: a later boot's status retires the agent's
+// live frontiers of earlier boots (removed and stored as removed, with an
+// event); a frontier or status of an earlier boot arriving afterwards is
+// dropped; other agents' frontiers and the agent's map are untouched.
+TEST(MissionFolder, ALaterBootRetiresTheEarlierBootsFrontiers) {
+  const auto dir = sightline::test::fresh_test_dir("sightline_folder_");
+  auto store = storage::open_mission_store(dir / "mission.db");
+  ASSERT_TRUE(store.ok()) << store.error().message;
+  MissionFolder folder;
+  storage::WriteBatch batch;
+  api::AgentStatus s = api::testing::example_status(3);
+  s.boot = 0;
+  folder.on_status(s, 10.0, batch);
+  folder.on_frontier(frontier(1, 4), batch);  // boot 0's uids 1 and 2
+  folder.on_frontier(frontier(2, 1), batch);
+  core::FrontierSummary other = frontier(1, 1);
+  other.owner = 5;
+  folder.on_frontier(other, batch);
+  api::TopoNode node;
+  node.agent = 3;
+  node.node_id = 0;
+  folder.on_topo_node(node, batch);
+
+  s.boot = 1;  // the process restarted
+  folder.on_status(s, 20.0, batch);
+  const std::uint64_t first_of_boot1 = core::boot_id_base(1) + 1;
+  folder.on_frontier(frontier(first_of_boot1, 1), batch);
+  EXPECT_EQ(folder.stats().retired_frontiers, 2u);
+  EXPECT_EQ(folder.state().agents.at(3).boot, 1u);
+  EXPECT_EQ(folder.state().frontiers.count({3, 1}), 0u);
+  EXPECT_EQ(folder.state().frontiers.count({3, 2}), 0u);
+  EXPECT_EQ(folder.state().frontiers.count({3, first_of_boot1}), 1u);
+  EXPECT_EQ(folder.state().frontiers.count({5, 1}), 1u);        // another agent's
+  EXPECT_EQ(folder.state().topo_nodes.count({3, 0}), 1u);       // the map stays
+  folder.on_frontier(frontier(2, 2), batch);                    // boot 0, late
+  s.boot = 0;
+  folder.on_status(s, 21.0, batch);                             // boot 0, late
+  EXPECT_EQ(folder.stats().stale_boot, 2u);
+  EXPECT_EQ(folder.state().frontiers.count({3, 2}), 0u);
+  EXPECT_EQ(folder.state().agents.at(3).status->boot, 1u);
+
+  ASSERT_TRUE((*store)->write(std::move(batch)).ok());
+  ASSERT_TRUE((*store)->flush().ok());
+  auto snap = (*store)->load_mission();
+  ASSERT_TRUE(snap.ok()) << snap.error().message;
+  const MissionState reloaded = state_from_snapshot(*snap);
+  EXPECT_EQ(reloaded.agents.at(3).boot, 1u);
+  EXPECT_EQ(reloaded.frontiers.count({3, 1}), 0u);
+  EXPECT_EQ(reloaded.frontiers.count({3, first_of_boot1}), 1u);
+  auto page = (*store)->list_events();
+  ASSERT_TRUE(page.ok()) << page.error().message;
+  std::vector<std::string> messages;
+  for (const auto& e : page->events) messages.push_back(e.message);
+  EXPECT_EQ(messages, (std::vector<std::string>{
+                          "agent joined", "agent restarted: boot 0 -> 1, 2 frontiers of earlier "
+                                          "boots retired"}));
+}
+
 TEST(MissionState, StatusJsonRoundTrips) {
   api::AgentStatus s = api::testing::example_status(4);
+  s.boot = 3;
   s.goal = core::Vec3(1, 2, 3);
   s.goal_frontier = core::FrontierKey{4, 99};
   const auto back = decode_status_json(encode_status_json(s), 4);
@@ -134,6 +195,17 @@ TEST(MissionState, StatusJsonRoundTrips) {
   ASSERT_TRUE(back->goal_frontier.has_value());
   EXPECT_EQ(back->goal_frontier->uid, 99u);
   EXPECT_EQ(back->mission_area, s.mission_area);
+  EXPECT_EQ(back->boot, 3u);
+  // A row from before boots existed reads as boot 0; a bad boot is refused.
+  const std::string row = encode_status_json(s);
+  auto without_boot = nlohmann::json::parse(row);
+  without_boot.erase("boot");
+  EXPECT_EQ(decode_status_json(without_boot.dump(), 4)->boot, 0u);
+  for (const char* bad : {"-1", "4096", "1.5", "\"2\""}) {
+    auto j = nlohmann::json::parse(row);
+    j["boot"] = nlohmann::json::parse(bad);
+    EXPECT_FALSE(decode_status_json(j.dump(), 4).has_value()) << bad;
+  }
   s.mission_area.reset();
   EXPECT_FALSE(decode_status_json(encode_status_json(s), 4)->mission_area.has_value());
   EXPECT_FALSE(decode_status_json("{}", 4).has_value());  // a placeholder's

@@ -183,10 +183,9 @@ void AgentNode::after_scan(double time_s, const core::Vec3& sensor_position, dou
   m.watch_active(time_s);
   if (!m.link) return;  // the latest state goes out when the link is back
 
-  // The agent numbers its poses from 1, one per scan.
   api::TrajectorySample sample;
   sample.agent = m.id();
-  sample.pose.id = static_cast<core::PoseId>(m.stats.scans);
+  sample.pose.id = m.agent.latest_pose_id();  // from its boot's base, one per scan
   sample.pose.time_s = time_s;
   sample.pose.pose = Eigen::Isometry3d::Identity();
   sample.pose.pose.linear() = Eigen::AngleAxisd(yaw_rad, core::Vec3::UnitZ()).toRotationMatrix();
@@ -226,6 +225,7 @@ void AgentNode::publish_status(double time_s) {
   st.stamp_s = time_s;
   st.distance_m = m.distance_m;
   st.mission_area = m.agent.mission_area();
+  st.boot = m.agent.boot();
   m.count(m.status->publish(st), "status");
 }
 
@@ -304,12 +304,22 @@ void AgentNode::Impl::publish_state(double time_s) {
   }
 
   // Topometric nodes: the agent's own trajectory nodes, appended in order;
-  // consecutive ones are joined by trajectory edges.
+  // consecutive ones are joined by trajectory edges. Wire ids carry the boot
+  // (core::kBootShift32): a boot has room for 2^20 nodes, and the ones
+  // beyond are counted and not sent.
+  const std::uint32_t node_base = agent.boot() << core::kBootShift32;
+  constexpr std::size_t kNodesPerBoot = std::size_t{1} << core::kBootShift32;
   for (std::size_t i = published_nodes.size(); i < s.trajectory.size(); ++i) {
     const agent::TrajectorySample& t = s.trajectory[i];
+    if (i >= kNodesPerBoot) {
+      if (i == kNodesPerBoot) spdlog::error("topometric nodes beyond 2^20 in one boot: not sent");
+      ++stats.topo_nodes_dropped;
+      published_nodes.push_back(t);
+      continue;
+    }
     api::TopoNode n;
     n.agent = id();
-    n.node_id = static_cast<std::uint32_t>(i);
+    n.node_id = node_base | static_cast<std::uint32_t>(i);
     n.kind = core::TopoNodeKind::kTrajectory;
     n.position = t.position;
     n.stamp_s = t.time_s;
@@ -319,8 +329,8 @@ void AgentNode::Impl::publish_state(double time_s) {
     if (i > 0) {
       api::TopoEdge e;
       e.agent = id();
-      e.from = static_cast<std::uint32_t>(i - 1);
-      e.to = static_cast<std::uint32_t>(i);
+      e.from = node_base | static_cast<std::uint32_t>(i - 1);
+      e.to = node_base | static_cast<std::uint32_t>(i);
       e.kind = api::TopoEdgeKind::kTrajectory;
       e.length_m = (t.position - s.trajectory[i - 1].position).norm();
       count(topo_edges->publish(e), "topo edge");
@@ -404,12 +414,21 @@ void AgentNode::Impl::execute(const api::Command& c, double time_s) {
       break;
     }
     case api::CommandKind::kGotoNode: {
-      if (c.node.agent != id() || c.node.node_id >= published_nodes.size()) {
-        ack(c.command_id, api::AckState::kRejected, "unknown topometric node", time_s);
+      // This boot's nodes only: an earlier boot's map died with its process.
+      const std::uint32_t index = c.node.node_id & ((std::uint32_t{1} << core::kBootShift32) - 1);
+      if (c.node.agent != id() || core::boot_of_id32(c.node.node_id) != agent.boot() ||
+          index >= published_nodes.size()) {
+        ack(c.command_id, api::AckState::kRejected,
+            core::boot_of_id32(c.node.node_id) != agent.boot() && c.node.agent == id()
+                ? "unknown topometric node: it is of boot " +
+                      std::to_string(core::boot_of_id32(c.node.node_id)) + ", this process is boot " +
+                      std::to_string(agent.boot())
+                : std::string("unknown topometric node"),
+            time_s);
         ++stats.commands_rejected;
         break;
       }
-      const core::Vec3 p = published_nodes[c.node.node_id].position;
+      const core::Vec3 p = published_nodes[index].position;
       agent.go_to(p);
       accept_and_watch(p);
       break;

@@ -51,6 +51,7 @@ struct AgentNodeStats {
   std::size_t viewpoints_disposed = 0;
   std::size_t viewpoints_too_large = 0;
   std::size_t topo_nodes_published = 0;
+  std::size_t topo_nodes_dropped = 0;  ///< beyond 2^20 in one boot
   std::size_t commands_received = 0;
   std::size_t commands_rejected = 0;
   std::size_t publish_errors = 0;

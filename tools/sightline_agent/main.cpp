@@ -9,6 +9,7 @@
 
 #include <atomic>
 #include <csignal>
+#include <filesystem>
 #include <cstdio>
 #include <string>
 #include <thread>
@@ -16,6 +17,7 @@
 #include <vector>
 
 #include "agent_node.h"
+#include "boot_counter.h"
 #include "replay.h"
 #include "sightline/api/dds_config.h"
 #include "sightline/io/point_cloud_io.h"
@@ -36,6 +38,7 @@ int main(int argc, char** argv) {
   std::vector<double> home;
   std::vector<double> sensor_band;
   std::vector<double> mission_area;
+  std::string state_dir;
   app.add_option("--scans", scans_dir, "Directory of scan_*.pcd files (and trajectory.csv)")
       ->required()
       ->check(CLI::ExistingDirectory);
@@ -54,6 +57,10 @@ int main(int argc, char** argv) {
                  "Geofence XMIN YMIN ZMIN XMAX YMAX ZMAX (metres, map frame): frontiers outside it "
                  "are tracked but never chosen (default: no limit)")
       ->expected(6);
+  app.add_option("--state-dir", state_dir,
+                 "Where this robot counts its boots (agent-<id>.boot): every id a restarted "
+                 "process sends differs from the earlier boots' (default: "
+                 "$XDG_STATE_HOME/sightline, else ~/.local/state/sightline)");
   app.add_option("--domain", options.domain_id, "DDS domain id")
       ->check(CLI::Range(0, 230))
       ->capture_default_str();
@@ -141,6 +148,24 @@ int main(int argc, char** argv) {
     spdlog::error("agent options: {}", st.error().message);
     return 1;
   }
+  // The boot is taken last, once everything else is known to be right: a
+  // start refused for bad arguments uses none.
+  std::filesystem::path state = state_dir;
+  if (state.empty()) {
+    auto d = tools::default_state_dir();
+    if (!d) {
+      spdlog::error("{}", d.error().message);
+      return 1;
+    }
+    state = *d;
+  }
+  auto boot = tools::take_boot(state, id);
+  if (!boot) {
+    spdlog::error("{}", boot.error().message);
+    return 1;
+  }
+  agent_options.boot = *boot;
+  spdlog::info("agent {} boot {} (counted in {})", id, *boot, state.string());
   sightline::agent::Agent agent(id, agent_options, options.home);
   auto node = tools::AgentNode::create(agent, options);
   if (!node) {

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "agent_node.h"
+#include "boot_counter.h"
 #include "coverage_feed.h"
 #include "sightline/agent/agent.h"
 #include "sightline/io/point_cloud_io.h"
@@ -246,6 +247,11 @@ int run_explore(const ExploreArgs& a) {
                        : sim::Vehicle::create_uav(uav_limits, start, *caster);
     if (!vehicle) return vehicle.error();
     const auto id = static_cast<core::AgentId>(members.size() + 1);
+    if (a.dds && !a.state_dir.empty()) {
+      auto boot = take_boot(a.state_dir, id);
+      if (!boot) return boot.error();
+      o.boot = *boot;
+    }
     members.push_back(Member{agent::Agent(id, o, start.position),
                              std::move(*vehicle),
                              kind,

@@ -49,6 +49,10 @@ struct ExploreArgs {
   bool dds = false;
   std::uint32_t domain_id = 0;
   std::string partition;
+  /// run: where the simulated robots count their boots (as sightline-agent
+  /// --state-dir). Empty: every agent is boot 0, which is right against a
+  /// fresh mission database (deploy/run.sh makes one per run).
+  std::string state_dir;
   /// Simulated seconds per wall-clock second; 0 runs as fast as possible.
   double realtime = 1.0;
 };

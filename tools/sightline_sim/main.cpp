@@ -103,6 +103,9 @@ int main(int argc, char** argv) {
   add_explore_options(run, run_args, run_quiet);
   run->add_option("--domain", run_args.domain_id, "DDS domain id")->check(CLI::Range(0, 230));
   run->add_option("--partition", run_args.partition, "DDS partition (default: the default one)");
+  run->add_option("--state-dir", run_args.state_dir,
+                  "Count the agents' boots here, as sightline-agent does, to run again against "
+                  "the same mission database (default: every agent is boot 0)");
   run->add_option("--realtime", run_args.realtime,
                   "Simulated seconds per wall second (default 1; 0: as fast as possible)")
       ->check(CLI::Range(0.0, 1000.0));

@@ -102,6 +102,12 @@ struct AgentOptions {
   /// the hull of a sparsely sampled outer wall shows sphere points beyond
   /// it; neither is the mission's. Unset: no limit.
   std::optional<std::pair<core::Vec3, core::Vec3>> mission_area;
+  /// The onboard process's boot number (core::Boot): the agent's frontier
+  /// uids, viewpoint ids and pose ids start at core::boot_id_base(boot), so
+  /// a restarted process never reuses an id it sent before. Its host counts
+  /// boots (sightline-agent --state-dir). Range [0, core::kMaxBoot]; the
+  /// tracker's and OctoMap's id_base are set from it.
+  core::Boot boot = 0;
 };
 
 /// Validates every component; the message names the field.
@@ -194,6 +200,10 @@ class Agent {
   /// return-home end by: its base (a UGV's ground point under the sensor, a
   /// UAV's centre) within goal_tolerance_m.
   bool arrived_at(const core::Vec3& p) const;
+  /// AgentOptions::boot.
+  core::Boot boot() const;
+  /// The id of the latest pose on_scan added (0 before the first).
+  core::PoseId latest_pose_id() const;
   /// A new path for the vehicle (base positions, start first) when the agent
   /// changed its plan since the last call; an empty path means stop.
   std::optional<std::vector<core::Vec3>> take_path();

@@ -47,6 +47,9 @@ struct OctomapFrontierOptions {
   /// frontier_region: free voxels whose centres lie outside it are never
   /// frontier voxels. Unset: everywhere. Corners finite, min < max.
   std::optional<std::pair<core::Vec3, core::Vec3>> region;
+  /// Group uids start at id_base + 1 (core::TrackerOptions::id_base).
+  /// Range [0, 2^62].
+  std::uint64_t id_base = 0;
 };
 
 core::Status validate(const OctomapFrontierOptions& options);

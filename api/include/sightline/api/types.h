@@ -77,6 +77,8 @@ struct AgentStatus {
   /// The agent's geofence, min and max corners (world, metres): none of its
   /// own choices, nor the base station's assignments, lie outside.
   std::optional<std::pair<core::Vec3, core::Vec3>> mission_area;
+  /// The onboard process's boot number (core::Boot, at most core::kMaxBoot).
+  core::Boot boot = 0;
 };
 
 /// Topic rt/sightline/trajectory (best effort), one instance per agent.

@@ -17,6 +17,26 @@ using AgentId = std::uint32_t;
 /// anchored to one, paper III-B).
 using PoseId = std::uint64_t;
 
+/// An onboard process's boot number: how many times it started before, as
+/// the robot's own state directory counts them. Every id an agent makes
+/// (frontier uids, viewpoint ids, pose ids; topometric node ids on the wire)
+/// carries it in its top bits, so the ids of a restarted process never
+/// repeat those of an earlier boot and the base station tells the boots
+/// apart (docs/api.md, "Identity across restarts").
+using Boot = std::uint32_t;
+/// Boots run from 0 to kMaxBoot.
+inline constexpr Boot kMaxBoot = 4095;
+/// 64-bit ids: the boot above bit 40 (2^40 ids per boot).
+inline constexpr int kBootShift64 = 40;
+/// 32-bit ids (topometric nodes): the boot above bit 20 (2^20 per boot).
+inline constexpr int kBootShift32 = 20;
+/// The first 64-bit id of boot `b` (ids of that boot are id_base + n, n >= 0).
+constexpr std::uint64_t boot_id_base(Boot b) { return std::uint64_t{b} << kBootShift64; }
+/// The boot a 64-bit id was made in.
+constexpr Boot boot_of_id(std::uint64_t id) { return static_cast<Boot>(id >> kBootShift64); }
+/// The boot a 32-bit id was made in.
+constexpr Boot boot_of_id32(std::uint32_t id) { return id >> kBootShift32; }
+
 struct FrontierSummary {
   AgentId owner = 0;
   /// Unique within the owner; stable across updates while the frontier lives.

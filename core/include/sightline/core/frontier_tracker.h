@@ -115,6 +115,11 @@ struct TrackerOptions {
   /// Queries have radius d_max plus a frontier's extent, so about d_max keeps
   /// them to a few cells. Range [0.5, 1000].
   double viewpoint_grid_cell_m = 9.0;
+  /// Frontier uids start at id_base + 1 and viewpoint ids at id_base: an
+  /// onboard process that restarts numbers from a new base, so its ids never
+  /// repeat those of an earlier boot (see core::boot_id_base). Range
+  /// [0, 2^62].
+  std::uint64_t id_base = 0;
 };
 
 /// Names the offending field, e.g. "max_range_m must be in (0, 1000], got 0".

@@ -46,6 +46,10 @@ struct AgentState {
   bool reachable = false;
   /// The latest trajectory sample (or reloaded pose), body to world.
   std::optional<core::TrajectoryPose> latest_pose;
+  /// The highest boot of its onboard process heard in a status (0 until
+  /// then). Frontiers of earlier boots are retired when a later boot's
+  /// status arrives, and dropped when they arrive after it.
+  core::Boot boot = 0;
 };
 
 /// The whole mission in memory. Maps are in key order, so two states built
@@ -81,6 +85,12 @@ std::optional<api::AgentStatus> decode_status_json(const std::string& json, core
 struct FoldStats {
   std::uint64_t changes = 0;          ///< changes applied to the state
   std::uint64_t stale_frontiers = 0;  ///< same or older version: ignored
+  /// Statuses and frontiers of an earlier boot than the agent's latest
+  /// (a process that restarted): ignored.
+  std::uint64_t stale_boot = 0;
+  /// Live frontiers of an earlier boot removed when a later boot's status
+  /// arrived (nothing will update or dispose them again).
+  std::uint64_t retired_frontiers = 0;
   std::uint64_t records_refused = 0;  ///< refused by WriteBatch validation
   std::string last_refusal;
 };
@@ -94,7 +104,10 @@ class MissionFolder {
   /// correction of one keeps the pose's own time.
   void remember_pose_stamps(const std::vector<storage::PoseRecord>& poses);
 
-  /// An agent that joins or becomes reachable again is also an event.
+  /// An agent that joins or becomes reachable again is also an event. A
+  /// status of a later boot than the agent's (its process restarted) logs
+  /// an event and retires the agent's live frontiers of earlier boots; its
+  /// viewpoints, poses and topometric map stay (their ids never collide).
   void on_status(const api::AgentStatus& status, double now_s, storage::WriteBatch& batch);
   /// Keeps its data; logs an event the first time.
   void on_agent_unreachable(core::AgentId agent, double now_s, storage::WriteBatch& batch);
