@@ -1113,6 +1113,19 @@ bool Agent::on_scan(double time_s, const std::vector<core::Vec3f>& points,
   return process;
 }
 
+core::Status Agent::correct_poses(std::span<const core::PoseCorrection> corrections) {
+  Impl& m = *impl_;
+  if (auto st = m.trajectory.correct_many(corrections); !st) return st;
+  for (const core::PoseCorrection& c : corrections) {
+    (void)m.topo.move_pose(m.id, c.id, m.base_of(c.pose.translation()));
+  }
+  if (const auto latest = m.trajectory.latest()) {
+    m.sensor = latest->pose.translation();
+    m.base = m.base_of(m.sensor);
+  }
+  return core::Ok{};
+}
+
 void Agent::on_motion(double time_s, const MotionFeedback& feedback) {
   Impl& m = *impl_;
   m.now = std::max(m.now, time_s);

@@ -101,6 +101,52 @@ TEST_P(BothSources, FindTheDoorwayFrontier) {
   EXPECT_TRUE(towards_door);
 }
 
+// A loop closure that moves every pose by d moves what is anchored to them
+// by d: the frontiers' means, the viewpoints' origins and meshes, and the
+// trajectory nodes shared with teammates. A closure naming an unknown pose
+// changes nothing.
+TEST(Agent, ALoopClosureMovesWhatIsAnchoredToThePoses) {
+  AgentOptions o;
+  Agent a(3, o, Vec3(3, 3, 0.15));
+  feed(a, room(), Vec3(3, 3, 0.15 + o.sensor_height_m), 3);
+  const std::vector<core::FrontierSummary> before = a.frontiers();
+  const std::vector<core::StoredViewpointInfo> views = a.viewpoints();
+  const AgentSummary s0 = a.summary(1.0);
+  ASSERT_FALSE(before.empty());
+  ASSERT_FALSE(views.empty());
+  ASSERT_FALSE(s0.trajectory.empty());
+  const auto mesh0 = a.viewpoint_mesh(views.front().id);
+  ASSERT_TRUE(mesh0.has_value());
+
+  const core::PoseId last = a.latest_pose_id();
+  std::vector<core::PoseCorrection> bad{{last + 1, Eigen::Isometry3d::Identity()}};
+  EXPECT_FALSE(a.correct_poses(bad).ok());
+  EXPECT_TRUE(a.frontiers().front().gaussian.mean.isApprox(before.front().gaussian.mean));
+
+  const Vec3 d(0.5, -0.25, 0.0);
+  std::vector<core::PoseCorrection> closure;
+  for (core::PoseId id = core::boot_id_base(0) + 1; id <= last; ++id) {
+    closure.push_back({id, Eigen::Translation3d(Vec3(3, 3, 0.15 + o.sensor_height_m) + d) *
+                               Eigen::AngleAxisd(0.0, Vec3::UnitZ())});
+  }
+  const core::Status applied = a.correct_poses(closure);
+  ASSERT_TRUE(applied.ok()) << applied.error().message;
+  const std::vector<core::FrontierSummary> after = a.frontiers();
+  ASSERT_EQ(after.size(), before.size());
+  for (std::size_t i = 0; i < after.size(); ++i) {
+    EXPECT_EQ(after[i].uid, before[i].uid);
+    EXPECT_LT((after[i].gaussian.mean - before[i].gaussian.mean - d).norm(), 1e-6);
+  }
+  const auto mesh1 = a.viewpoint_mesh(views.front().id);
+  ASSERT_TRUE(mesh1.has_value());
+  ASSERT_EQ(mesh1->vertices.size(), mesh0->vertices.size());
+  EXPECT_LT((mesh1->vertices.front() - mesh0->vertices.front() - d).norm(), 1e-4);
+  EXPECT_LT((a.viewpoints().front().origin - views.front().origin - d).norm(), 1e-6);
+  const AgentSummary s1 = a.summary(1.0);
+  ASSERT_EQ(s1.trajectory.size(), s0.trajectory.size());
+  EXPECT_LT((s1.trajectory.front().position - s0.trajectory.front().position - d).norm(), 1e-9);
+}
+
 // Every id either source makes carries the boot (docs/api.md "Identity
 // across restarts"): frontier uids, viewpoint ids and pose ids.
 TEST_P(BothSources, IdsCarryTheBoot) {

@@ -273,6 +273,103 @@ TEST_F(AgentProcess, ARestartedAgentNeverReusesAnIdAndRetiresItsOldFrontiers) {
   EXPECT_EQ(next, "2");
 }
 
+// Issue 5, pose corrections: a recording's loop closure (corrections.csv)
+// reaches the base station as pose corrections, and what is anchored to the
+// corrected poses is sent again where it now lies. Agent 10 replays the
+// scans agent 9 replays, with a closure after the last one that moves every
+// pose by d: at the server, agent 10's poses are corrected, and its frontiers,
+// viewpoints and nodes are agent 9's moved by d (the pipeline is
+// deterministic, so the uids match).
+TEST_F(AgentProcess, ALoopClosureReachesTheServerAndMovesWhatIsAnchored) {
+  write_scans(6);
+  fs::create_directories(dir_ / "closed");
+  for (const auto& e : fs::directory_iterator(dir_ / "scans")) {
+    fs::copy_file(e.path(), dir_ / "closed" / e.path().filename());
+  }
+  const core::Vec3 d(0.0, 0.5, 0.0);
+  {
+    std::ofstream csv(dir_ / "closed" / "corrections.csv");
+    csv << "after_scan,scan,x,y,z,yaw_rad\n";
+    for (int i = 0; i < 6; ++i) csv << "5," << i << "," << 0.5 * i << ",0.5,0.7,0\n";
+  }
+  auto server = must(IngestServer::start(ingest_options()));
+  auto replay = [&](const char* scans, int id) {
+    test::ChildProcess agent(
+        SIGHTLINE_AGENT_BIN,
+        {"--scans", (dir_ / scans).string(), "--state-dir", (dir_ / "state").string(), "--id",
+         std::to_string(id), "--domain", std::to_string(scope_.domain_id), "--partition",
+         scope_.partition, "--rate", "0", "--exit-when-done"},
+        (dir_ / "agent.log").string());
+    EXPECT_EQ(agent.wait_exit(), 0) << log();
+  };
+  replay("scans", 9);
+  replay("closed", 10);
+  EXPECT_NE(log().find("loop closure after scan 5: 6 poses corrected"), std::string::npos)
+      << log();
+  ASSERT_TRUE(server->wait_for(
+      [&](const MissionState& s) {
+        std::size_t corrected_nodes = 0, nine = 0, ten = 0;
+        for (const auto& [key, n] : s.topo_nodes) {
+          if (key.agent == 10 && std::abs(n.position.y() - 0.5) < 1e-6) ++corrected_nodes;
+        }
+        for (const auto& [key, f] : s.frontiers) (key.owner == 9 ? nine : ten) += 1;
+        return corrected_nodes >= 1 && nine > 0 && nine == ten;
+      },
+      api::deadline_in(kWaitLimit)))
+      << log();
+  const auto snap = server->snapshot();
+  for (const auto& [key, f] : snap->frontiers) {
+    if (key.owner != 10) continue;
+    const auto twin = snap->frontiers.find({9, key.uid});
+    ASSERT_NE(twin, snap->frontiers.end()) << key.uid;
+    EXPECT_LT((f.gaussian.mean - twin->second.gaussian.mean - d).norm(), 1e-3)
+        << f.gaussian.mean.transpose() << " against " << twin->second.gaussian.mean.transpose();
+    EXPECT_GT(f.version, twin->second.version) << "sent again after the closure";
+  }
+  std::size_t moved_views = 0;
+  for (const auto& [key, v] : snap->viewpoints) {
+    if (key.agent != 10) continue;
+    const auto twin = snap->viewpoints.find({9, key.viewpoint_id});
+    ASSERT_NE(twin, snap->viewpoints.end());
+    EXPECT_LT((v->position - twin->second->position - d).norm(), 1e-6);
+    ASSERT_EQ(v->mesh.vertices.size(), twin->second->mesh.vertices.size());
+    EXPECT_LT((v->mesh.vertices.front() - twin->second->mesh.vertices.front() - d).norm(), 1e-3);
+    ++moved_views;
+  }
+  EXPECT_GT(moved_views, 0u);
+  for (const auto& [key, n] : snap->topo_nodes) {
+    if (key.agent == 10) {
+      EXPECT_NEAR(n.position.y(), 0.5, 1e-6) << key.node_id;
+    }
+  }
+  SIGHTLINE_EXPECT_OK(server->store().flush());
+  auto stored = server->store().load_mission();
+  ASSERT_TRUE(stored.ok());
+  std::size_t corrected = 0;
+  for (const auto& p : stored->poses) {
+    if (p.agent != 10) continue;
+    EXPECT_TRUE(p.corrected) << p.id;
+    EXPECT_NEAR(p.position.y(), 0.5, 1e-9) << p.id;
+    ++corrected;
+  }
+  EXPECT_EQ(corrected, 6u);
+
+  // A broken corrections.csv stops the agent at start with the file and line named.
+  for (const std::string bad : {"5,6,0,0,0,0", "9,0,0,0,0,0", "x,0,0,0,0,0", "5,0,0,nan,0,0",
+                                "5,0,0,0,0"}) {
+    std::ofstream(dir_ / "closed" / "corrections.csv") << "after_scan,scan,x,y,z,yaw_rad\n"
+                                                       << bad << "\n";
+    test::ChildProcess agent(SIGHTLINE_AGENT_BIN,
+                             {"--scans", (dir_ / "closed").string(), "--state-dir",
+                              (dir_ / "state").string(), "--domain",
+                              std::to_string(scope_.domain_id), "--partition", scope_.partition,
+                              "--exit-when-done"},
+                             (dir_ / "agent.log").string());
+    EXPECT_EQ(agent.wait_exit(), 1) << bad;
+    EXPECT_NE(log().find("corrections.csv:2"), std::string::npos) << bad << "\n" << log();
+  }
+}
+
 // The recording's sensor.json sets the range sphere's band; a broken one stops
 // the agent at start with the file named, before any DDS traffic.
 TEST_F(AgentProcess, TheRecordingsSensorBandSetsTheRangeSphere) {

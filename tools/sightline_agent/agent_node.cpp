@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
 #include <deque>
 #include <map>
@@ -66,6 +67,7 @@ struct AgentNode::Impl {
   std::optional<api::Participant> participant;
   std::optional<api::Publication<api::msg::AgentStatus>> status;
   std::optional<api::Publication<api::msg::TrajectorySample>> trajectory;
+  std::optional<api::Publication<api::msg::PoseCorrection>> corrections;
   std::optional<api::Publication<api::msg::FrontierSummary>> frontiers;
   std::optional<api::Publication<api::msg::Viewpoint>> viewpoints;
   std::optional<api::Publication<api::msg::TopoNode>> topo_nodes;
@@ -82,6 +84,7 @@ struct AgentNode::Impl {
     std::uint32_t tracker_version = 0;
     std::optional<core::Vec3> observer;
     double reward = 0.0;
+    core::Vec3 mean = core::Vec3::Zero();  // moves with a pose correction
     std::uint32_t wire_version = 0;
     bool retry = false;  // the last publish failed
   };
@@ -90,6 +93,11 @@ struct AgentNode::Impl {
   // once and disposed when the agent evicts it).
   std::set<std::uint64_t> viewpoints_on_wire;
   std::vector<agent::TrajectorySample> published_nodes;  // node id = index
+  // Corrections not yet sent (the link was down), the latest per pose; and
+  // the poses corrected since the last publish (what is anchored to them is
+  // sent again).
+  std::map<core::PoseId, api::PoseCorrection> pending_corrections;
+  std::set<core::PoseId> moved_poses;
   std::set<std::uint64_t> handled_commands;
   std::deque<std::uint64_t> ack_order;  // registered ack instances, oldest first
   std::optional<ActiveCommand> active;
@@ -109,6 +117,7 @@ struct AgentNode::Impl {
   }
 
   void publish_state(double time_s);
+  void publish_corrections();
   void ack(std::uint64_t command_id, api::AckState state, std::string reason, double time_s);
   void execute(const api::Command& c, double time_s);
   void watch_active(double time_s);
@@ -129,6 +138,7 @@ core::Result<std::unique_ptr<AgentNode>> AgentNode::create(agent::Agent& agent,
   } while (false)
   SIGHTLINE_OPEN(status, Publication, AgentStatus);
   SIGHTLINE_OPEN(trajectory, Publication, TrajectorySample);
+  SIGHTLINE_OPEN(corrections, Publication, PoseCorrection);
   SIGHTLINE_OPEN(frontiers, Publication, FrontierSummary);
   SIGHTLINE_OPEN(viewpoints, Publication, Viewpoint);
   SIGHTLINE_OPEN(topo_nodes, Publication, TopoNode);
@@ -161,6 +171,7 @@ bool AgentNode::flush(std::chrono::steady_clock::time_point deadline) {
     all = all && r && *r;
   };
   one(m.status);
+  one(m.corrections);
   one(m.frontiers);
   one(m.viewpoints);
   one(m.topo_nodes);
@@ -191,6 +202,7 @@ void AgentNode::after_scan(double time_s, const core::Vec3& sensor_position, dou
   sample.pose.pose.linear() = Eigen::AngleAxisd(yaw_rad, core::Vec3::UnitZ()).toRotationMatrix();
   sample.pose.pose.translation() = sensor_position;
   m.count(m.trajectory->publish(sample), "trajectory");
+  m.publish_corrections();
   m.publish_state(time_s);
   publish_status(time_s);
 }
@@ -201,12 +213,42 @@ void AgentNode::set_link(double time_s, bool up) {
   const bool was = m.link;
   m.link = up;
   if (up && !was) {
+    m.publish_corrections();
     m.publish_state(time_s);
     publish_status(time_s);
   }
 }
 
 bool AgentNode::link_up() const { return impl_->link; }
+
+void AgentNode::on_corrections(double time_s,
+                               std::span<const core::PoseCorrection> corrections) {
+  Impl& m = *impl_;
+  for (const core::PoseCorrection& c : corrections) {
+    api::PoseCorrection out;
+    out.agent = m.id();
+    out.correction = c;
+    out.stamp_s = time_s;
+    m.pending_corrections[c.id] = out;
+    m.moved_poses.insert(c.id);
+  }
+  if (!m.link) return;  // sent when it is back
+  m.publish_corrections();
+  m.publish_state(time_s);
+}
+
+void AgentNode::Impl::publish_corrections() {
+  for (auto it = pending_corrections.begin(); it != pending_corrections.end();) {
+    const core::Status st = corrections->publish(it->second);
+    if (!st) {  // kept, to be tried again with the next publish
+      count(st, "pose correction");
+      ++it;
+      continue;
+    }
+    ++stats.corrections_published;
+    it = pending_corrections.erase(it);
+  }
+}
 
 void AgentNode::publish_status(double time_s) {
   Impl& m = *impl_;
@@ -240,11 +282,14 @@ void AgentNode::Impl::publish_state(double time_s) {
     if (known && !it->second.retry && it->second.tracker_version == f.version &&
         it->second.observer.has_value() == f.observer.has_value() &&
         (!f.observer || (*it->second.observer - *f.observer).norm() <= 1e-9) &&
-        std::abs(it->second.reward - f.reward) <= 1e-9) {
+        std::abs(it->second.reward - f.reward) <= 1e-9 &&
+        (it->second.mean - f.gaussian.mean).norm() <= 1e-9) {
       next.emplace(f.uid, it->second);
       continue;
     }
-    OnWire w{f.version, f.observer, f.reward, known ? it->second.wire_version + 1 : 1, false};
+    OnWire w{f.version, f.observer,
+             f.reward,  f.gaussian.mean,
+             known ? it->second.wire_version + 1 : 1, false};
     core::FrontierSummary out = f;
     out.version = w.wire_version;
     if (auto st = frontiers->publish(out); st) {
@@ -271,7 +316,8 @@ void AgentNode::Impl::publish_state(double time_s) {
   std::set<std::uint64_t> kept;
   for (const core::StoredViewpointInfo& info : agent.viewpoints()) {
     kept.insert(info.id);
-    if (viewpoints_on_wire.count(info.id) != 0) continue;
+    // Sent already, and its anchor not corrected since: nothing new.
+    if (viewpoints_on_wire.count(info.id) != 0 && moved_poses.count(info.anchor) == 0) continue;
     std::optional<core::TriangleMesh> mesh = agent.viewpoint_mesh(info.id);
     if (!mesh) continue;
     api::Viewpoint v;
@@ -309,14 +355,8 @@ void AgentNode::Impl::publish_state(double time_s) {
   // beyond are counted and not sent.
   const std::uint32_t node_base = agent.boot() << core::kBootShift32;
   constexpr std::size_t kNodesPerBoot = std::size_t{1} << core::kBootShift32;
-  for (std::size_t i = published_nodes.size(); i < s.trajectory.size(); ++i) {
+  auto send_node = [&](std::size_t i) {
     const agent::TrajectorySample& t = s.trajectory[i];
-    if (i >= kNodesPerBoot) {
-      if (i == kNodesPerBoot) spdlog::error("topometric nodes beyond 2^20 in one boot: not sent");
-      ++stats.topo_nodes_dropped;
-      published_nodes.push_back(t);
-      continue;
-    }
     api::TopoNode n;
     n.agent = id();
     n.node_id = node_base | static_cast<std::uint32_t>(i);
@@ -326,17 +366,40 @@ void AgentNode::Impl::publish_state(double time_s) {
     n.pose = t.pose;
     count(topo_nodes->publish(n), "topo node");
     ++stats.topo_nodes_published;
-    if (i > 0) {
-      api::TopoEdge e;
-      e.agent = id();
-      e.from = node_base | static_cast<std::uint32_t>(i - 1);
-      e.to = node_base | static_cast<std::uint32_t>(i);
-      e.kind = api::TopoEdgeKind::kTrajectory;
-      e.length_m = (t.position - s.trajectory[i - 1].position).norm();
-      count(topo_edges->publish(e), "topo edge");
+  };
+  auto send_edge = [&](std::size_t i) {  // node i - 1 to node i
+    api::TopoEdge e;
+    e.agent = id();
+    e.from = node_base | static_cast<std::uint32_t>(i - 1);
+    e.to = node_base | static_cast<std::uint32_t>(i);
+    e.kind = api::TopoEdgeKind::kTrajectory;
+    e.length_m = (s.trajectory[i].position - s.trajectory[i - 1].position).norm();
+    count(topo_edges->publish(e), "topo edge");
+  };
+  // Nodes sent before whose pose a correction moved: again, with their edges.
+  if (!moved_poses.empty()) {
+    const std::size_t sent = std::min({published_nodes.size(), s.trajectory.size(), kNodesPerBoot});
+    std::set<std::size_t> edges;
+    for (std::size_t i = 0; i < sent; ++i) {
+      if (moved_poses.count(s.trajectory[i].pose) == 0) continue;
+      send_node(i);
+      published_nodes[i] = s.trajectory[i];
+      if (i > 0) edges.insert(i);
+      if (i + 1 < sent) edges.insert(i + 1);
     }
-    published_nodes.push_back(t);
+    for (const std::size_t i : edges) send_edge(i);
   }
+  for (std::size_t i = published_nodes.size(); i < s.trajectory.size(); ++i) {
+    if (i >= kNodesPerBoot) {
+      if (i == kNodesPerBoot) spdlog::error("topometric nodes beyond 2^20 in one boot: not sent");
+      ++stats.topo_nodes_dropped;
+    } else {
+      send_node(i);
+      if (i > 0) send_edge(i);
+    }
+    published_nodes.push_back(s.trajectory[i]);
+  }
+  moved_poses.clear();  // everything anchored to them is on the wire again
 }
 
 void AgentNode::Impl::ack(std::uint64_t command_id, api::AckState state, std::string reason,

@@ -21,6 +21,7 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -52,6 +53,7 @@ struct AgentNodeStats {
   std::size_t viewpoints_too_large = 0;
   std::size_t topo_nodes_published = 0;
   std::size_t topo_nodes_dropped = 0;  ///< beyond 2^20 in one boot
+  std::size_t corrections_published = 0;
   std::size_t commands_received = 0;
   std::size_t commands_rejected = 0;
   std::size_t publish_errors = 0;
@@ -71,6 +73,15 @@ class AgentNode {
   /// `time_s` with the sensor at `sensor_position`, heading `yaw_rad`:
   /// watches the command in progress and publishes (when the link is up).
   void after_scan(double time_s, const core::Vec3& sensor_position, double yaw_rad);
+  /// After the host applied a loop closure (agent::Agent::correct_poses, which
+  /// must have succeeded): publishes a pose correction per pose (held while
+  /// the link is down, the latest per pose) and re-sends what moved with
+  /// them (at once while the link is up): viewpoints anchored to a corrected pose,
+  /// topometric nodes placed at one with their edges, and frontiers whose
+  /// mean moved (a new wire version). Each corrected pose stays an instance
+  /// of the transient-local writer (about 100 bytes), so a late reader gets
+  /// every correction.
+  void on_corrections(double time_s, std::span<const core::PoseCorrection> corrections);
   /// The link to the base station (forwarded to the agent too). Going up
   /// publishes the latest state.
   void set_link(double time_s, bool up);

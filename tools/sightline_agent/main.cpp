@@ -9,8 +9,9 @@
 
 #include <atomic>
 #include <csignal>
-#include <filesystem>
 #include <cstdio>
+#include <filesystem>
+#include <map>
 #include <string>
 #include <thread>
 #include <utility>
@@ -89,6 +90,11 @@ int main(int argc, char** argv) {
   auto replay = tools::load_replay(scans_dir);
   if (!replay) {
     spdlog::error("{}", replay.error().message);
+    return 1;
+  }
+  auto closures = tools::load_corrections(scans_dir, replay->size());
+  if (!closures) {
+    spdlog::error("{}", closures.error().message);
     return 1;
   }
   // The range sphere covers what the sensor saw, no more: sphere points in
@@ -192,17 +198,48 @@ int main(int argc, char** argv) {
   const auto start = clock::now();
   double mission_s = 0.0;
   std::size_t n = 0;
-  for (tools::ReplayScan scan : *replay) {
+  // The loop closures of the recording, by the scan after which each applies,
+  // and the pose id the agent gave each scan (0: skipped).
+  std::map<std::size_t, std::vector<tools::ReplayCorrection>> closure_after;
+  for (const tools::ReplayCorrection& c : *closures) closure_after[c.after_scan].push_back(c);
+  std::vector<sightline::core::PoseId> pose_of_scan(replay->size(), 0);
+  auto apply_closure = [&](std::size_t k, double time_s) {
+    const auto it = closure_after.find(k);
+    if (it == closure_after.end()) return;
+    std::vector<sightline::core::PoseCorrection> corrections;
+    for (const tools::ReplayCorrection& c : it->second) {
+      if (pose_of_scan[c.scan] == 0) {
+        spdlog::warn("corrections.csv: scan {} was skipped: its correction is not applied", c.scan);
+        continue;
+      }
+      sightline::core::PoseCorrection pc;
+      pc.id = pose_of_scan[c.scan];
+      pc.pose = Eigen::Translation3d(c.position) *
+                Eigen::AngleAxisd(c.yaw_rad, sightline::core::Vec3::UnitZ());
+      corrections.push_back(pc);
+    }
+    if (corrections.empty()) return;
+    if (auto st = agent.correct_poses(corrections); !st) {
+      spdlog::warn("loop closure after scan {} not applied: {}", k, st.error().message);
+      return;
+    }
+    (*node)->on_corrections(time_s, corrections);
+    spdlog::info("loop closure after scan {}: {} poses corrected", k, corrections.size());
+  };
+  for (std::size_t k = 0; k < replay->size(); ++k) {
+    tools::ReplayScan scan = (*replay)[k];
     if (stop) break;
     auto cloud = sightline::io::load_point_cloud(scan.file);
     if (!cloud) {
       spdlog::warn("{}: skipped: {}", scan.file.string(), cloud.error().message);
+      apply_closure(k, scan.time_s);
       continue;
     }
     if (!scan.pose_known) {
       if (!cloud->sensor_origin) {
         spdlog::warn("{}: skipped: no pose (no VIEWPOINT and no trajectory.csv)",
                      scan.file.string());
+        apply_closure(k, scan.time_s);
         continue;
       }
       scan.start_position = *cloud->sensor_origin;
@@ -212,9 +249,12 @@ int main(int argc, char** argv) {
     tools::finite_points(*cloud, scan.start_position, points, origins);
     mission_s = scan.time_s;
     (*node)->set_link(scan.time_s, true);  // a replay has no comms model
+    const sightline::core::PoseId before = agent.latest_pose_id();
     agent.on_scan(scan.time_s, points, origins, scan.start_position, scan.start_yaw_rad);
+    if (agent.latest_pose_id() != before) pose_of_scan[k] = agent.latest_pose_id();
     (void)agent.take_path();  // the replay's vehicle follows the recording, not the plan
     (*node)->after_scan(scan.time_s, scan.start_position, scan.start_yaw_rad);
+    apply_closure(k, scan.time_s);
     say("scan " + std::to_string(++n));
     // Commands between scans; the replay clock paces the scans.
     const auto next =

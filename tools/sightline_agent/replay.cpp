@@ -108,6 +108,52 @@ core::Result<std::vector<ReplayScan>> load_replay(const fs::path& dir) {
   return scans;
 }
 
+core::Result<std::vector<ReplayCorrection>> load_corrections(const fs::path& dir,
+                                                             std::size_t scan_count) {
+  std::vector<ReplayCorrection> out;
+  const fs::path csv = dir / "corrections.csv";
+  std::error_code ec;
+  if (!fs::exists(csv, ec)) return out;
+  std::ifstream in(csv);
+  if (!in) return core::Error{core::ErrorCode::kIo, csv.string() + ": cannot open"};
+  std::string line;
+  std::size_t line_no = 0;
+  auto index = [](const std::string& text, std::size_t& v) {
+    if (text.empty() || text.size() > 12 || text.find_first_not_of("0123456789") != std::string::npos)
+      return false;
+    v = std::stoull(text);
+    return true;
+  };
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line_no == 1 || line.empty()) continue;  // header
+    const std::string where = csv.string() + ":" + std::to_string(line_no) + ": ";
+    if (out.size() == kMaxReplayCorrections) {
+      return core::Error{core::ErrorCode::kLimitExceeded,
+                         where + "more than " + std::to_string(kMaxReplayCorrections) + " rows"};
+    }
+    const auto cells = split_csv(line);
+    ReplayCorrection c;
+    double x = 0, y = 0, z = 0;
+    if (cells.size() != 6 || !index(cells[0], c.after_scan) || !index(cells[1], c.scan) ||
+        !parse_double(cells[2], x) || !parse_double(cells[3], y) || !parse_double(cells[4], z) ||
+        !parse_double(cells[5], c.yaw_rad)) {
+      return bad(where + "expected after_scan,scan,x,y,z,yaw_rad (indices, finite numbers)");
+    }
+    if (c.scan > c.after_scan) {
+      return bad(where + "scan " + std::to_string(c.scan) + " is corrected after scan " +
+                 std::to_string(c.after_scan) + ", before it was taken");
+    }
+    if (c.after_scan >= scan_count) {
+      return bad(where + "after_scan " + std::to_string(c.after_scan) + " is beyond the last of " +
+                 std::to_string(scan_count) + " scans");
+    }
+    c.position = {x, y, z};
+    out.push_back(c);
+  }
+  return out;
+}
+
 void finite_points(const io::LoadedCloud& cloud, const core::Vec3& fallback_origin,
                    std::vector<core::Vec3f>& points, std::vector<core::Vec3f>& origins) {
   points.clear();

@@ -31,6 +31,28 @@ struct ReplayScan {
 /// that does not exist.
 core::Result<std::vector<ReplayScan>> load_replay(const std::filesystem::path& dir);
 
+/// A loop closure in the recording (`corrections.csv`, header
+/// `after_scan,scan,x,y,z,yaw_rad`): once scan `after_scan` (0-based, in
+/// replay order) is processed, the pose of scan `scan` (at most
+/// `after_scan`) becomes sensor position (x, y, z) and heading yaw_rad.
+/// Rows with the same after_scan are one closure, applied together.
+struct ReplayCorrection {
+  std::size_t after_scan = 0;
+  std::size_t scan = 0;
+  core::Vec3 position = core::Vec3::Zero();
+  double yaw_rad = 0.0;
+};
+
+/// Rows corrections.csv may hold.
+inline constexpr std::size_t kMaxReplayCorrections = 1'000'000;
+
+/// `dir`/corrections.csv in row order, or none when it does not exist.
+/// Errors (file and line named): unreadable, a malformed row or a number
+/// that is not finite, `scan` after `after_scan`, `after_scan` beyond the
+/// last of `scan_count` scans, more than kMaxReplayCorrections rows.
+core::Result<std::vector<ReplayCorrection>> load_corrections(const std::filesystem::path& dir,
+                                                             std::size_t scan_count);
+
 /// Elevation band of the recording's LiDAR, degrees above the horizontal:
 /// where its beams reached (sim::swept_elevation_band), for the range sphere.
 struct SensorBand {

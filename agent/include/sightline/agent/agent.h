@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -176,6 +177,15 @@ class Agent {
   bool on_scan(double time_s, const std::vector<core::Vec3f>& points,
                const std::vector<core::Vec3f>& origins, const core::Vec3& sensor_position,
                double yaw_rad);
+  /// A loop closure of the host's SLAM: new estimates (sensor to world, as
+  /// on_scan's pose) of earlier poses, by the ids latest_pose_id() gave.
+  /// What is anchored to them follows: the tracker's frontiers and
+  /// viewpoints, and the topometric nodes placed at them (their positions
+  /// become the corrected base). All or none: an unknown id or a pose that
+  /// is not finite and rigid changes nothing and errors. Not moved: the
+  /// voxel caches (local, renewed by the scans that follow), OctoMap's
+  /// frontiers (world-frame voxels) and the traversability map.
+  core::Status correct_poses(std::span<const core::PoseCorrection> corrections);
   /// The vehicle's report after the host moved it.
   void on_motion(double time_s, const MotionFeedback& feedback);
   /// Whether the link to the base station is up at `time_s`.

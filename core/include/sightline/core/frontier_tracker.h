@@ -214,7 +214,7 @@ struct UpdateReport {
 
 /// A stored viewpoint, origin in world coordinates.
 struct StoredViewpointInfo {
-  std::uint64_t id = 0;  ///< 0, 1, ... in storage order; never reused
+  std::uint64_t id = 0;  ///< id_base, id_base + 1, ... in storage order; never reused
   PoseId anchor = 0;
   double time_s = 0.0;
   Vec3 origin = Vec3::Zero();
