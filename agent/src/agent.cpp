@@ -1122,6 +1122,8 @@ core::Status Agent::correct_poses(std::span<const core::PoseCorrection> correcti
   if (const auto latest = m.trajectory.latest()) {
     m.sensor = latest->pose.translation();
     m.base = m.base_of(m.sensor);
+    const core::Vec3 forward = latest->pose.linear() * core::Vec3::UnitX();
+    m.yaw = std::atan2(forward.y(), forward.x());
   }
   return core::Ok{};
 }

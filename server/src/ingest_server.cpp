@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <atomic>
 #include <condition_variable>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <thread>
@@ -59,6 +60,10 @@ struct IngestServer::Impl {
   std::optional<api::Subscription<api::msg::CoverageSample>> coverage;
   std::optional<api::Publication<api::msg::Command>> commands;
   std::mutex commands_mutex;  // Publication is one thread at a time
+  // The command last written to each agent's instance (under commands_mutex):
+  // once it reaches a final state the instance is disposed, so an agent
+  // process that restarts does not carry out a finished order again.
+  std::map<core::AgentId, std::uint64_t> last_command;
   std::optional<api::GuardCondition> stop_guard;
   std::optional<api::WaitSet> waitset;
 
@@ -228,6 +233,7 @@ core::Result<storage::CommandRecord> IngestServer::send_command(api::Command com
     if (failed && impl_->options.on_command) impl_->options.on_command(*failed);
     return written.error();
   }
+  impl_->last_command[command.target] = command.command_id;
   if (impl_->options.on_command) impl_->options.on_command(*sent);
   {
     // The timeline names who sent it: the team assignment marks its own.
@@ -384,6 +390,19 @@ std::size_t IngestServer::Impl::round(storage::WriteBatch& batch) {
                   storage::to_string(r->state) + (r->reason.empty() ? "" : ": " + r->reason);
       if (auto s = events.append_event(std::move(e)); !s) {
         spdlog::debug("command {}: no event: {}", r->id, s.error().message);
+      }
+    }
+    if (r && (r->state == storage::CommandState::kCompleted ||
+              r->state == storage::CommandState::kFailed ||
+              r->state == storage::CommandState::kRejected)) {
+      // Finished: take it off the wire, unless a newer command replaced it.
+      const std::lock_guard<std::mutex> lock(commands_mutex);
+      const auto last = last_command.find(a.agent);
+      if (last != last_command.end() && last->second == a.command_id) {
+        if (auto s = commands->dispose(api::AgentKey{a.agent}); !s) {
+          spdlog::warn("command {}: not disposed: {}", a.command_id, s.error().message);
+        }
+        last_command.erase(last);
       }
     }
     if (r && options.on_command) options.on_command(*r);

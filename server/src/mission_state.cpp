@@ -309,12 +309,17 @@ void MissionFolder::on_agent_unreachable(core::AgentId id, double now_s,
 }
 
 void MissionFolder::remember_pose_stamps(const std::vector<storage::PoseRecord>& poses) {
-  for (const auto& p : poses) pose_stamps_[api::PoseKey{p.agent, p.id}] = p.stamp_s;
+  for (const auto& p : poses) poses_[api::PoseKey{p.agent, p.id}] = {p.stamp_s, p.corrected};
 }
 
 void MissionFolder::on_trajectory(const api::TrajectorySample& sample, storage::WriteBatch& batch) {
   AgentState& a = agent(sample.agent);
-  pose_stamps_[api::PoseKey{sample.agent, sample.pose.id}] = sample.pose.time_s;
+  PoseMemo& memo = poses_[api::PoseKey{sample.agent, sample.pose.id}];
+  if (memo.corrected) {  // a late raw estimate of a pose already corrected
+    ++stats_.stale_poses;
+    return;
+  }
+  memo.stamp_s = sample.pose.time_s;
   if (!a.latest_pose || a.latest_pose->id <= sample.pose.id) a.latest_pose = sample.pose;
   check(batch.upsert_pose(pose_record(sample.agent, sample.pose, false)));
   changed();
@@ -323,12 +328,15 @@ void MissionFolder::on_trajectory(const api::TrajectorySample& sample, storage::
 void MissionFolder::on_pose_correction(const api::PoseCorrection& c, storage::WriteBatch& batch) {
   AgentState& a = agent(c.agent);
   // The pose keeps its own time; a correction of a pose never seen (its
-  // best-effort sample was lost) is stored at the correction's time.
-  const auto known = pose_stamps_.find(api::PoseKey{c.agent, c.correction.id});
-  const double stamp = known != pose_stamps_.end() ? known->second : c.stamp_s;
-  pose_stamps_[api::PoseKey{c.agent, c.correction.id}] = stamp;
+  // best-effort sample was lost, or is still to come) is stored at the
+  // correction's time.
+  const auto [it, unseen] =
+      poses_.try_emplace(api::PoseKey{c.agent, c.correction.id}, PoseMemo{c.stamp_s, true});
+  it->second.corrected = true;
+  const double stamp = it->second.stamp_s;
   const core::TrajectoryPose tp{c.correction.id, stamp, c.correction.pose};
   if (a.latest_pose && a.latest_pose->id == c.correction.id) a.latest_pose = tp;
+  if (unseen && (!a.latest_pose || a.latest_pose->id < c.correction.id)) a.latest_pose = tp;
   check(batch.upsert_pose(pose_record(c.agent, tp, true)));
   changed();
 }

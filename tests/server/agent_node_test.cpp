@@ -6,9 +6,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 
 #include "../api/dds_test_support.h"
+#include "../api/expect_ok.h"
 #include "sightline/api/publication.h"
 #include "sightline/api/subscription.h"
 #include "test_dir.h"
@@ -179,6 +181,49 @@ TEST(AgentNode, TheWireIdsCarryTheBoot) {
   ASSERT_TRUE(got.front().value.has_value());
   EXPECT_EQ(got.front().value->node_id, 7u << core::kBootShift32);
   EXPECT_EQ(got.front().value->pose, core::boot_id_base(7) + 1);
+}
+
+// A loop closure while the link is down is held, and sent (the latest per
+// pose) when the link comes back; the trajectory node placed at a corrected
+// pose goes out again in its new place.
+TEST(AgentNode, CorrectionsWaitForTheLinkAndMoveTheNodes) {
+  const api::ParticipantOptions scope = api::testing::unique_scope();
+  agent::AgentOptions ao;
+  agent::Agent agent(8, ao, core::Vec3::Zero());
+  auto base = must(api::Participant::create(scope));
+  auto corrections = must(api::Subscription<api::msg::PoseCorrection>::create(base));
+  auto nodes = must(api::Subscription<api::msg::TopoNode>::create(base));
+  const core::Vec3 eye(0, 0, ao.sensor_height_m);
+  (void)agent.on_scan(0.0, {}, {}, eye, 0.0);
+  auto node = started_node(agent, scope);
+  const core::PoseId first = agent.latest_pose_id();
+  ASSERT_FALSE(api::testing::take_at_least(base, nodes, 1).empty());
+
+  node->set_link(1.0, false);
+  auto closure = [&](double y) {
+    std::vector<core::PoseCorrection> c{
+        {first, Eigen::Isometry3d(Eigen::Translation3d(eye + core::Vec3(0, y, 0)))}};
+    SIGHTLINE_EXPECT_OK(agent.correct_poses(c));
+    node->on_corrections(2.0, c);
+  };
+  closure(0.25);
+  closure(0.5);  // the latest for the pose wins
+  EXPECT_EQ(node->stats().corrections_published, 0u) << "held while the link is down";
+  node->set_link(3.0, true);
+  EXPECT_EQ(node->stats().corrections_published, 1u);
+  const auto got = api::testing::take_at_least(base, corrections, 1);
+  ASSERT_EQ(got.size(), 1u);
+  ASSERT_TRUE(got.front().value.has_value());
+  EXPECT_EQ(got.front().value->correction.id, first);
+  EXPECT_NEAR(got.front().value->correction.pose.translation().y(), 0.5, 1e-12);
+  bool moved = false;
+  const auto deadline = api::deadline_in(kWaitLimit);
+  while (!moved && std::chrono::steady_clock::now() < deadline) {
+    for (const auto& u : api::testing::take_at_least(base, nodes, 1)) {
+      moved |= u.value && u.value->pose == first && std::abs(u.value->position.y() - 0.5) < 1e-12;
+    }
+  }
+  EXPECT_TRUE(moved);
 }
 
 }  // namespace

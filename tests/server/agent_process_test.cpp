@@ -158,10 +158,15 @@ TEST_F(AgentProcess, ReplaysScansPublishesStateAndAcknowledgesCommands) {
   stop.target = 9;
   stop.kind = api::CommandKind::kStop;
   SIGHTLINE_EXPECT_OK(commands.publish(stop));
+  // Accepted, then completed at once: keep-last-1 per command may leave the
+  // completion alone, so wait for it rather than for two samples.
   bool completed = false;
-  for (const auto& u : api::testing::take_at_least(base, acks, 2)) {
-    if (u.value && u.value->command_id == 77 && u.value->state == api::AckState::kCompleted) {
-      completed = true;
+  const auto stop_deadline = api::deadline_in(kWaitLimit);
+  while (!completed && std::chrono::steady_clock::now() < stop_deadline) {
+    for (const auto& u : api::testing::take_at_least(base, acks, 1)) {
+      if (u.value && u.value->command_id == 77 && u.value->state == api::AckState::kCompleted) {
+        completed = true;
+      }
     }
   }
   EXPECT_TRUE(completed) << log();
@@ -308,12 +313,38 @@ TEST_F(AgentProcess, ALoopClosureReachesTheServerAndMovesWhatIsAnchored) {
       << log();
   ASSERT_TRUE(server->wait_for(
       [&](const MissionState& s) {
-        std::size_t corrected_nodes = 0, nine = 0, ten = 0;
+        // Everything of agent 10's in its corrected place: its nodes, its
+        // latest pose, each frontier and viewpoint against agent 9's twin.
+        std::size_t nodes = 0;
         for (const auto& [key, n] : s.topo_nodes) {
-          if (key.agent == 10 && std::abs(n.position.y() - 0.5) < 1e-6) ++corrected_nodes;
+          if (key.agent != 10) continue;
+          if (std::abs(n.position.y() - 0.5) > 1e-6) return false;
+          ++nodes;
         }
-        for (const auto& [key, f] : s.frontiers) (key.owner == 9 ? nine : ten) += 1;
-        return corrected_nodes >= 1 && nine > 0 && nine == ten;
+        const auto ten = s.agents.find(10);
+        if (nodes == 0 || ten == s.agents.end() || !ten->second.latest_pose ||
+            std::abs(ten->second.latest_pose->pose.translation().y() - 0.5) > 1e-9) {
+          return false;
+        }
+        std::size_t nine = 0, moved = 0, views = 0;
+        for (const auto& [key, f] : s.frontiers) {
+          if (key.owner == 9) ++nine;
+          if (key.owner != 10) continue;
+          const auto twin = s.frontiers.find({9, key.uid});
+          if (twin == s.frontiers.end() ||
+              (f.gaussian.mean - twin->second.gaussian.mean - d).norm() > 1e-3) {
+            return false;
+          }
+          ++moved;
+        }
+        for (const auto& [key, v] : s.viewpoints) {
+          if (key.agent != 10) continue;
+          const auto twin = s.viewpoints.find({9, key.viewpoint_id});
+          if (twin == s.viewpoints.end() || (v->position - twin->second->position - d).norm() > 1e-6)
+            return false;
+          ++views;
+        }
+        return nine > 0 && moved == nine && views > 0;
       },
       api::deadline_in(kWaitLimit)))
       << log();
@@ -439,6 +470,9 @@ TEST_F(AgentProcess, CommandRoundTripFromRestToTheAgentAndBack) {
         return it != s.agents.end() && it->second.reachable;
       },
       api::deadline_in(kWaitLimit)));
+  // A reader of the command topic, as a restarted agent would be.
+  api::Participant watcher = must(api::Participant::create(scope_));
+  auto orders = must(api::Subscription<api::msg::Command>::create(watcher));
 
   const test::Reply created =
       test::request(http->port(), test::Method::kPost, "/api/v1/agents/4/commands",
@@ -482,6 +516,19 @@ TEST_F(AgentProcess, CommandRoundTripFromRestToTheAgentAndBack) {
   }
   EXPECT_TRUE(sent_event);
   EXPECT_TRUE(completed_event);
+  // Finished, the command leaves the wire: the agent's instance is disposed,
+  // so a restarted agent process does not stop (or go somewhere) again.
+  bool delivered = false;
+  bool disposed = false;
+  const auto dispose_deadline = api::deadline_in(kWaitLimit);
+  while (!disposed && std::chrono::steady_clock::now() < dispose_deadline) {
+    for (const auto& u : api::testing::take_at_least(watcher, orders, 1)) {
+      delivered |= u.value && u.value->command_id == id;
+      disposed |= u.key.agent == 4 && u.state == api::InstanceState::kDisposed;
+    }
+  }
+  EXPECT_TRUE(delivered);
+  EXPECT_TRUE(disposed);
 
   // One the agent refuses: a goto to a point is accepted, a frontier it does
   // not have is refused by the server before anything is sent.

@@ -116,6 +116,24 @@ TEST(MissionFolder, ACorrectionKeepsThePoseStampAndMarksItCorrected) {
   EXPECT_DOUBLE_EQ(latest->time_s, 4.5);
   EXPECT_TRUE(latest->pose.translation().isApprox(core::Vec3(1, 2, 3)));
   EXPECT_EQ(batch.size(), 2u);
+  // The raw estimate arriving late (best-effort, read before corrections in
+  // a round) does not undo the correction.
+  folder.on_trajectory(sample, batch);
+  EXPECT_EQ(folder.stats().stale_poses, 1u);
+  EXPECT_EQ(batch.size(), 2u);
+  EXPECT_TRUE(folder.state().agents.at(2).latest_pose->pose.translation().isApprox(
+      core::Vec3(1, 2, 3)));
+  // Nor after a restart of the server, which remembers the stored flag.
+  MissionFolder reloaded;
+  storage::PoseRecord stored;
+  stored.agent = 2;
+  stored.id = 9;
+  stored.corrected = true;
+  reloaded.remember_pose_stamps({stored});
+  storage::WriteBatch later;
+  reloaded.on_trajectory(sample, later);
+  EXPECT_EQ(later.size(), 0u);
+  EXPECT_EQ(reloaded.stats().stale_poses, 1u);
 }
 
 // Issue 5, agent restart identity: a later boot's status retires the agent's

@@ -98,6 +98,7 @@ struct AgentNode::Impl {
   // sent again).
   std::map<core::PoseId, api::PoseCorrection> pending_corrections;
   std::set<core::PoseId> moved_poses;
+  core::PoseId last_pose_sent = 0;
   std::set<std::uint64_t> handled_commands;
   std::deque<std::uint64_t> ack_order;  // registered ack instances, oldest first
   std::optional<ActiveCommand> active;
@@ -110,10 +111,12 @@ struct AgentNode::Impl {
   Impl(agent::Agent& a, const AgentNodeOptions& o) : options(o), agent(a) {}
   core::AgentId id() const { return agent.id(); }
 
-  void count(const core::Status& s, const char* what) {
-    if (s) return;
+  // Counts and logs a failed publish; true when `s` is ok.
+  bool count(const core::Status& s, const char* what) {
+    if (s) return true;
     ++stats.publish_errors;
     spdlog::warn("publish {}: {}", what, s.error().message);
+    return false;
   }
 
   void publish_state(double time_s);
@@ -194,14 +197,21 @@ void AgentNode::after_scan(double time_s, const core::Vec3& sensor_position, dou
   m.watch_active(time_s);
   if (!m.link) return;  // the latest state goes out when the link is back
 
-  api::TrajectorySample sample;
-  sample.agent = m.id();
-  sample.pose.id = m.agent.latest_pose_id();  // from its boot's base, one per scan
-  sample.pose.time_s = time_s;
-  sample.pose.pose = Eigen::Isometry3d::Identity();
-  sample.pose.pose.linear() = Eigen::AngleAxisd(yaw_rad, core::Vec3::UnitZ()).toRotationMatrix();
-  sample.pose.pose.translation() = sensor_position;
-  m.count(m.trajectory->publish(sample), "trajectory");
+  // The agent's pose of this scan (ids from its boot's base, one per scan it
+  // took): none when it refused the scan (out of order, not finite), so
+  // that no earlier pose is overwritten.
+  if (const core::PoseId pose = m.agent.latest_pose_id(); pose != 0 && pose != m.last_pose_sent) {
+    api::TrajectorySample sample;
+    sample.agent = m.id();
+    sample.pose.id = pose;
+    sample.pose.time_s = time_s;
+    sample.pose.pose = Eigen::Isometry3d::Identity();
+    sample.pose.pose.linear() =
+        Eigen::AngleAxisd(yaw_rad, core::Vec3::UnitZ()).toRotationMatrix();
+    sample.pose.pose.translation() = sensor_position;
+    m.count(m.trajectory->publish(sample), "trajectory");
+    m.last_pose_sent = pose;
+  }
   m.publish_corrections();
   m.publish_state(time_s);
   publish_status(time_s);
@@ -311,6 +321,10 @@ void AgentNode::Impl::publish_state(double time_s) {
   }
   on_wire = std::move(next);
 
+  // What a correction moved is sent again until every piece of it went out:
+  // the corrected poses stay in moved_poses until then.
+  bool moved_sent = true;
+
   // Viewpoints: each kept one once; too large for the wire is reported once
   // and never retried (the same mesh would fail again).
   std::set<std::uint64_t> kept;
@@ -333,6 +347,7 @@ void AgentNode::Impl::publish_state(double time_s) {
       viewpoints_on_wire.insert(info.id);
     } else {
       count(st, "viewpoint");
+      if (st.error().code != core::ErrorCode::kLimitExceeded) moved_sent = false;
       if (st.error().code == core::ErrorCode::kLimitExceeded) {
         ++stats.viewpoints_too_large;
         viewpoints_on_wire.insert(info.id);
@@ -364,8 +379,8 @@ void AgentNode::Impl::publish_state(double time_s) {
     n.position = t.position;
     n.stamp_s = t.time_s;
     n.pose = t.pose;
-    count(topo_nodes->publish(n), "topo node");
     ++stats.topo_nodes_published;
+    return count(topo_nodes->publish(n), "topo node");
   };
   auto send_edge = [&](std::size_t i) {  // node i - 1 to node i
     api::TopoEdge e;
@@ -374,7 +389,7 @@ void AgentNode::Impl::publish_state(double time_s) {
     e.to = node_base | static_cast<std::uint32_t>(i);
     e.kind = api::TopoEdgeKind::kTrajectory;
     e.length_m = (s.trajectory[i].position - s.trajectory[i - 1].position).norm();
-    count(topo_edges->publish(e), "topo edge");
+    return count(topo_edges->publish(e), "topo edge");
   };
   // Nodes sent before whose pose a correction moved: again, with their edges.
   if (!moved_poses.empty()) {
@@ -382,24 +397,24 @@ void AgentNode::Impl::publish_state(double time_s) {
     std::set<std::size_t> edges;
     for (std::size_t i = 0; i < sent; ++i) {
       if (moved_poses.count(s.trajectory[i].pose) == 0) continue;
-      send_node(i);
+      moved_sent = send_node(i) && moved_sent;
       published_nodes[i] = s.trajectory[i];
       if (i > 0) edges.insert(i);
       if (i + 1 < sent) edges.insert(i + 1);
     }
-    for (const std::size_t i : edges) send_edge(i);
+    for (const std::size_t i : edges) moved_sent = send_edge(i) && moved_sent;
   }
   for (std::size_t i = published_nodes.size(); i < s.trajectory.size(); ++i) {
     if (i >= kNodesPerBoot) {
       if (i == kNodesPerBoot) spdlog::error("topometric nodes beyond 2^20 in one boot: not sent");
       ++stats.topo_nodes_dropped;
     } else {
-      send_node(i);
-      if (i > 0) send_edge(i);
+      (void)send_node(i);
+      if (i > 0) (void)send_edge(i);
     }
     published_nodes.push_back(s.trajectory[i]);
   }
-  moved_poses.clear();  // everything anchored to them is on the wire again
+  if (moved_sent) moved_poses.clear();  // everything anchored to them is on the wire again
 }
 
 void AgentNode::Impl::ack(std::uint64_t command_id, api::AckState state, std::string reason,

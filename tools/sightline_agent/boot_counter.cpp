@@ -1,6 +1,7 @@
 #include "boot_counter.h"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -16,6 +17,38 @@ namespace {
 core::Error io_error(const std::filesystem::path& p, const std::string& what) {
   return core::make_error(core::ErrorCode::kIo, p.string() + ": " + what);
 }
+
+core::Status sync_directory(const std::filesystem::path& dir) {
+  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dfd < 0) return io_error(dir, std::string("cannot open: ") + std::strerror(errno));
+  const int synced = ::fsync(dfd);
+  const int e = errno;
+  ::close(dfd);
+  if (synced != 0) return io_error(dir, std::string("cannot sync: ") + std::strerror(e));
+  return core::Ok{};
+}
+
+// An exclusive lock on a file for as long as it lives (two starts of one
+// agent at once take different boots).
+class FileLock {
+ public:
+  explicit FileLock(const std::filesystem::path& path)
+      : fd_(::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644)) {
+    if (fd_ >= 0 && ::flock(fd_, LOCK_EX) != 0) {
+      ::close(fd_);
+      fd_ = -1;
+    }
+  }
+  ~FileLock() {
+    if (fd_ >= 0) ::close(fd_);  // releases the lock
+  }
+  FileLock(const FileLock&) = delete;
+  FileLock& operator=(const FileLock&) = delete;
+  bool held() const { return fd_ >= 0; }
+
+ private:
+  int fd_;
+};
 
 // Writes `text` to `path` durably: a temporary file beside it, fsync,
 // rename over it, fsync of the directory.
@@ -43,23 +76,26 @@ core::Status write_durably(const std::filesystem::path& path, const std::string&
   if (::rename(tmp.c_str(), path.c_str()) != 0) {
     return io_error(path, std::string("cannot replace: ") + std::strerror(errno));
   }
-  const std::filesystem::path parent = path.parent_path().empty() ? "." : path.parent_path();
-  const int dfd = ::open(parent.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (dfd < 0) return io_error(parent, std::string("cannot open: ") + std::strerror(errno));
-  const int synced = ::fsync(dfd);
-  const int e = errno;
-  ::close(dfd);
-  if (synced != 0) return io_error(parent, std::string("cannot sync: ") + std::strerror(e));
-  return core::Ok{};
+  return sync_directory(path.parent_path().empty() ? "." : path.parent_path());
 }
 
 }  // namespace
 
 core::Result<core::Boot> take_boot(const std::filesystem::path& dir, core::AgentId id) {
   std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
+  if (std::filesystem::create_directories(dir, ec)) {
+    // A directory made now must survive a crash with the counter in it.
+    const std::filesystem::path parent =
+        std::filesystem::absolute(dir, ec).parent_path();
+    if (auto st = sync_directory(parent); !st) return st.error();
+  }
   if (ec) return io_error(dir, "cannot create the state directory: " + ec.message());
-  const std::filesystem::path file = dir / ("agent-" + std::to_string(id) + ".boot");
+  const std::string stem = "agent-" + std::to_string(id);
+  const FileLock lock(dir / (stem + ".lock"));
+  if (!lock.held()) {
+    return io_error(dir / (stem + ".lock"), std::string("cannot lock: ") + std::strerror(errno));
+  }
+  const std::filesystem::path file = dir / (stem + ".boot");
   core::Boot boot = 0;
   if (std::filesystem::exists(file, ec)) {
     std::ifstream in(file, std::ios::binary);

@@ -124,10 +124,16 @@ core::Result<std::vector<ReplayCorrection>> load_corrections(const fs::path& dir
     v = std::stoull(text);
     return true;
   };
+  constexpr const char* kHeader = "after_scan,scan,x,y,z,yaw_rad";
   while (std::getline(in, line)) {
     ++line_no;
-    if (line_no == 1 || line.empty()) continue;  // header
+    if (!line.empty() && line.back() == '\r') line.pop_back();  // written on Windows
     const std::string where = csv.string() + ":" + std::to_string(line_no) + ": ";
+    if (line_no == 1) {
+      if (line != kHeader) return bad(where + "expected the header " + kHeader);
+      continue;
+    }
+    if (line.empty()) continue;
     if (out.size() == kMaxReplayCorrections) {
       return core::Error{core::ErrorCode::kLimitExceeded,
                          where + "more than " + std::to_string(kMaxReplayCorrections) + " rows"};
@@ -135,7 +141,7 @@ core::Result<std::vector<ReplayCorrection>> load_corrections(const fs::path& dir
     const auto cells = split_csv(line);
     ReplayCorrection c;
     double x = 0, y = 0, z = 0;
-    if (cells.size() != 6 || !index(cells[0], c.after_scan) || !index(cells[1], c.scan) ||
+    if (cells.size() != 6 || line.back() == ',' || !index(cells[0], c.after_scan) || !index(cells[1], c.scan) ||
         !parse_double(cells[2], x) || !parse_double(cells[3], y) || !parse_double(cells[4], z) ||
         !parse_double(cells[5], c.yaw_rad)) {
       return bad(where + "expected after_scan,scan,x,y,z,yaw_rad (indices, finite numbers)");

@@ -184,7 +184,9 @@ class Agent {
   /// become the corrected base). All or none: an unknown id or a pose that
   /// is not finite and rigid changes nothing and errors. Not moved: the
   /// voxel caches (local, renewed by the scans that follow), OctoMap's
-  /// frontiers (world-frame voxels) and the traversability map.
+  /// frontiers (world-frame voxels), the traversability map, the observers
+  /// and rewards (recomputed at the next update), the discount's trajectory
+  /// points and the goal and path being followed (replanned as usual).
   core::Status correct_poses(std::span<const core::PoseCorrection> corrections);
   /// The vehicle's report after the host moved it.
   void on_motion(double time_s, const MotionFeedback& feedback);

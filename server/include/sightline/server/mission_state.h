@@ -85,6 +85,8 @@ std::optional<api::AgentStatus> decode_status_json(const std::string& json, core
 struct FoldStats {
   std::uint64_t changes = 0;          ///< changes applied to the state
   std::uint64_t stale_frontiers = 0;  ///< same or older version: ignored
+  /// Trajectory samples of a pose a correction already replaced: ignored.
+  std::uint64_t stale_poses = 0;
   /// Statuses and frontiers of an earlier boot than the agent's latest
   /// (a process that restarted): ignored.
   std::uint64_t stale_boot = 0;
@@ -140,9 +142,15 @@ class MissionFolder {
 
   MissionState state_;
   FoldStats stats_;
-  /// Mission-clock stamp of every pose seen (a correction carries none of
-  /// its own pose's); 16 bytes a pose, about 0.6 MB per agent and hour at 10 Hz.
-  std::map<api::PoseKey, double> pose_stamps_;
+  /// Every pose seen: its mission-clock stamp (a correction carries none of
+  /// its own pose's) and whether a correction replaced it (a late raw
+  /// sample of it must not undo that); about 0.6 MB per agent and hour at
+  /// 10 Hz.
+  struct PoseMemo {
+    double stamp_s = 0.0;
+    bool corrected = false;
+  };
+  std::map<api::PoseKey, PoseMemo> poses_;
 };
 
 /// The command state an acknowledgement moves a command to.
