@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,15 @@ core::FrontierSummary frontier(std::uint64_t uid, std::uint32_t version) {
   core::FrontierSummary f = api::testing::example_frontier(3, uid);
   f.version = version;
   return f;
+}
+
+// A mission database in a fresh directory (null, with a failure, if it
+// cannot be opened).
+std::unique_ptr<storage::MissionStore> fresh_store() {
+  auto store =
+      storage::open_mission_store(sightline::test::fresh_test_dir("sightline_folder_") / "mission.db");
+  EXPECT_TRUE(store.ok()) << store.error().message;
+  return store ? std::move(*store) : nullptr;
 }
 
 TEST(MissionFolder, OnlyANewerFrontierVersionChangesTheStateAndTheBatch) {
@@ -67,9 +77,8 @@ TEST(MissionFolder, StatusMakesTheAgentReachableAndNoWritersMarksItUnreachable) 
 // The timeline's events from statuses: joining, and then only changes of the
 // link, the mode and the explore-sync phase (a repeated status adds none).
 TEST(MissionFolder, StatusChangesAreEvents) {
-  const auto dir = sightline::test::fresh_test_dir("sightline_folder_");
-  auto store = storage::open_mission_store(dir / "mission.db");
-  ASSERT_TRUE(store.ok()) << store.error().message;
+  auto store = fresh_store();
+  ASSERT_TRUE(store);
   MissionFolder folder;
   storage::WriteBatch batch;
   api::AgentStatus s = api::testing::example_status(2);  // explore-sync, returning, link up
@@ -81,9 +90,9 @@ TEST(MissionFolder, StatusChangesAreEvents) {
   s.mode = api::AgentMode::kExplore;
   s.sync_phase = api::SyncPhase::kExploring;
   folder.on_status(s, 53.0, batch);
-  ASSERT_TRUE((*store)->write(std::move(batch)).ok());
-  ASSERT_TRUE((*store)->flush().ok());
-  auto page = (*store)->list_events();
+  ASSERT_TRUE(store->write(std::move(batch)).ok());
+  ASSERT_TRUE(store->flush().ok());
+  auto page = store->list_events();
   ASSERT_TRUE(page.ok()) << page.error().message;
   std::vector<std::string> messages;
   for (const auto& e : page->events) {
@@ -141,9 +150,8 @@ TEST(MissionFolder, ACorrectionKeepsThePoseStampAndMarksItCorrected) {
 // event); a frontier or status of an earlier boot arriving afterwards is
 // dropped; other agents' frontiers and the agent's map are untouched.
 TEST(MissionFolder, ALaterBootRetiresTheEarlierBootsFrontiers) {
-  const auto dir = sightline::test::fresh_test_dir("sightline_folder_");
-  auto store = storage::open_mission_store(dir / "mission.db");
-  ASSERT_TRUE(store.ok()) << store.error().message;
+  auto store = fresh_store();
+  ASSERT_TRUE(store);
   MissionFolder folder;
   storage::WriteBatch batch;
   api::AgentStatus s = api::testing::example_status(3);
@@ -177,15 +185,15 @@ TEST(MissionFolder, ALaterBootRetiresTheEarlierBootsFrontiers) {
   EXPECT_EQ(folder.state().frontiers.count({3, 2}), 0u);
   EXPECT_EQ(folder.state().agents.at(3).status->boot, 1u);
 
-  ASSERT_TRUE((*store)->write(std::move(batch)).ok());
-  ASSERT_TRUE((*store)->flush().ok());
-  auto snap = (*store)->load_mission();
+  ASSERT_TRUE(store->write(std::move(batch)).ok());
+  ASSERT_TRUE(store->flush().ok());
+  auto snap = store->load_mission();
   ASSERT_TRUE(snap.ok()) << snap.error().message;
   const MissionState reloaded = state_from_snapshot(*snap);
   EXPECT_EQ(reloaded.agents.at(3).boot, 1u);
   EXPECT_EQ(reloaded.frontiers.count({3, 1}), 0u);
   EXPECT_EQ(reloaded.frontiers.count({3, first_of_boot1}), 1u);
-  auto page = (*store)->list_events();
+  auto page = store->list_events();
   ASSERT_TRUE(page.ok()) << page.error().message;
   std::vector<std::string> messages;
   for (const auto& e : page->events) messages.push_back(e.message);
