@@ -55,9 +55,9 @@ core::Status validate(const AgentOptions& o) {
     return core::make_error(st.error().code, std::string(what) + "." + st.error().message);
   };
   if (auto st = prefixed(core::validate(o.pipeline), "pipeline"); !st) return st;
-  if (o.boot > core::kMaxBoot) return core::make_error(core::ErrorCode::kInvalidArgument,
-                                                       "boot must lie in [0, " +
-                                                           std::to_string(core::kMaxBoot) + "]");
+  if (o.boot > core::kMaxBoot)
+    return core::make_error(core::ErrorCode::kInvalidArgument,
+                            "boot must lie in [0, " + std::to_string(core::kMaxBoot) + "]");
   if (auto st = prefixed(core::validate(o.tracker), "tracker"); !st) return st;
   if (auto st = prefixed(core::validate(o.schedule), "schedule"); !st) return st;
   if (auto st = prefixed(core::validate(o.observers), "observers"); !st) return st;

@@ -231,8 +231,8 @@ core::Status validate(const msg::AgentStatus& m) {
   c.stamp("stamp_s", m.stamp_s);
   c.magnitude("distance_m", m.distance_m);
   if (c.ok() && m.boot > core::kMaxBoot) {
-    c.fail(ErrorCode::kInvalidArgument, "boot = " + std::to_string(m.boot) + " is above " +
-                                       std::to_string(core::kMaxBoot));
+    c.fail(ErrorCode::kInvalidArgument,
+           "boot = " + std::to_string(m.boot) + " is above " + std::to_string(core::kMaxBoot));
   }
   c.finite("mission_area_min", m.mission_area_min);
   c.finite("mission_area_max", m.mission_area_max);

@@ -253,10 +253,10 @@ void MissionFolder::on_status(const api::AgentStatus& status, double now_s,
     }
     stats_.retired_frontiers += retired;
     if (a.status || retired > 0) {
-      event(storage::Severity::kWarning,
-            "agent restarted: boot " + std::to_string(a.boot) + " -> " +
-                std::to_string(status.boot) + ", " + std::to_string(retired) +
-                " frontiers of earlier boots retired");
+      event(storage::Severity::kWarning, "agent restarted: boot " + std::to_string(a.boot) +
+                                             " -> " + std::to_string(status.boot) + ", " +
+                                             std::to_string(retired) +
+                                             " frontiers of earlier boots retired");
     }
   }
   a.boot = status.boot;

@@ -78,11 +78,12 @@ class AgentProcess : public ::testing::Test {
   }
   // sightline-agent replaying dir_/scans as fast as it can, logging to agent.log.
   test::ChildProcess start_agent(int id) const {
-    return test::ChildProcess(SIGHTLINE_AGENT_BIN,
-                              {"--scans", (dir_ / "scans").string(), "--state-dir", (dir_ / "state").string(), "--id", std::to_string(id),
-                               "--domain", std::to_string(scope_.domain_id), "--partition",
-                               scope_.partition, "--rate", "0", "--progress"},
-                              (dir_ / "agent.log").string());
+    return test::ChildProcess(
+        SIGHTLINE_AGENT_BIN,
+        {"--scans", (dir_ / "scans").string(), "--state-dir", (dir_ / "state").string(), "--id",
+         std::to_string(id), "--domain", std::to_string(scope_.domain_id), "--partition",
+         scope_.partition, "--rate", "0", "--progress"},
+        (dir_ / "agent.log").string());
   }
   // `n` scans 0.5 m apart along the corridor, sensor 0.7 m up.
   void write_scans(int n) {
@@ -220,8 +221,7 @@ TEST_F(AgentProcess, ARestartedAgentNeverReusesAnIdAndRetiresItsOldFrontiers) {
   auto run_once = [&](core::Boot boot) {
     test::ChildProcess agent = start_agent(9);
     ASSERT_TRUE(agent.started());
-    ASSERT_TRUE(agent.wait_for_line("done", api::deadline_in(6 * kWaitLimit)).has_value())
-        << log();
+    ASSERT_TRUE(agent.wait_for_line("done", api::deadline_in(6 * kWaitLimit)).has_value()) << log();
     ASSERT_TRUE(server->wait_for(
         [&](const MissionState& s) {
           const auto it = s.agents.find(9);
@@ -309,8 +309,7 @@ TEST_F(AgentProcess, ALoopClosureReachesTheServerAndMovesWhatIsAnchored) {
   };
   replay("scans", 9);
   replay("closed", 10);
-  EXPECT_NE(log().find("loop closure after scan 5: 6 poses corrected"), std::string::npos)
-      << log();
+  EXPECT_NE(log().find("loop closure after scan 5: 6 poses corrected"), std::string::npos) << log();
   ASSERT_TRUE(server->wait_for(
       [&](const MissionState& s) {
         // Everything of agent 10's in its corrected place: its nodes, its
@@ -340,7 +339,8 @@ TEST_F(AgentProcess, ALoopClosureReachesTheServerAndMovesWhatIsAnchored) {
         for (const auto& [key, v] : s.viewpoints) {
           if (key.agent != 10) continue;
           const auto twin = s.viewpoints.find({9, key.viewpoint_id});
-          if (twin == s.viewpoints.end() || (v->position - twin->second->position - d).norm() > 1e-6)
+          if (twin == s.viewpoints.end() ||
+              (v->position - twin->second->position - d).norm() > 1e-6)
             return false;
           ++views;
         }
@@ -386,16 +386,16 @@ TEST_F(AgentProcess, ALoopClosureReachesTheServerAndMovesWhatIsAnchored) {
   EXPECT_EQ(corrected, 6u);
 
   // A broken corrections.csv stops the agent at start with the file and line named.
-  for (const std::string bad : {"5,6,0,0,0,0", "9,0,0,0,0,0", "x,0,0,0,0,0", "5,0,0,nan,0,0",
-                                "5,0,0,0,0"}) {
+  for (const std::string bad :
+       {"5,6,0,0,0,0", "9,0,0,0,0,0", "x,0,0,0,0,0", "5,0,0,nan,0,0", "5,0,0,0,0"}) {
     std::ofstream(dir_ / "closed" / "corrections.csv") << "after_scan,scan,x,y,z,yaw_rad\n"
                                                        << bad << "\n";
-    test::ChildProcess agent(SIGHTLINE_AGENT_BIN,
-                             {"--scans", (dir_ / "closed").string(), "--state-dir",
-                              (dir_ / "state").string(), "--domain",
-                              std::to_string(scope_.domain_id), "--partition", scope_.partition,
-                              "--exit-when-done"},
-                             (dir_ / "agent.log").string());
+    test::ChildProcess agent(
+        SIGHTLINE_AGENT_BIN,
+        {"--scans", (dir_ / "closed").string(), "--state-dir", (dir_ / "state").string(),
+         "--domain", std::to_string(scope_.domain_id), "--partition", scope_.partition,
+         "--exit-when-done"},
+        (dir_ / "agent.log").string());
     EXPECT_EQ(agent.wait_exit(), 1) << bad;
     EXPECT_NE(log().find("corrections.csv:2"), std::string::npos) << bad << "\n" << log();
   }
@@ -409,8 +409,9 @@ TEST_F(AgentProcess, TheRecordingsSensorBandSetsTheRangeSphere) {
     std::ofstream(dir_ / "scans" / "sensor.json") << sensor_json;
     test::ChildProcess agent(
         SIGHTLINE_AGENT_BIN,
-        {"--scans", (dir_ / "scans").string(), "--state-dir", (dir_ / "state").string(), "--domain", std::to_string(scope_.domain_id),
-         "--partition", scope_.partition, "--rate", "0", "--exit-when-done"},
+        {"--scans", (dir_ / "scans").string(), "--state-dir", (dir_ / "state").string(), "--domain",
+         std::to_string(scope_.domain_id), "--partition", scope_.partition, "--rate", "0",
+         "--exit-when-done"},
         (dir_ / "agent.log").string());
     return agent.wait_exit();
   };
@@ -428,9 +429,9 @@ TEST_F(AgentProcess, TheRecordingsSensorBandSetsTheRangeSphere) {
   std::filesystem::remove(dir_ / "scans" / "sensor.json");
   test::ChildProcess fenced(
       SIGHTLINE_AGENT_BIN,
-      {"--scans", (dir_ / "scans").string(), "--state-dir", (dir_ / "state").string(), "--domain", std::to_string(scope_.domain_id),
-       "--partition", scope_.partition, "--rate", "0", "--exit-when-done", "--mission-area", "0",
-       "0", "0", "10", "-1", "3"},
+      {"--scans", (dir_ / "scans").string(), "--state-dir", (dir_ / "state").string(), "--domain",
+       std::to_string(scope_.domain_id), "--partition", scope_.partition, "--rate", "0",
+       "--exit-when-done", "--mission-area", "0", "0", "0", "10", "-1", "3"},
       (dir_ / "agent.log").string());
   EXPECT_EQ(fenced.wait_exit(), 1) << log();
   EXPECT_NE(log().find("mission_area"), std::string::npos) << log();

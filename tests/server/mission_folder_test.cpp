@@ -27,8 +27,8 @@ core::FrontierSummary frontier(std::uint64_t uid, std::uint32_t version) {
 // A mission database in a fresh directory (null, with a failure, if it
 // cannot be opened).
 std::unique_ptr<storage::MissionStore> fresh_store() {
-  auto store =
-      storage::open_mission_store(sightline::test::fresh_test_dir("sightline_folder_") / "mission.db");
+  auto store = storage::open_mission_store(sightline::test::fresh_test_dir("sightline_folder_") /
+                                           "mission.db");
   EXPECT_TRUE(store.ok()) << store.error().message;
   return store ? std::move(*store) : nullptr;
 }
@@ -130,8 +130,8 @@ TEST(MissionFolder, ACorrectionKeepsThePoseStampAndMarksItCorrected) {
   folder.on_trajectory(sample, batch);
   EXPECT_EQ(folder.stats().stale_poses, 1u);
   EXPECT_EQ(batch.size(), 2u);
-  EXPECT_TRUE(folder.state().agents.at(2).latest_pose->pose.translation().isApprox(
-      core::Vec3(1, 2, 3)));
+  EXPECT_TRUE(
+      folder.state().agents.at(2).latest_pose->pose.translation().isApprox(core::Vec3(1, 2, 3)));
   // Nor after a restart of the server, which remembers the stored flag.
   MissionFolder reloaded;
   storage::PoseRecord stored;
@@ -176,11 +176,11 @@ TEST(MissionFolder, ALaterBootRetiresTheEarlierBootsFrontiers) {
   EXPECT_EQ(folder.state().frontiers.count({3, 1}), 0u);
   EXPECT_EQ(folder.state().frontiers.count({3, 2}), 0u);
   EXPECT_EQ(folder.state().frontiers.count({3, first_of_boot1}), 1u);
-  EXPECT_EQ(folder.state().frontiers.count({5, 1}), 1u);        // another agent's
-  EXPECT_EQ(folder.state().topo_nodes.count({3, 0}), 1u);       // the map stays
-  folder.on_frontier(frontier(2, 2), batch);                    // boot 0, late
+  EXPECT_EQ(folder.state().frontiers.count({5, 1}), 1u);   // another agent's
+  EXPECT_EQ(folder.state().topo_nodes.count({3, 0}), 1u);  // the map stays
+  folder.on_frontier(frontier(2, 2), batch);               // boot 0, late
   s.boot = 0;
-  folder.on_status(s, 21.0, batch);                             // boot 0, late
+  folder.on_status(s, 21.0, batch);  // boot 0, late
   EXPECT_EQ(folder.stats().stale_boot, 2u);
   EXPECT_EQ(folder.state().frontiers.count({3, 2}), 0u);
   EXPECT_EQ(folder.state().agents.at(3).status->boot, 1u);
@@ -197,9 +197,10 @@ TEST(MissionFolder, ALaterBootRetiresTheEarlierBootsFrontiers) {
   ASSERT_TRUE(page.ok()) << page.error().message;
   std::vector<std::string> messages;
   for (const auto& e : page->events) messages.push_back(e.message);
-  EXPECT_EQ(messages, (std::vector<std::string>{
-                          "agent joined", "agent restarted: boot 0 -> 1, 2 frontiers of earlier "
-                                          "boots retired"}));
+  EXPECT_EQ(messages,
+            (std::vector<std::string>{"agent joined",
+                                      "agent restarted: boot 0 -> 1, 2 frontiers of earlier "
+                                      "boots retired"}));
 }
 
 TEST(MissionState, StatusJsonRoundTrips) {

@@ -206,8 +206,7 @@ void AgentNode::after_scan(double time_s, const core::Vec3& sensor_position, dou
     sample.pose.id = pose;
     sample.pose.time_s = time_s;
     sample.pose.pose = Eigen::Isometry3d::Identity();
-    sample.pose.pose.linear() =
-        Eigen::AngleAxisd(yaw_rad, core::Vec3::UnitZ()).toRotationMatrix();
+    sample.pose.pose.linear() = Eigen::AngleAxisd(yaw_rad, core::Vec3::UnitZ()).toRotationMatrix();
     sample.pose.pose.translation() = sensor_position;
     m.count(m.trajectory->publish(sample), "trajectory");
     m.last_pose_sent = pose;
@@ -231,8 +230,7 @@ void AgentNode::set_link(double time_s, bool up) {
 
 bool AgentNode::link_up() const { return impl_->link; }
 
-void AgentNode::on_corrections(double time_s,
-                               std::span<const core::PoseCorrection> corrections) {
+void AgentNode::on_corrections(double time_s, std::span<const core::PoseCorrection> corrections) {
   Impl& m = *impl_;
   for (const core::PoseCorrection& c : corrections) {
     api::PoseCorrection out;
@@ -297,9 +295,9 @@ void AgentNode::Impl::publish_state(double time_s) {
       next.emplace(f.uid, it->second);
       continue;
     }
-    OnWire w{f.version, f.observer,
-             f.reward,  f.gaussian.mean,
-             known ? it->second.wire_version + 1 : 1, false};
+    OnWire w{
+        f.version, f.observer, f.reward, f.gaussian.mean, known ? it->second.wire_version + 1 : 1,
+        false};
     core::FrontierSummary out = f;
     out.version = w.wire_version;
     if (auto st = frontiers->publish(out); st) {
@@ -499,8 +497,8 @@ void AgentNode::Impl::execute(const api::Command& c, double time_s) {
         ack(c.command_id, api::AckState::kRejected,
             core::boot_of_id32(c.node.node_id) != agent.boot() && c.node.agent == id()
                 ? "unknown topometric node: it is of boot " +
-                      std::to_string(core::boot_of_id32(c.node.node_id)) + ", this process is boot " +
-                      std::to_string(agent.boot())
+                      std::to_string(core::boot_of_id32(c.node.node_id)) +
+                      ", this process is boot " + std::to_string(agent.boot())
                 : std::string("unknown topometric node"),
             time_s);
         ++stats.commands_rejected;

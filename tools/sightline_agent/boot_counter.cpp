@@ -85,8 +85,7 @@ core::Result<core::Boot> take_boot(const std::filesystem::path& dir, core::Agent
   std::error_code ec;
   if (std::filesystem::create_directories(dir, ec)) {
     // A directory made now must survive a crash with the counter in it.
-    const std::filesystem::path parent =
-        std::filesystem::absolute(dir, ec).parent_path();
+    const std::filesystem::path parent = std::filesystem::absolute(dir, ec).parent_path();
     if (auto st = sync_directory(parent); !st) return st.error();
   }
   if (ec) return io_error(dir, "cannot create the state directory: " + ec.message());
@@ -110,7 +109,8 @@ core::Result<core::Boot> take_boot(const std::filesystem::path& dir, core::Agent
                         text.find_first_not_of("0123456789") == std::string::npos;
     if (!digits || std::stoul(text) > core::kMaxBoot + 1ul) {
       return core::make_error(core::ErrorCode::kParse,
-                              file.string() + ": not a boot counter (one decimal number from 0 to " +
+                              file.string() +
+                                  ": not a boot counter (one decimal number from 0 to " +
                                   std::to_string(core::kMaxBoot) +
                                   "); restore it, or remove it only for a new mission");
     }

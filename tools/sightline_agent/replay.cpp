@@ -119,7 +119,8 @@ core::Result<std::vector<ReplayCorrection>> load_corrections(const fs::path& dir
   std::string line;
   std::size_t line_no = 0;
   auto index = [](const std::string& text, std::size_t& v) {
-    if (text.empty() || text.size() > 12 || text.find_first_not_of("0123456789") != std::string::npos)
+    if (text.empty() || text.size() > 12 ||
+        text.find_first_not_of("0123456789") != std::string::npos)
       return false;
     v = std::stoull(text);
     return true;
@@ -141,9 +142,9 @@ core::Result<std::vector<ReplayCorrection>> load_corrections(const fs::path& dir
     const auto cells = split_csv(line);
     ReplayCorrection c;
     double x = 0, y = 0, z = 0;
-    if (cells.size() != 6 || line.back() == ',' || !index(cells[0], c.after_scan) || !index(cells[1], c.scan) ||
-        !parse_double(cells[2], x) || !parse_double(cells[3], y) || !parse_double(cells[4], z) ||
-        !parse_double(cells[5], c.yaw_rad)) {
+    if (cells.size() != 6 || line.back() == ',' || !index(cells[0], c.after_scan) ||
+        !index(cells[1], c.scan) || !parse_double(cells[2], x) || !parse_double(cells[3], y) ||
+        !parse_double(cells[4], z) || !parse_double(cells[5], c.yaw_rad)) {
       return bad(where + "expected after_scan,scan,x,y,z,yaw_rad (indices, finite numbers)");
     }
     if (c.scan > c.after_scan) {
