@@ -251,6 +251,28 @@ TEST_F(SimTool, ExploreSyncReturnsToItsRegionAfterSyncing) {
 }
 
 // The dense baseline runs in the same harness, with the same selection.
+// The agents' pipelines run in parallel, and the run is the same whatever
+// the thread count: the same timeline, tracks and goal counts, sample for
+// sample (a UAV among them, its flight planner included).
+TEST_F(SimTool, TheResultDoesNotDependOnTheThreadCount) {
+  const std::string run = "--world office --seed 2 --agents ugv:2,uav:1 --duration 20";
+  const auto one = explore(run + " --threads 1", "one");
+  const auto three = explore(run + " --threads 3", "three");
+  ASSERT_TRUE(one.has_value() && three.has_value());
+  EXPECT_EQ(one->at("timeline"), three->at("timeline"));
+  EXPECT_EQ(one->at("final"), three->at("final"));
+  ASSERT_EQ(one->at("agents").size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) {
+    const auto& x = one->at("agents").at(i);
+    const auto& y = three->at("agents").at(i);
+    EXPECT_EQ(x.at("track"), y.at("track")) << i;
+    EXPECT_EQ(x.at("distance_m"), y.at("distance_m")) << i;
+    EXPECT_EQ(x.at("goals_selected"), y.at("goals_selected")) << i;
+    EXPECT_EQ(x.at("updates"), y.at("updates")) << i;
+    EXPECT_GT(x.at("updates").get<int>(), 0) << i;
+  }
+}
+
 TEST_F(SimTool, OctomapFrontiersDriveTheSameLoop) {
   const auto result =
       explore("--world office --seed 1 --agents ugv:1 --duration 60 --frontiers octomap", "octo");

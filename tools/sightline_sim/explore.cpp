@@ -3,12 +3,17 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
+#include <exception>
+#include <functional>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <numeric>
 #include <optional>
@@ -94,6 +99,89 @@ struct Member {
   std::string phase;       // explore-sync phase, as last seen
   Json sync_events = Json::array();
   Json track = Json::array();  // [t, x, y, z] of the vehicle every 10 s
+};
+
+// Runs fn(i) for every i in [0, n) on the caller's thread and `threads - 1`
+// workers kept for the whole run, and returns when every call is done (the
+// first exception thrown is rethrown). Each index runs on one thread; which
+// thread takes which index does not matter to the caller's results.
+class WorkerPool {
+ public:
+  explicit WorkerPool(unsigned threads) {
+    for (unsigned i = 1; i < threads; ++i) workers_.emplace_back([this] { work(); });
+  }
+  ~WorkerPool() {
+    {
+      const std::lock_guard<std::mutex> lock(m_);
+      stop_ = true;
+    }
+    start_.notify_all();
+    for (std::thread& t : workers_) t.join();
+  }
+  WorkerPool(const WorkerPool&) = delete;
+  WorkerPool& operator=(const WorkerPool&) = delete;
+
+  void run(std::size_t n, const std::function<void(std::size_t)>& fn) {
+    if (workers_.empty() || n < 2) {
+      for (std::size_t i = 0; i < n; ++i) fn(i);
+      return;
+    }
+    {
+      const std::lock_guard<std::mutex> lock(m_);
+      fn_ = &fn;
+      n_ = n;
+      next_ = 0;
+      busy_ = workers_.size();
+      error_ = nullptr;
+      ++generation_;
+    }
+    start_.notify_all();
+    take(fn);
+    std::unique_lock<std::mutex> lock(m_);
+    done_.wait(lock, [this] { return busy_ == 0; });
+    fn_ = nullptr;
+    if (error_) std::rethrow_exception(error_);
+  }
+
+ private:
+  void take(const std::function<void(std::size_t)>& fn) {
+    for (std::size_t i = next_.fetch_add(1); i < n_; i = next_.fetch_add(1)) {
+      try {
+        fn(i);
+      } catch (...) {
+        const std::lock_guard<std::mutex> lock(m_);
+        if (!error_) error_ = std::current_exception();
+      }
+    }
+  }
+  void work() {
+    std::uint64_t seen = 0;
+    for (;;) {
+      const std::function<void(std::size_t)>* fn = nullptr;
+      {
+        std::unique_lock<std::mutex> lock(m_);
+        start_.wait(lock, [&] { return stop_ || generation_ != seen; });
+        if (stop_) return;
+        seen = generation_;
+        fn = fn_;
+      }
+      take(*fn);
+      const std::lock_guard<std::mutex> lock(m_);
+      if (--busy_ == 0) done_.notify_one();
+    }
+  }
+
+  std::vector<std::thread> workers_;
+  std::mutex m_;
+  std::condition_variable start_;
+  std::condition_variable done_;
+  const std::function<void(std::size_t)>* fn_ = nullptr;
+  std::size_t n_ = 0;
+  std::atomic<std::size_t> next_{0};
+  std::size_t busy_ = 0;
+  std::uint64_t generation_ = 0;
+  std::exception_ptr error_;
+  bool stop_ = false;
 };
 
 double percentile(std::vector<double> v, double q) {
@@ -306,7 +394,14 @@ int run_explore(const ExploreArgs& a) {
   std::vector<double> update_ms_first_100m;  // updates of agents that had driven < 100 m
   std::vector<double> update_ms_after_1km;   // ... >= 1 km
   Json frontier_timeline = Json::array();
-  sim::Scan scan;
+  // One scan, status and timing per agent for the phases of a step.
+  std::vector<sim::Scan> scans(members.size());
+  std::vector<sim::MotionStatus> statuses(members.size(), sim::MotionStatus::kIdle);
+  std::vector<char> updated(members.size(), 0);
+  std::vector<double> scan_ms(members.size(), 0.0);
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  WorkerPool pool(static_cast<unsigned>(std::min<std::size_t>(
+      a.threads > 0 ? a.threads : cores, std::max<std::size_t>(1, members.size()))));
   const bool tty = a.progress && ::isatty(STDERR_FILENO) != 0;
   const auto wall0 = Clock::now();
   std::vector<double> last_distance(members.size(), 0.0);
@@ -318,6 +413,11 @@ int run_explore(const ExploreArgs& a) {
       std::this_thread::sleep_until(wall0 + std::chrono::duration_cast<Clock::duration>(
                                                 std::chrono::duration<double>(t / a.realtime)));
     }
+    // Per step, in three phases that give the results of one agent after
+    // another (agents do not interact within a step; they exchange below):
+    // the world moves each vehicle and scans (main thread: the ground truth
+    // is shared), the agents digest their scans (in parallel), then each
+    // agent's feedback, DDS and new path (main thread).
     for (std::size_t i = 0; i < members.size(); ++i) {
       Member& m = members[i];
       if (step == 0) {
@@ -330,11 +430,11 @@ int run_explore(const ExploreArgs& a) {
         }
       }
       const sim::Pose before = m.sensor_pose;
-      const sim::MotionStatus status = step == 0 ? m.vehicle.status() : m.vehicle.step(dt);
+      statuses[i] = step == 0 ? m.vehicle.status() : m.vehicle.step(dt);
       m.sensor_pose = sensor_of(m);
       sim::simulate_scan(*caster, *lidar, before, m.sensor_pose, a.seed * 1000003 + step * 31 + i,
-                         scan, t);
-      truth.add_scan(scan);
+                         scans[i], t);
+      truth.add_scan(scans[i]);
       const double moved = m.vehicle.distance_travelled_m() - last_distance[i];
       last_distance[i] = m.vehicle.distance_travelled_m();
       truth.add_distance(i, moved);
@@ -350,14 +450,20 @@ int run_explore(const ExploreArgs& a) {
       }
       m.mode_time_s[mode] += dt;
       m.mode_distance_m[mode] += moved;
-
+    }
+    pool.run(members.size(), [&](std::size_t i) {
+      Member& m = members[i];
       const auto c0 = Clock::now();
-      const bool updated = m.agent.on_scan(t, scan.points, scan.origins, m.sensor_pose.position,
-                                           m.sensor_pose.yaw_rad);
-      const auto c1 = Clock::now();
-      m.compute_s += std::chrono::duration<double>(c1 - c0).count();
-      if (updated) {
-        const double ms = std::chrono::duration<double, std::milli>(c1 - c0).count();
+      updated[i] = m.agent.on_scan(t, scans[i].points, scans[i].origins, m.sensor_pose.position,
+                                   m.sensor_pose.yaw_rad);
+      scan_ms[i] = std::chrono::duration<double, std::milli>(Clock::now() - c0).count();
+    });
+    for (std::size_t i = 0; i < members.size(); ++i) {
+      Member& m = members[i];
+      const sim::MotionStatus status = statuses[i];
+      m.compute_s += scan_ms[i] / 1000.0;
+      if (updated[i]) {
+        const double ms = scan_ms[i];
         update_ms.push_back(ms);
         // For the flatness check: the cost of an agent's updates in
         // its first 100 m against after its first kilometre.

@@ -43,6 +43,11 @@ struct ExploreArgs {
   std::string out;
   /// Print a progress bar on stderr when it is a terminal.
   bool progress = true;
+  /// Threads the agents' onboard pipelines run on at each step (each agent
+  /// on one thread at a time; the world, vehicles and ground truth stay on
+  /// the main thread). 0: one per core, at most one per agent. The result
+  /// is the same for every value.
+  unsigned threads = 0;
 
   // sightline-sim run: every agent also has its own DDS participant and
   // publishes to the base station, gated by the comms model (AgentNode).

@@ -74,6 +74,10 @@ int main(int argc, char** argv) {
     cmd->add_option("--start", e.start, "Start the team here X,Y,Z[,YAW_DEG] (ground below it)");
     cmd->add_option("--duration", e.duration_s, "Simulated seconds");
     cmd->add_option("--run-seed", e.seed, "Seed of the sensor noise");
+    cmd->add_option("--threads", e.threads,
+                    "Threads for the agents' onboard pipelines (0: one per core, at most one per "
+                    "agent); the result does not depend on it")
+        ->check(CLI::Range(0u, 256u));
     cmd->add_option("--selector", e.selector, "paper, nearest or largest")
         ->check(CLI::IsMember({"paper", "nearest", "largest"}));
     cmd->add_option("--frontiers", e.frontiers,
