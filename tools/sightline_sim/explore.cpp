@@ -396,6 +396,7 @@ int run_explore(const ExploreArgs& a) {
   Json frontier_timeline = Json::array();
   // One scan, status and timing per agent for the phases of a step.
   std::vector<sim::Scan> scans(members.size());
+  std::vector<sim::Pose> scan_from(members.size());  // the sensor at the turn's start
   std::vector<sim::MotionStatus> statuses(members.size(), sim::MotionStatus::kIdle);
   std::vector<char> updated(members.size(), 0);
   std::vector<double> scan_ms(members.size(), 0.0);
@@ -415,9 +416,10 @@ int run_explore(const ExploreArgs& a) {
     }
     // Per step, in three phases that give the results of one agent after
     // another (agents do not interact within a step; they exchange below):
-    // the world moves each vehicle and scans (main thread: the ground truth
-    // is shared), the agents digest their scans (in parallel), then each
-    // agent's feedback, DDS and new path (main thread).
+    // the world moves each vehicle (main thread), each LiDAR turn is cast and
+    // digested by its agent (in parallel), then the ground truth takes the
+    // scans and each agent its feedback, DDS and new path (main thread: the
+    // ground truth is shared).
     for (std::size_t i = 0; i < members.size(); ++i) {
       Member& m = members[i];
       if (step == 0) {
@@ -429,12 +431,9 @@ int run_explore(const ExploreArgs& a) {
           m.agent.explore();
         }
       }
-      const sim::Pose before = m.sensor_pose;
+      scan_from[i] = m.sensor_pose;
       statuses[i] = step == 0 ? m.vehicle.status() : m.vehicle.step(dt);
       m.sensor_pose = sensor_of(m);
-      sim::simulate_scan(*caster, *lidar, before, m.sensor_pose, a.seed * 1000003 + step * 31 + i,
-                         scans[i], t);
-      truth.add_scan(scans[i]);
       const double moved = m.vehicle.distance_travelled_m() - last_distance[i];
       last_distance[i] = m.vehicle.distance_travelled_m();
       truth.add_distance(i, moved);
@@ -453,6 +452,9 @@ int run_explore(const ExploreArgs& a) {
     }
     pool.run(members.size(), [&](std::size_t i) {
       Member& m = members[i];
+      // The LiDAR turn (the caster is read-only, the noise seeded per agent and step).
+      sim::simulate_scan(*caster, *lidar, scan_from[i], m.sensor_pose,
+                         a.seed * 1000003 + step * 31 + i, scans[i], t);
       const auto c0 = Clock::now();
       updated[i] = m.agent.on_scan(t, scans[i].points, scans[i].origins, m.sensor_pose.position,
                                    m.sensor_pose.yaw_rad);
@@ -460,6 +462,7 @@ int run_explore(const ExploreArgs& a) {
     });
     for (std::size_t i = 0; i < members.size(); ++i) {
       Member& m = members[i];
+      truth.add_scan(scans[i]);  // a union of observed cells: the order does not matter
       const sim::MotionStatus status = statuses[i];
       m.compute_s += scan_ms[i] / 1000.0;
       if (updated[i]) {
