@@ -512,16 +512,17 @@ struct Agent::Impl {
       ctx.frontiers = frontiers;
       ctx.taken = others;
       ctx.discount = &discount;
+      // One Dijkstra over the topometric map for all the frontiers scored
+      // (an A* per frontier took most of a UGV's selection time on the garage).
+      core::TopometricMap::FrontierDistances topo_distance(topo, base, id);
       if (options.kind == VehicleKind::kUgv) {
         // The topometric distance (IV-C), never below the straight line; the
         // chosen goal alone gets a full path below (plan()), and a goal it
         // cannot reach fails and the next one is tried.
-        ctx.path_distance = [this](const core::FrontierSummary& f,
-                                   const core::Vec3& g) -> std::optional<double> {
+        ctx.path_distance = [this, &topo_distance](const core::FrontierSummary& f,
+                                                   const core::Vec3& g) -> std::optional<double> {
           const double straight = (g - base).norm();
-          if (auto d = topo.distance_to_frontier(base, core::key_of(f), id)) {
-            return std::max(*d, straight);
-          }
+          if (auto d = topo_distance(core::key_of(f))) return std::max(*d, straight);
           return straight;
         };
       }

@@ -495,4 +495,25 @@ std::optional<double> TopometricMap::distance_to_frontier(
   return path->length_m;
 }
 
+TopometricMap::FrontierDistances::FrontierDistances(const TopometricMap& map, const Vec3& from,
+                                                    std::optional<AgentId> start_agent)
+    : map_(&map), from_(from), start_agent_(start_agent) {}
+
+std::optional<double> TopometricMap::FrontierDistances::operator()(const FrontierKey& key) {
+  if (!searched_) {
+    searched_ = true;
+    start_ = map_->nearest_node(from_, start_agent_);
+    if (start_) {
+      metres_ = map_->distances_from(*start_);
+      leg_m_ = (map_->nodes_[*start_].position - from_).norm();
+    }
+  }
+  if (!start_) return std::nullopt;
+  const auto target = map_->frontier_node(key);
+  if (!target || *target >= metres_.size() || !std::isfinite(metres_[*target])) {
+    return std::nullopt;
+  }
+  return metres_[*target] + leg_m_;
+}
+
 }  // namespace sightline::core

@@ -33,6 +33,14 @@ GroundTruth::GroundTruth(VoxelMask reachable, double sensor_range_m)
     }
   }
   cmu_ = VoxelMask(reachable_.bounds(), kCmuCellM);
+  cmu_state_.assign(cmu_.cell_count(), 0);
+}
+
+bool GroundTruth::mark(std::vector<std::uint8_t>& cells, std::size_t i, std::uint8_t bit) {
+  // A plain (relaxed) look first: most cells a ray crosses are marked already.
+  std::atomic_ref<std::uint8_t> cell(cells[i]);
+  if ((cell.load(std::memory_order_relaxed) & bit) != 0) return false;
+  return (cell.fetch_or(bit, std::memory_order_relaxed) & bit) == 0;
 }
 
 void GroundTruth::add_scan(const Scan& scan) {
@@ -51,26 +59,27 @@ void GroundTruth::add_ray(const core::Vec3& origin, const core::Vec3& point) {
   const double length = d.norm();
   if (!(length > 0.0)) return;
   if (length > range_m_) {
-    trace(origin, origin + d * (range_m_ / length), false);
+    if (const std::size_t n = trace(origin, origin + d * (range_m_ / length), false)) {
+      observed_cells_.fetch_add(n, std::memory_order_relaxed);
+    }
     return;
   }
-  trace(origin, point, true);
+  if (const std::size_t n = trace(origin, point, true)) {
+    observed_cells_.fetch_add(n, std::memory_order_relaxed);
+  }
   const Bounds& b = cmu_.bounds();
   if (b.contains(point)) {
     // A return on the bounds' max face belongs to the last cell.
     const Cell c = cmu_.cell_of(point).cwiseMin(cmu_.dims() - Cell::Ones()).cwiseMax(0);
-    const std::size_t i = cmu_.index(c);
-    if (!cmu_.get_index(i)) {
-      cmu_.set_index(i);
-      ++cmu_cells_;
-    }
+    if (mark(cmu_state_, cmu_.index(c), 1)) cmu_cells_.fetch_add(1, std::memory_order_relaxed);
   }
 }
 
 // Amanatides-Woo traversal of the segment origin + t (end - origin), t in
 // [0, 1], clipped to the grid. Each visited cell is marked, except the last one
 // when the segment ends at a surface inside the grid.
-void GroundTruth::trace(const core::Vec3& origin, const core::Vec3& end, bool ends_at_surface) {
+std::size_t GroundTruth::trace(const core::Vec3& origin, const core::Vec3& end,
+                               bool ends_at_surface) {
   const core::Vec3 d = end - origin;
   const double cell = reachable_.cell_size();
   const Cell& dims = reachable_.dims();
@@ -81,7 +90,7 @@ void GroundTruth::trace(const core::Vec3& origin, const core::Vec3& end, bool en
   double t1 = 1.0;
   for (int a = 0; a < 3; ++a) {
     if (d[a] == 0.0) {
-      if (origin[a] < grid_min[a] || origin[a] >= grid_max[a]) return;
+      if (origin[a] < grid_min[a] || origin[a] >= grid_max[a]) return 0;
       continue;
     }
     double ta = (grid_min[a] - origin[a]) / d[a];
@@ -90,7 +99,7 @@ void GroundTruth::trace(const core::Vec3& origin, const core::Vec3& end, bool en
     t0 = std::max(t0, ta);
     t1 = std::min(t1, tb);
   }
-  if (!(t0 < t1)) return;
+  if (!(t0 < t1)) return 0;
   // The surface cell is only excluded when the surface lies inside the grid.
   const bool skip_last = ends_at_surface && t1 == 1.0;
 
@@ -121,37 +130,41 @@ void GroundTruth::trace(const core::Vec3& origin, const core::Vec3& end, bool en
   }
 
   auto index = static_cast<std::ptrdiff_t>(reachable_.index(c));
+  std::size_t marked = 0;
   for (;;) {
     const int axis =
         t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
     const bool last = t_max[axis] >= t1;
     if (!(last && skip_last)) {
-      std::uint8_t& s = state_[static_cast<std::size_t>(index)];
-      if (s == kReachable) {
-        s = kReachable | kObserved;
-        ++observed_cells_;
+      // Only reachable cells count; the reachable bit is never written after
+      // construction, so reading it needs no ordering.
+      const auto i = static_cast<std::size_t>(index);
+      if ((std::atomic_ref<std::uint8_t>(state_[i]).load(std::memory_order_relaxed) & kReachable) !=
+              0 &&
+          mark(state_, i, kObserved)) {
+        ++marked;
       }
     }
-    if (last) return;
+    if (last) return marked;
     c[axis] += step[axis];
-    if (c[axis] < 0 || c[axis] >= dims[axis]) return;  // rounding at the grid's face
+    if (c[axis] < 0 || c[axis] >= dims[axis]) return marked;  // rounding at the grid's face
     index += stride[axis];
     t_max[axis] += t_delta[axis];
   }
 }
 
 double GroundTruth::observed_free_m3() const {
-  return static_cast<double>(observed_cells_) * reachable_.cell_volume_m3();
+  return static_cast<double>(observed_cells_.load()) * reachable_.cell_volume_m3();
 }
 
 double GroundTruth::observed_fraction() const {
   return reachable_cells_ == 0
              ? 0.0
-             : static_cast<double>(observed_cells_) / static_cast<double>(reachable_cells_);
+             : static_cast<double>(observed_cells_.load()) / static_cast<double>(reachable_cells_);
 }
 
 double GroundTruth::cmu_volume_m3() const {
-  return static_cast<double>(cmu_cells_) * kCmuCellM * kCmuCellM * kCmuCellM;
+  return static_cast<double>(cmu_cells_.load()) * kCmuCellM * kCmuCellM * kCmuCellM;
 }
 
 double GroundTruth::reachable_m3() const {
@@ -172,7 +185,8 @@ VoxelMask GroundTruth::observed_mask() const {
 
 bool GroundTruth::has_return_near(const core::Vec3& p) const {
   if (!p.allFinite() || !cmu_.bounds().contains(p)) return false;
-  return cmu_.get(cmu_.cell_of(p).cwiseMin(cmu_.dims() - Cell::Ones()).cwiseMax(0));
+  return cmu_state_[cmu_.index(cmu_.cell_of(p).cwiseMin(cmu_.dims() - Cell::Ones()).cwiseMax(0))] !=
+         0;
 }
 
 void GroundTruth::add_distance(std::size_t agent, double metres) {

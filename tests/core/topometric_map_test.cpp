@@ -303,6 +303,57 @@ TEST(TopometricMap, AStarMatchesDijkstraOnRandomGraphs) {
   EXPECT_GT(unreachable, 50);
 }
 
+TEST(TopometricMap, OneSearchGivesEveryFrontiersDistanceAsAStarDoes) {
+  std::mt19937 rng(77);
+  int compared = 0;
+  int absent = 0;
+  for (int g = 0; g < 200; ++g) {
+    TopometricOptions o;
+    o.link_radius_m = std::uniform_real_distribution<double>(0.0, 3.0)(rng);
+    TopometricMap map(o);
+    std::uniform_real_distribution<double> u(-10, 10);
+    const int agents = 1 + g % 3;
+    for (int a = 0; a < agents; ++a) {
+      const int count = 2 + static_cast<int>(rng() % 12);
+      for (int k = 0; k < count; ++k) {
+        ASSERT_TRUE(map.add_trajectory_node(static_cast<AgentId>(a), static_cast<PoseId>(k),
+                                            static_cast<double>(rng() % 100),
+                                            Vec3(u(rng), u(rng), 0.2 * u(rng)))
+                        .ok());
+      }
+    }
+    map.link_agents();
+    std::vector<FrontierKey> keys;
+    for (int f = 0; f < 12; ++f) {
+      const FrontierKey key{static_cast<AgentId>(rng() % agents), static_cast<std::uint64_t>(f)};
+      ASSERT_TRUE(
+          map.set_frontier(key, Vec3(u(rng), u(rng), 0.0), static_cast<double>(rng() % 100)).ok());
+      keys.push_back(key);
+    }
+    ASSERT_TRUE(map.remove_frontier(keys[3]));  // a removed frontier has no distance
+    keys.push_back(FrontierKey{9, 1});          // nor has one never added
+    for (int q = 0; q < 4; ++q) {
+      const Vec3 from(u(rng), u(rng), 0.0);
+      const std::optional<AgentId> who =
+          q % 2 == 0 ? std::nullopt : std::optional<AgentId>(static_cast<AgentId>(rng() % agents));
+      TopometricMap::FrontierDistances many(map, from, who);
+      for (const FrontierKey& key : keys) {
+        const std::optional<double> one = map.distance_to_frontier(from, key, who);
+        const std::optional<double> got = many(key);
+        ASSERT_EQ(one.has_value(), got.has_value()) << "graph " << g;
+        if (one) {
+          EXPECT_NEAR(*got, *one, 1e-9) << "graph " << g;
+          ++compared;
+        } else {
+          ++absent;
+        }
+      }
+    }
+  }
+  EXPECT_GT(compared, 4000);
+  EXPECT_GT(absent, 1000);
+}
+
 TEST(TopometricMap, NearestNodeMatchesBruteForce) {
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(-50, 50);

@@ -8,8 +8,10 @@
 
 #include <cmath>
 #include <limits>
+#include <random>
 #include <set>
 #include <stdexcept>
+#include <thread>
 #include <tuple>
 #include <vector>
 
@@ -250,6 +252,38 @@ TEST(GroundTruth, SimulatedScanInARoomObservesItsInterior) {
   EXPECT_GT(gt.observed_fraction(), 0.1);
   EXPECT_LT(gt.observed_fraction(), 1.0);
   EXPECT_GT(gt.cmu_cell_count(), 100u);
+}
+
+TEST(GroundTruth, ScansAddedFromSeveralThreadsCountAsAddedInTurn) {
+  // Random rays, many crossing the same cells: four threads adding a quarter
+  // each must observe exactly the cells (and count them as often) as one.
+  const Vec3 lo(0, 0, 0);
+  const Vec3 hi(12, 10, 4);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> x(-1.0F, 13.0F);
+  std::vector<Scan> scans(8);
+  for (Scan& scan : scans) {
+    for (int r = 0; r < 150; ++r) {
+      scan.origins.emplace_back(x(rng), x(rng) * 0.8F, x(rng) * 0.3F);
+      scan.points.emplace_back(x(rng), x(rng) * 0.8F, x(rng) * 0.3F);
+    }
+  }
+  GroundTruth one(full_mask(lo, hi), 3.0);
+  for (const Scan& scan : scans) one.add_scan(scan);
+  GroundTruth many(full_mask(lo, hi), 3.0);
+  std::vector<std::thread> threads;
+  for (std::size_t t = 0; t < 4; ++t) {
+    threads.emplace_back([&, t] {
+      for (std::size_t k = t; k < scans.size(); k += 4) many.add_scan(scans[k]);
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  EXPECT_GT(one.observed_cell_count(), 1000u);
+  EXPECT_LT(one.observed_cell_count(), one.reachable_cell_count());  // not all: it can fail
+  EXPECT_EQ(many.observed_cell_count(), one.observed_cell_count());
+  EXPECT_EQ(observed_cells(many), observed_cells(one));
+  EXPECT_EQ(many.cmu_cell_count(), one.cmu_cell_count());
+  EXPECT_GT(one.cmu_cell_count(), 100u);
 }
 
 }  // namespace

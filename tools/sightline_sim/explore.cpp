@@ -416,10 +416,10 @@ int run_explore(const ExploreArgs& a) {
     }
     // Per step, in three phases that give the results of one agent after
     // another (agents do not interact within a step; they exchange below):
-    // the world moves each vehicle (main thread), each LiDAR turn is cast and
-    // digested by its agent (in parallel), then the ground truth takes the
-    // scans and each agent its feedback, DDS and new path (main thread: the
-    // ground truth is shared).
+    // the world moves each vehicle (main thread), each LiDAR turn is cast,
+    // digested by its agent and added to the ground truth (in parallel; the
+    // ground truth's marks are atomic), then each agent takes its feedback,
+    // DDS and new path (main thread).
     for (std::size_t i = 0; i < members.size(); ++i) {
       Member& m = members[i];
       if (step == 0) {
@@ -459,10 +459,11 @@ int run_explore(const ExploreArgs& a) {
       updated[i] = m.agent.on_scan(t, scans[i].points, scans[i].origins, m.sensor_pose.position,
                                    m.sensor_pose.yaw_rad);
       scan_ms[i] = std::chrono::duration<double, std::milli>(Clock::now() - c0).count();
+      // A union of observed cells, marked atomically: the order does not matter.
+      truth.add_scan(scans[i]);
     });
     for (std::size_t i = 0; i < members.size(); ++i) {
       Member& m = members[i];
-      truth.add_scan(scans[i]);  // a union of observed cells: the order does not matter
       const sim::MotionStatus status = statuses[i];
       m.compute_s += scan_ms[i] / 1000.0;
       if (updated[i]) {

@@ -172,6 +172,28 @@ class TopometricMap {
       const Vec3& from, const FrontierKey& key,
       std::optional<AgentId> start_agent = std::nullopt) const;
 
+  /// distance_to_frontier() for many frontiers from one position, by a single
+  /// Dijkstra from the position's nearest trajectory node (run on the first
+  /// query) instead of an A* per frontier. The map must not change while the
+  /// object is in use.
+  class FrontierDistances {
+   public:
+    FrontierDistances(const TopometricMap& map, const Vec3& from,
+                      std::optional<AgentId> start_agent = std::nullopt);
+    /// The same value as map.distance_to_frontier(from, key, start_agent),
+    /// to rounding where routes of equal length exist.
+    std::optional<double> operator()(const FrontierKey& key);
+
+   private:
+    const TopometricMap* map_;
+    Vec3 from_;
+    std::optional<AgentId> start_agent_;
+    bool searched_ = false;
+    std::optional<TopoNodeId> start_;
+    double leg_m_ = 0.0;
+    std::vector<double> metres_;
+  };
+
   std::size_t node_count() const { return nodes_.size(); }
   std::size_t edge_count() const { return edge_count_; }
   const TopoNode& node(TopoNodeId id) const { return nodes_.at(id); }

@@ -24,6 +24,7 @@
 //     0.125 m^3. Only returns within sensor_range_m of their origin and inside
 //     the bounds count (pass the LiDAR's max range to count every return).
 
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -51,7 +52,10 @@ struct GroundTruthSample {
 };
 
 /// Accumulates both explored-volume metrics over the scans of every agent, and
-/// each agent's distance travelled. Not thread-safe.
+/// each agent's distance travelled. add_scan() and add_ray() may run
+/// concurrently on several threads (e.g. one per agent): cells are marked
+/// atomically and each is counted once, by whichever ray marks it first, so
+/// the counts do not depend on the order. Nothing else may overlap them.
 class GroundTruth {
  public:
   static constexpr std::size_t kMaxAgents = 4096;
@@ -78,9 +82,9 @@ class GroundTruth {
   /// Metric (b), m^3.
   double cmu_volume_m3() const;
 
-  std::size_t observed_cell_count() const { return observed_cells_; }
+  std::size_t observed_cell_count() const { return observed_cells_.load(); }
   std::size_t reachable_cell_count() const { return reachable_cells_; }
-  std::size_t cmu_cell_count() const { return cmu_cells_; }
+  std::size_t cmu_cell_count() const { return cmu_cells_.load(); }
   double reachable_m3() const;
   /// Whether cell `c` of the reachable mask's grid was observed (false
   /// outside the grid).
@@ -109,16 +113,20 @@ class GroundTruth {
   const std::vector<GroundTruthSample>& timeline() const { return timeline_; }
 
  private:
-  void trace(const core::Vec3& origin, const core::Vec3& end, bool ends_at_surface);
+  // Returns the number of cells it newly marked observed.
+  std::size_t trace(const core::Vec3& origin, const core::Vec3& end, bool ends_at_surface);
+  // Marks cell i's `bit` in `cells`; true if this call set it.
+  static bool mark(std::vector<std::uint8_t>& cells, std::size_t i, std::uint8_t bit);
 
   VoxelMask reachable_;
   double range_m_;
   // Per cell of reachable_'s grid: bit 0 reachable, bit 1 observed.
   std::vector<std::uint8_t> state_;
   std::size_t reachable_cells_ = 0;
-  std::size_t observed_cells_ = 0;
-  VoxelMask cmu_;
-  std::size_t cmu_cells_ = 0;
+  std::atomic<std::size_t> observed_cells_{0};
+  VoxelMask cmu_;  // the CMU cells' grid; their marks are in cmu_state_
+  std::vector<std::uint8_t> cmu_state_;
+  std::atomic<std::size_t> cmu_cells_{0};
   std::vector<double> distance_m_;
   std::vector<GroundTruthSample> timeline_;
 };
