@@ -17,8 +17,10 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 }  // namespace
 
-GroundTruth::GroundTruth(VoxelMask reachable, double sensor_range_m)
-    : reachable_(std::move(reachable)), range_m_(sensor_range_m) {
+GroundTruth::GroundTruth(VoxelMask reachable, double sensor_range_m, bool skip_observed_blocks)
+    : reachable_(std::move(reachable)),
+      range_m_(sensor_range_m),
+      skip_blocks_(skip_observed_blocks) {
   if (!std::isfinite(sensor_range_m) || !(sensor_range_m > 0.0) || sensor_range_m > 1e4) {
     throw std::invalid_argument("GroundTruth: sensor_range_m must be in (0, 1e4]");
   }
@@ -26,14 +28,30 @@ GroundTruth::GroundTruth(VoxelMask reachable, double sensor_range_m)
     throw std::invalid_argument("GroundTruth: the reachable mask has no cells");
   }
   state_.resize(reachable_.cell_count(), 0);
-  for (std::size_t i = 0; i < state_.size(); ++i) {
-    if (reachable_.get_index(i)) {
-      state_[i] = kReachable;
-      ++reachable_cells_;
+  const Cell& dims = reachable_.dims();
+  block_dims_ = (dims.array() + ((1 << kBlockBits) - 1)) / (1 << kBlockBits);
+  unobserved_in_block_.assign(static_cast<std::size_t>(block_dims_.prod()), 0);
+  std::size_t i = 0;
+  for (int z = 0; z < dims.z(); ++z) {
+    for (int y = 0; y < dims.y(); ++y) {
+      for (int x = 0; x < dims.x(); ++x, ++i) {
+        if (!reachable_.get_index(i)) continue;
+        state_[i] = kReachable;
+        ++reachable_cells_;
+        ++unobserved_in_block_[block_of(Cell(x, y, z))];
+      }
     }
   }
   cmu_ = VoxelMask(reachable_.bounds(), kCmuCellM);
   cmu_state_.assign(cmu_.cell_count(), 0);
+}
+
+std::size_t GroundTruth::block_of(const Cell& c) const {
+  return (static_cast<std::size_t>(c.z() >> kBlockBits) *
+              static_cast<std::size_t>(block_dims_.y()) +
+          static_cast<std::size_t>(c.y() >> kBlockBits)) *
+             static_cast<std::size_t>(block_dims_.x()) +
+         static_cast<std::size_t>(c.x() >> kBlockBits);
 }
 
 bool GroundTruth::mark(std::vector<std::uint8_t>& cells, std::size_t i, std::uint8_t bit) {
@@ -131,9 +149,54 @@ std::size_t GroundTruth::trace(const core::Vec3& origin, const core::Vec3& end,
 
   auto index = static_cast<std::ptrdiff_t>(reachable_.index(c));
   std::size_t marked = 0;
+  constexpr int kSide = 1 << kBlockBits;
+  constexpr int kLow = kSide - 1;
+  auto pick = [](const double* t) {  // the axis crossed next (ties as below)
+    return t[0] < t[1] ? (t[0] < t[2] ? 0 : 2) : (t[1] < t[2] ? 1 : 2);
+  };
+  bool new_block = skip_blocks_;
   for (;;) {
-    const int axis =
-        t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
+    if (new_block) {
+      new_block = false;
+      if (std::atomic_ref<std::uint32_t>(unobserved_in_block_[block_of(c)])
+              .load(std::memory_order_relaxed) == 0) {
+        // Nothing left to observe in this block: go straight to the crossing
+        // that leaves it. Each axis's crossing times are summed exactly as
+        // the cell-by-cell walk sums them, so the walk resumes where it would
+        // have been.
+        int steps_out[3];
+        double t_out[3];
+        for (int a = 0; a < 3; ++a) {
+          if (step[a] == 0) {
+            steps_out[a] = 0;
+            t_out[a] = kInf;
+            continue;
+          }
+          // (A block at the grid's far face may be cut short by it.)
+          steps_out[a] =
+              step[a] > 0 ? std::min(kSide - (c[a] & kLow), dims[a] - c[a]) : (c[a] & kLow) + 1;
+          t_out[a] = t_max[a];
+          for (int k = 1; k < steps_out[a]; ++k) t_out[a] += t_delta[a];
+        }
+        const int out = pick(t_out);
+        if (t_out[out] >= t1) return marked;  // the ray ends inside the block
+        for (int a = 0; a < 3; ++a) {
+          if (a == out) continue;
+          while (t_max[a] < t_out[out]) {
+            c[a] += step[a];
+            index += stride[a];
+            t_max[a] += t_delta[a];
+          }
+        }
+        c[out] += step[out] * steps_out[out];
+        if (c[out] < 0 || c[out] >= dims[out]) return marked;  // left the grid
+        index += stride[out] * steps_out[out];
+        t_max[out] = t_out[out] + t_delta[out];
+        new_block = true;
+        continue;
+      }
+    }
+    const int axis = pick(t_max);
     const bool last = t_max[axis] >= t1;
     if (!(last && skip_last)) {
       // Only reachable cells count; the reachable bit is never written after
@@ -143,6 +206,8 @@ std::size_t GroundTruth::trace(const core::Vec3& origin, const core::Vec3& end,
               0 &&
           mark(state_, i, kObserved)) {
         ++marked;
+        std::atomic_ref<std::uint32_t>(unobserved_in_block_[block_of(c)])
+            .fetch_sub(1, std::memory_order_relaxed);
       }
     }
     if (last) return marked;
@@ -150,6 +215,7 @@ std::size_t GroundTruth::trace(const core::Vec3& origin, const core::Vec3& end,
     if (c[axis] < 0 || c[axis] >= dims[axis]) return marked;  // rounding at the grid's face
     index += stride[axis];
     t_max[axis] += t_delta[axis];
+    new_block = skip_blocks_ && (c[axis] & kLow) == (step[axis] > 0 ? 0 : kLow);
   }
 }
 

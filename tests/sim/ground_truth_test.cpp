@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -284,6 +285,54 @@ TEST(GroundTruth, ScansAddedFromSeveralThreadsCountAsAddedInTurn) {
   EXPECT_EQ(observed_cells(many), observed_cells(one));
   EXPECT_EQ(many.cmu_cell_count(), one.cmu_cell_count());
   EXPECT_GT(one.cmu_cell_count(), 100u);
+}
+
+TEST(GroundTruth, SkippingObservedBlocksObservesTheSameCells) {
+  // A grid whose sides are not multiples of the 8-cell blocks, a fifth of it
+  // unreachable, random rays (long and short, from inside and outside) and
+  // rays along the axes and through cell corners; scan after scan, so the
+  // blocks fill up and rays start to jump through them.
+  const Bounds box{Vec3(0, 0, 0), Vec3(9.7, 6.3, 3.1)};
+  std::mt19937 rng(11);
+  VoxelMask mask(box, 0.5);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  for (std::size_t i = 0; i < mask.cell_count(); ++i) mask.set_index(i, u01(rng) > 0.2);
+  GroundTruth walk(mask, 6.0, false);
+  GroundTruth skip(mask, 6.0, true);
+  auto random_point = [&] {
+    // (x below 8: the cells beyond are never observed.)
+    return Vec3f(static_cast<float>(-1.0 + 9.0 * u01(rng)),
+                 static_cast<float>(-1.0 + 8.3 * u01(rng)),
+                 static_cast<float>(-0.5 + 4.1 * u01(rng)));
+  };
+  for (int k = 0; k < 60; ++k) {
+    Scan scan;
+    for (int r = 0; r < 400; ++r) {
+      scan.origins.push_back(random_point());
+      scan.points.push_back(random_point());
+    }
+    for (int r = 0; r < 40; ++r) {  // on the grid's lines and corners
+      const auto g = [&](int n) {
+        return static_cast<float>(0.5 * static_cast<double>(rng() % n));
+      };
+      const Vec3f o(g(16), g(13), g(7));
+      Vec3f e = o;
+      const int axis = static_cast<int>(rng() % 3);
+      e[axis] = std::min(e[axis] + g(12) - 3.0F, 7.5F);
+      if (r % 2 == 0) e = (e + Vec3f(g(4), g(4), g(4))).cwiseMin(7.5F);
+      scan.origins.push_back(o);
+      scan.points.push_back(e);
+    }
+    walk.add_scan(scan);
+    skip.add_scan(scan);
+    ASSERT_EQ(skip.observed_cell_count(), walk.observed_cell_count()) << "scan " << k;
+    ASSERT_EQ(skip.cmu_cell_count(), walk.cmu_cell_count()) << "scan " << k;
+  }
+  EXPECT_EQ(observed_cells(skip), observed_cells(walk));
+  // Most of the grid was observed, so rays did jump, but not all of it.
+  EXPECT_GT(walk.observed_fraction(), 0.7);
+  EXPECT_LT(walk.observed_fraction(), 0.95);
+  EXPECT_FALSE(walk.observed(walk.reachable().cell_of(Vec3(9.4, 3.0, 1.0))));
 }
 
 }  // namespace

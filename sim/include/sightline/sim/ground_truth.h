@@ -66,7 +66,10 @@ class GroundTruth {
   /// over the same bounds. `sensor_range_m`: where rays are cut, metres,
   /// range (0, 1e4]. Throws std::invalid_argument for a range outside that, a
   /// mask without cells, or bounds too large for a 0.5 m VoxelMask (2^31 cells).
-  GroundTruth(VoxelMask reachable, double sensor_range_m);
+  /// `skip_observed_blocks`: a ray crosses blocks of 8^3 cells with nothing
+  /// left to observe in one jump instead of cell by cell (the same cells are
+  /// observed either way; false only to check that).
+  GroundTruth(VoxelMask reachable, double sensor_range_m, bool skip_observed_blocks = true);
 
   /// Adds every ray of `scan` (points[i] seen from origins[i]). Rays with a
   /// non-finite end or zero length are skipped.
@@ -118,8 +121,15 @@ class GroundTruth {
   // Marks cell i's `bit` in `cells`; true if this call set it.
   static bool mark(std::vector<std::uint8_t>& cells, std::size_t i, std::uint8_t bit);
 
+  static constexpr int kBlockBits = 3;  // blocks of 8 x 8 x 8 cells
+  std::size_t block_of(const Cell& c) const;
+
   VoxelMask reachable_;
   double range_m_;
+  bool skip_blocks_;
+  Cell block_dims_ = Cell::Zero();
+  // Per block: its reachable cells not yet observed (decremented atomically).
+  std::vector<std::uint32_t> unobserved_in_block_;
   // Per cell of reachable_'s grid: bit 0 reachable, bit 1 observed.
   std::vector<std::uint8_t> state_;
   std::size_t reachable_cells_ = 0;
