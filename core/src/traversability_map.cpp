@@ -49,89 +49,130 @@ std::int64_t TraversabilityMap::column_index(double v) const {
 
 void TraversabilityMap::update(std::span<const Vec3> voxel_means, const Vec3& center,
                                double radius_m, std::span<const std::uint8_t> seen_from_above) {
-  if (!center.allFinite() || !(radius_m >= 0.0)) return;
+  if (!center.allFinite() || !(radius_m >= 0.0 && radius_m <= kMaxQueryRadiusM) ||
+      center.head<2>().cwiseAbs().maxCoeff() > kMaxCoordinateM) {
+    return;
+  }
   if (!seen_from_above.empty() && seen_from_above.size() != voxel_means.size()) return;
   const double c = options_.cell_m;
   const std::int64_t x0 = column_index(center.x() - radius_m);
   const std::int64_t x1 = column_index(center.x() + radius_m);
   const std::int64_t y0 = column_index(center.y() - radius_m);
   const std::int64_t y1 = column_index(center.y() + radius_m);
-  auto in_disc = [&](std::int64_t ix, std::int64_t iy) {
-    const double dx = (static_cast<double>(ix) + 0.5) * c - center.x();
-    const double dy = (static_cast<double>(iy) + 0.5) * c - center.y();
-    return dx * dx + dy * dy <= radius_m * radius_m;
+  // The columns of the disc, on a dense local grid (hashing a column more
+  // often than needed was a large part of an update).
+  const std::int64_t w = x1 - x0 + 1;
+  const std::int64_t h = y1 - y0 + 1;
+  const auto columns = static_cast<std::size_t>(w * h);
+  auto local = [&](std::int64_t ix, std::int64_t iy) {
+    return static_cast<std::size_t>((ix - x0) * h + (iy - y0));
   };
-  // Forget what was sensed in the disc (footprints stay: they were driven on).
+  std::vector<std::uint8_t> in_disc(columns, 0);
   for (std::int64_t ix = x0; ix <= x1; ++ix) {
     for (std::int64_t iy = y0; iy <= y1; ++iy) {
-      if (!in_disc(ix, iy)) continue;
-      const ColumnKey k = key(ix, iy);
-      obstacles_.erase(k);
-      auto it = ground_.find(k);
-      if (it == ground_.end()) continue;
-      auto& levels = it->second;
-      levels.erase(
-          std::remove_if(levels.begin(), levels.end(), [](const Level& l) { return !l.footprint; }),
-          levels.end());
-      if (levels.empty()) ground_.erase(it);
+      const double dx = (static_cast<double>(ix) + 0.5) * c - center.x();
+      const double dy = (static_cast<double>(iy) + 0.5) * c - center.y();
+      in_disc[local(ix, iy)] = dx * dx + dy * dy <= radius_m * radius_m ? 1 : 0;
     }
   }
-  // Voxel heights per column, then levels split by gaps above the body height.
-  // (The w component is 1 for a voxel seen from above.)
-  std::unordered_map<ColumnKey, std::vector<Eigen::Vector4f>> samples;
+  // Voxel heights per column (a stable counting sort: each column keeps the
+  // voxels in their input order). The w component is 1 for a voxel seen from
+  // above.
+  constexpr auto kOutside = std::numeric_limits<std::uint32_t>::max();
+  std::vector<std::uint32_t> column_of(voxel_means.size(), kOutside);
+  std::vector<std::uint32_t> offset(columns + 1, 0);
   for (std::size_t n = 0; n < voxel_means.size(); ++n) {
     const Vec3& mean = voxel_means[n];
     if (!mean.allFinite()) continue;
     const std::int64_t ix = column_index(mean.x());
     const std::int64_t iy = column_index(mean.y());
-    if (ix < x0 || ix > x1 || iy < y0 || iy > y1 || !in_disc(ix, iy)) continue;
-    const float above = seen_from_above.empty() || seen_from_above[n] != 0 ? 1.0f : 0.0f;
-    const Vec3f m = mean.cast<float>();
-    samples[key(ix, iy)].emplace_back(m.x(), m.y(), m.z(), above);
+    if (ix < x0 || ix > x1 || iy < y0 || iy > y1) continue;
+    const std::size_t col = local(ix, iy);
+    if (in_disc[col] == 0) continue;
+    column_of[n] = static_cast<std::uint32_t>(col);
+    ++offset[col + 1];
   }
-  for (auto& [k, pts] : samples) {
-    std::sort(pts.begin(), pts.end(),
-              [](const Eigen::Vector4f& a, const Eigen::Vector4f& b) { return a.z() < b.z(); });
-    auto& levels = ground_[k];
-    auto& obstacles = obstacles_[k];
-    std::size_t start = 0;
-    for (std::size_t i = 0; i < pts.size(); ++i) {
-      const bool last = i + 1 == pts.size() || pts[i + 1].z() - pts[i].z() > options_.body_height_m;
-      if (!last) continue;
-      // The level's ground: its highest voxel seen from above; what lies
-      // over it is obstacle, and a level seen only from below has none.
-      std::size_t g = i + 1;
-      for (std::size_t j = i + 1; j-- > start;) {
-        if (pts[j].w() > 0.5f) {
-          g = j;
-          break;
-        }
+  for (std::size_t col = 0; col < columns; ++col) offset[col + 1] += offset[col];
+  std::vector<Eigen::Vector4f> samples(offset[columns]);
+  {
+    std::vector<std::uint32_t> next(offset.begin(), offset.end() - 1);
+    for (std::size_t n = 0; n < voxel_means.size(); ++n) {
+      if (column_of[n] == kOutside) continue;
+      const float above = seen_from_above.empty() || seen_from_above[n] != 0 ? 1.0f : 0.0f;
+      const Vec3f m = voxel_means[n].cast<float>();
+      samples[next[column_of[n]]++] = Eigen::Vector4f(m.x(), m.y(), m.z(), above);
+    }
+  }
+  for (std::int64_t ix = x0; ix <= x1; ++ix) {
+    for (std::int64_t iy = y0; iy <= y1; ++iy) {
+      const std::size_t col = local(ix, iy);
+      if (in_disc[col] == 0) continue;
+      const ColumnKey k = key(ix, iy);
+      // Forget what was sensed here (footprints stay: they were driven on).
+      auto git = ground_.find(k);
+      if (git != ground_.end()) {
+        auto& old = git->second;
+        old.erase(
+            std::remove_if(old.begin(), old.end(), [](const Level& l) { return !l.footprint; }),
+            old.end());
       }
-      if (g > i) {
-        for (std::size_t j = start; j <= i; ++j) obstacles.push_back(pts[j].head<3>());
-        start = i + 1;
+      auto oit = obstacles_.find(k);
+      if (oit != obstacles_.end()) oit->second.clear();
+      const auto first = samples.begin() + offset[col];
+      const auto last_sample = samples.begin() + offset[col + 1];
+      if (first == last_sample) {
+        if (git != ground_.end() && git->second.empty()) ground_.erase(git);
+        if (oit != obstacles_.end()) obstacles_.erase(oit);
         continue;
       }
-      for (std::size_t j = g + 1; j <= i; ++j) obstacles.push_back(pts[j].head<3>());
-      const float top = pts[g].z();
-      if (levels.size() < kMaxLevels) {
-        bool merged = false;
-        for (Level& l : levels) {  // a footprint at this height becomes this level
-          if (l.footprint && std::abs(l.z - top) <= options_.max_step_m) {
-            l.z = top;
-            merged = true;
+      // Levels split by gaps above the body height.
+      std::sort(first, last_sample,
+                [](const Eigen::Vector4f& a, const Eigen::Vector4f& b) { return a.z() < b.z(); });
+      const std::span<const Eigen::Vector4f> pts(first, last_sample);
+      if (git == ground_.end()) git = ground_.try_emplace(k).first;
+      if (oit == obstacles_.end()) oit = obstacles_.try_emplace(k).first;
+      auto& levels = git->second;  // kept even when empty: the column was sensed
+      auto& obstacles = oit->second;
+      std::size_t start = 0;
+      for (std::size_t i = 0; i < pts.size(); ++i) {
+        const bool top =
+            i + 1 == pts.size() || pts[i + 1].z() - pts[i].z() > options_.body_height_m;
+        if (!top) continue;
+        // The level's ground: its highest voxel seen from above; what lies
+        // over it is obstacle, and a level seen only from below has none.
+        std::size_t g = i + 1;
+        for (std::size_t j = i + 1; j-- > start;) {
+          if (pts[j].w() > 0.5f) {
+            g = j;
+            break;
           }
         }
-        if (!merged) levels.push_back(Level{top, 0.0f, 0.0f, false, false});
+        if (g > i) {
+          for (std::size_t j = start; j <= i; ++j) obstacles.push_back(pts[j].head<3>());
+          start = i + 1;
+          continue;
+        }
+        for (std::size_t j = g + 1; j <= i; ++j) obstacles.push_back(pts[j].head<3>());
+        const float ground_z = pts[g].z();
+        if (levels.size() < kMaxLevels) {
+          bool merged = false;
+          for (Level& l : levels) {  // a footprint at this height becomes this level
+            if (l.footprint && std::abs(l.z - ground_z) <= options_.max_step_m) {
+              l.z = ground_z;
+              merged = true;
+            }
+          }
+          if (!merged) levels.push_back(Level{ground_z, 0.0f, 0.0f, false, false});
+        }
+        for (std::size_t j = start; j < g; ++j) {
+          if (pts[j].z() < ground_z - options_.max_step_m) obstacles.push_back(pts[j].head<3>());
+        }
+        start = i + 1;
       }
-      for (std::size_t j = start; j < g; ++j) {
-        if (pts[j].z() < top - options_.max_step_m) obstacles.push_back(pts[j].head<3>());
-      }
-      start = i + 1;
+      std::sort(levels.begin(), levels.end(),
+                [](const Level& a, const Level& b) { return a.z > b.z; });
+      if (obstacles.empty()) obstacles_.erase(oit);
     }
-    std::sort(levels.begin(), levels.end(),
-              [](const Level& a, const Level& b) { return a.z > b.z; });
-    if (obstacles.empty()) obstacles_.erase(k);
   }
   const auto margin = static_cast<std::int64_t>(std::ceil(options_.footprint_radius_m / c)) + 1;
   classify(x0 - margin, y0 - margin, x1 + margin, y1 + margin);
@@ -263,23 +304,34 @@ void TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std::int64_
             }
           }
         }
-        // The clearest of 3 x 3 positions in the cell, centre first.
+        // The clearest of 3 x 3 positions in the cell, centre first (the
+        // squared clearance of all nine in one pass over the obstacles).
         l.traversable = false;
-        double best = -1.0;
         static constexpr double kOffsets[3] = {0.0, -1.0 / 3.0, 1.0 / 3.0};
-        for (const double ox : kOffsets) {
-          for (const double oy : kOffsets) {
-            const double px = cx + ox * c, py = cy + oy * c;
-            double clearance = 1e18;  // squared
-            for (const Vec3f& q : near) {
-              const double dx = q.x() - px, dy = q.y() - py;
-              clearance = std::min(clearance, dx * dx + dy * dy);
-            }
-            if (clearance > best + 1e-9) {
-              best = clearance;
-              l.x = static_cast<float>(px);
-              l.y = static_cast<float>(py);
-            }
+        double px[9];
+        double py[9];
+        double clearance[9];
+        for (int a = 0; a < 3; ++a) {
+          for (int b = 0; b < 3; ++b) {
+            px[3 * a + b] = cx + kOffsets[a] * c;
+            py[3 * a + b] = cy + kOffsets[b] * c;
+            clearance[3 * a + b] = 1e18;
+          }
+        }
+        for (const Vec3f& q : near) {
+          const double qx = q.x();
+          const double qy = q.y();
+          for (int p = 0; p < 9; ++p) {
+            const double dx = qx - px[p], dy = qy - py[p];
+            clearance[p] = std::min(clearance[p], dx * dx + dy * dy);
+          }
+        }
+        double best = -1.0;
+        for (int p = 0; p < 9; ++p) {
+          if (clearance[p] > best + 1e-9) {
+            best = clearance[p];
+            l.x = static_cast<float>(px[p]);
+            l.y = static_cast<float>(py[p]);
           }
         }
         l.traversable = best >= r * r && !is_forbidden(key(ix, iy), l.z);

@@ -72,8 +72,9 @@ class TraversabilityMap {
   /// (VoxelStats::seen_from_above): a level's ground is then its highest
   /// voxel seen from above, the voxels over it are obstacles, and a level
   /// seen only from below (a slab's or a flight's underside) is all obstacle,
-  /// never ground. Empty: every level's top is ground. A size mismatch
-  /// changes nothing.
+  /// never ground. Empty: every level's top is ground. A size mismatch, a
+  /// radius outside [0, kMaxQueryRadiusM] or a centre not finite or beyond
+  /// kMaxCoordinateM changes nothing.
   void update(std::span<const Vec3> voxel_means, const Vec3& center, double radius_m,
               std::span<const std::uint8_t> seen_from_above = {});
 
