@@ -187,6 +187,22 @@ TEST(TraversabilityMap, UpdateReplacesWhatWasSensedInTheDisc) {
   EXPECT_TRUE(map.path(Vec3(1, 1, 0), Vec3(9, 5, 0)).has_value());
 }
 
+TEST(TraversabilityMap, AnUpdateOutsideItsLimitsChangesNothing) {
+  VoxelCache cache = fine_cache();
+  const Scene s = room(0, false);
+  (void)cache.insert(s.visible_from(s.sample(0.05), Vec3(5, 3, 2.0)), Vec3f(5, 3, 2.0));
+  std::vector<Vec3> voxels;
+  cache.collect_means_in_range(Vec3(5, 3, 2.0), 40, voxels);
+  TraversabilityMap map;
+  map.update(voxels, Vec3(5, 3, 2.0), TraversabilityMap::kMaxQueryRadiusM * 1.01);
+  map.update(voxels, Vec3(2e6, 3, 2.0), 10.0);
+  map.update(voxels, Vec3(5, 3, std::nan("")), 10.0);
+  map.update(voxels, Vec3(5, 3, 2.0), -1.0);
+  EXPECT_EQ(map.cell_count(), 0u);
+  map.update(voxels, Vec3(5, 3, 2.0), TraversabilityMap::kMaxQueryRadiusM);  // the largest allowed
+  EXPECT_GT(map.traversable_count(), 400u);
+}
+
 TEST(TraversabilityMap, ForbiddenCellsStayUntraversableAcrossUpdates) {
   const Vec3 eye(5, 3, 2.0);
   TraversabilityMap map = map_of(room(0, false), eye);
