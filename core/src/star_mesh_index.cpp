@@ -78,7 +78,28 @@ StarMeshIndex::StarMeshIndex(const Vec3& origin, std::vector<Vec3f> vertices,
     }
     const auto index = static_cast<std::uint32_t>(tris_.size());
     tris_.push_back(t);
+    // A triangle whose three vertices lie strictly inside one face's frustum
+    // lies inside it (the frustum is a convex cone) and clips to nothing on
+    // the other faces: there, some plane has all three strictly outside (the
+    // signs of these differences are exact in floating point). Most do.
+    int only_face = -1;
+    {
+      const Vec3 a = p[0].cwiseAbs();
+      int axis = 0;
+      if (a.y() > a[axis]) axis = 1;
+      if (a.z() > a[axis]) axis = 2;
+      const double sign = p[0][axis] < 0.0 ? -1.0 : 1.0;
+      const int ua = (axis + 1) % 3, va = (axis + 2) % 3;
+      bool inside = true;
+      for (int k = 0; k < 3 && inside; ++k) {
+        const Vec3& q = p[k];
+        inside = sign * q[axis] - q[ua] > 0.0 && sign * q[axis] + q[ua] > 0.0 &&
+                 sign * q[axis] - q[va] > 0.0 && sign * q[axis] + q[va] > 0.0;
+      }
+      if (inside) only_face = 2 * axis + (sign < 0.0 ? 1 : 0);
+    }
     for (int face = 0; face < kFaces; ++face) {
+      if (only_face >= 0 && face != only_face) continue;
       const int axis = face / 2;
       const int ua = (axis + 1) % 3, va = (axis + 2) % 3;
       const double sign = face % 2 == 0 ? 1.0 : -1.0;
@@ -132,13 +153,14 @@ StarMeshIndex::StarMeshIndex(const Vec3& origin, std::vector<Vec3f> vertices,
       }
     }
   }
-  std::sort(entries.begin(), entries.end());
-  entries.erase(std::unique(entries.begin(), entries.end()), entries.end());
+  // Per cell, its triangles in index order (a counting sort: the entries
+  // come in triangle order, and a triangle lists a cell at most once).
   cell_start_.assign(kFaces * kCellsPerFace + 1, 0);
   for (const auto& e : entries) ++cell_start_[e.first + 1];
   for (std::size_t i = 1; i < cell_start_.size(); ++i) cell_start_[i] += cell_start_[i - 1];
-  cell_tris_.reserve(entries.size());
-  for (const auto& e : entries) cell_tris_.push_back(e.second);
+  cell_tris_.resize(entries.size());
+  std::vector<std::uint32_t> next(cell_start_.begin(), cell_start_.end() - 1);
+  for (const auto& e : entries) cell_tris_[next[e.first]++] = e.second;
 }
 
 std::optional<double> StarMeshIndex::first_hit(const Vec3& target) const {
