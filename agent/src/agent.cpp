@@ -915,11 +915,25 @@ struct Agent::Impl {
 
   // UGV: the traversable place nearest `p`, if the agent's map connects it
   // to the agent (called for frontiers that just changed, so near the agent).
-  std::optional<core::Vec3> reachable_place_near(const core::Vec3& p) const {
+  // The first place found unreachable from a base costs a search of the
+  // base's whole component (as the failed A* did); the component is then
+  // kept, and answers the next questions from there until the map changes.
+  std::optional<core::Vec3> reachable_place_near(const core::Vec3& p) {
     auto q = ground.nearest_traversable(p, options.observer_fallback_radius_m);
-    if (q && !ground.path_length(base, *q, 1.5)) q.reset();
+    if (!q) return q;
+    if (reach && reach->revision == ground.revision() && reach_from == base) {
+      if (!ground.reaches(*reach, *q, 1.5)) q.reset();
+      return q;
+    }
+    if (!ground.path_length(base, *q, 1.5)) {
+      q.reset();
+      reach = ground.component_of(base, 1.5);
+      reach_from = base;
+    }
     return q;
   }
+  std::optional<core::TraversabilityMap::Component> reach;  // see reachable_place_near()
+  core::Vec3 reach_from = core::Vec3::Zero();
 
   void update_ground() {
     std::vector<core::Vec3> voxels;
@@ -1112,6 +1126,11 @@ bool Agent::on_scan(double time_s, const std::vector<core::Vec3f>& points,
   m.force_update = false;
   m.think(process);
   return process;
+}
+
+bool Agent::update_due(double time_s, const core::Vec3& sensor_position) const {
+  const Impl& m = *impl_;
+  return m.force_update || m.scheduler.decide(sensor_position, time_s).process;
 }
 
 core::Status Agent::correct_poses(std::span<const core::PoseCorrection> corrections) {

@@ -54,6 +54,7 @@ void TraversabilityMap::update(std::span<const Vec3> voxel_means, const Vec3& ce
     return;
   }
   if (!seen_from_above.empty() && seen_from_above.size() != voxel_means.size()) return;
+  ++revision_;
   const double c = options_.cell_m;
   const std::int64_t x0 = column_index(center.x() - radius_m);
   const std::int64_t x1 = column_index(center.x() + radius_m);
@@ -180,6 +181,7 @@ void TraversabilityMap::update(std::span<const Vec3> voxel_means, const Vec3& ce
 
 void TraversabilityMap::add_footprint(const Vec3& base) {
   if (!base.allFinite()) return;
+  ++revision_;
   const double c = options_.cell_m;
   const double r = std::max(options_.footprint_radius_m, 0.5 * c);
   const std::int64_t x0 = column_index(base.x() - r), x1 = column_index(base.x() + r);
@@ -225,6 +227,7 @@ void TraversabilityMap::forbid(const Vec3& p, const Vec3& base) {
   if (k == key(column_index(base.x()), column_index(base.y()))) return;
   const auto z = static_cast<float>(p.z());
   if (is_forbidden(k, z)) return;
+  ++revision_;
   forbidden_[k].push_back(z);
   forbidden_order_.emplace_back(k, z);
   while (forbidden_order_.size() > kMaxForbidden) {
@@ -529,6 +532,33 @@ void TraversabilityMap::reachable(const Vec3& from, double snap_m, double max_le
       open.push({g, next});
     });
   }
+}
+
+TraversabilityMap::Component TraversabilityMap::component_of(const Vec3& from,
+                                                             double snap_m) const {
+  Component out;
+  out.revision = revision_;
+  const auto a = snap(from, snap_m);
+  if (!a) return out;
+  // The same steps as path(), in any order: only membership is asked.
+  std::vector<CellRef> stack{*a};
+  out.cells.insert(cell_id(a->column, a->level));
+  std::size_t expansions = 0;
+  while (!stack.empty()) {
+    const CellRef cur = stack.back();
+    stack.pop_back();
+    if (++expansions > options_.max_expansions) break;
+    for_each_step(cur, [&](const CellRef& next, const Vec3&, double) {
+      if (out.cells.insert(cell_id(next.column, next.level)).second) stack.push_back(next);
+    });
+  }
+  return out;
+}
+
+bool TraversabilityMap::reaches(const Component& component, const Vec3& to, double snap_m) const {
+  if (component.revision != revision_) return false;
+  const auto b = snap(to, snap_m);
+  return b && component.cells.count(cell_id(b->column, b->level)) != 0;
 }
 
 std::optional<double> TraversabilityMap::path_length(const Vec3& from, const Vec3& to,

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 
 #include "scenes.h"
 
@@ -201,6 +202,40 @@ TEST(TraversabilityMap, AnUpdateOutsideItsLimitsChangesNothing) {
   EXPECT_EQ(map.cell_count(), 0u);
   map.update(voxels, Vec3(5, 3, 2.0), TraversabilityMap::kMaxQueryRadiusM);  // the largest allowed
   EXPECT_GT(map.traversable_count(), 400u);
+}
+
+TEST(TraversabilityMap, AComponentAnswersAsPathsDo) {
+  // Two halves split by a wall, without and with a door, plus a crate:
+  // whether a path exists is what the start's component says, for every
+  // pair tried; both outcomes occur.
+  int reached = 0;
+  int not_reached = 0;
+  for (const double door : {0.0, 1.0}) {
+    Scene s = room(door);
+    s.add_box(Box{Vec3(2.0, 2.0, 0), Vec3(3.0, 3.5, 1.0)});
+    TraversabilityMap map = map_of(s, Vec3(2.5, 5.0, 2.0));
+    std::mt19937 rng(door > 0 ? 3 : 4);
+    std::uniform_real_distribution<double> x(0.0, 10.0);
+    std::uniform_real_distribution<double> y(0.0, 6.0);
+    for (int q = 0; q < 40; ++q) {
+      const Vec3 from(x(rng), y(rng), 0.0);
+      const TraversabilityMap::Component c = map.component_of(from, 1.0);
+      for (int t = 0; t < 25; ++t) {
+        const Vec3 to(x(rng), y(rng), 0.0);
+        const bool path = map.path(from, to, 1.0).has_value();
+        ASSERT_EQ(map.reaches(c, to, 1.0), path)
+            << "door " << door << " from " << from.transpose() << " to " << to.transpose();
+        (path ? reached : not_reached) += 1;
+      }
+    }
+    // A component of an earlier revision answers nothing.
+    const TraversabilityMap::Component old = map.component_of(Vec3(1, 1, 0), 1.0);
+    ASSERT_TRUE(map.reaches(old, Vec3(1.5, 1, 0), 1.0));
+    map.add_footprint(Vec3(1, 1, 0));
+    EXPECT_FALSE(map.reaches(old, Vec3(1.5, 1, 0), 1.0));
+  }
+  EXPECT_GT(reached, 300);
+  EXPECT_GT(not_reached, 300);
 }
 
 TEST(TraversabilityMap, ForbiddenCellsStayUntraversableAcrossUpdates) {

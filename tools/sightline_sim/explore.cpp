@@ -400,6 +400,7 @@ int run_explore(const ExploreArgs& a) {
   std::vector<sim::MotionStatus> statuses(members.size(), sim::MotionStatus::kIdle);
   std::vector<char> updated(members.size(), 0);
   std::vector<double> scan_ms(members.size(), 0.0);
+  std::vector<std::size_t> order;  // the agents in the order the threads take them
   const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
   WorkerPool pool(static_cast<unsigned>(std::min<std::size_t>(
       a.threads > 0 ? a.threads : cores, std::max<std::size_t>(1, members.size()))));
@@ -450,7 +451,18 @@ int run_explore(const ExploreArgs& a) {
       m.mode_time_s[mode] += dt;
       m.mode_distance_m[mode] += moved;
     }
-    pool.run(members.size(), [&](std::size_t i) {
+    // Agents due an update (tens of milliseconds, against a few for the
+    // others) start first, so that the threads finish together; the order
+    // changes no result.
+    order.clear();
+    for (std::size_t i = 0; i < members.size(); ++i) {
+      if (members[i].agent.update_due(t, members[i].sensor_pose.position)) order.push_back(i);
+    }
+    for (std::size_t i = 0; i < members.size(); ++i) {
+      if (!members[i].agent.update_due(t, members[i].sensor_pose.position)) order.push_back(i);
+    }
+    pool.run(members.size(), [&](std::size_t k) {
+      const std::size_t i = order[k];
       Member& m = members[i];
       // The LiDAR turn (the caster is read-only, the noise seeded per agent and step).
       sim::simulate_scan(*caster, *lidar, scan_from[i], m.sensor_pose,

@@ -177,6 +177,10 @@ class Agent {
   bool on_scan(double time_s, const std::vector<core::Vec3f>& points,
                const std::vector<core::Vec3f>& origins, const core::Vec3& sensor_position,
                double yaw_rad);
+  /// Whether on_scan(time_s, ..., sensor_position, ...) would run a frontier
+  /// update (the schedule's d_min and T_min, or a forced one); changes
+  /// nothing. A host running many agents starts those first.
+  bool update_due(double time_s, const core::Vec3& sensor_position) const;
   /// A loop closure of the host's SLAM: new estimates (sensor to world, as
   /// on_scan's pose) of earlier poses, by the ids latest_pose_id() gave.
   /// What is anchored to them follows: the tracker's frontiers and

@@ -23,6 +23,7 @@
 #include <optional>
 #include <span>
 #include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #include "sightline/core/geometry.h"
@@ -129,6 +130,22 @@ class TraversabilityMap {
   void reachable(const Vec3& from, double snap_m, double max_length_m,
                  std::vector<Vec3>& out) const;
 
+  /// The cells a path reaches from the traversable cell nearest `from`
+  /// (within `snap_m`), for many reachability questions from one place: an
+  /// unbounded path(from, to, snap_m) exists exactly when reaches() says so
+  /// (for a component of at most max_expansions cells; a larger one is cut
+  /// there, as path() is). Valid until the map changes (revision()).
+  struct Component {
+    std::uint64_t revision = 0;
+    std::unordered_set<std::uint64_t> cells;
+  };
+  Component component_of(const Vec3& from, double snap_m) const;
+  /// Whether the traversable cell nearest `to` (within `snap_m`) is in
+  /// `component`; false for a component of another revision.
+  bool reaches(const Component& component, const Vec3& to, double snap_m) const;
+  /// Counts the changes to the map (updates, footprints, forbidden cells).
+  std::uint64_t revision() const { return revision_; }
+
   /// Length of path(from, to, snap_m, max_length_m), or nullopt.
   std::optional<double> path_length(
       const Vec3& from, const Vec3& to, double snap_m = 1.0,
@@ -167,6 +184,7 @@ class TraversabilityMap {
   void for_each_step(const CellRef& cell, F&& visit) const;
 
   TraversabilityOptions options_;
+  std::uint64_t revision_ = 0;
   // Ground levels per column and the obstacle heights per column (voxel means).
   std::unordered_map<ColumnKey, std::vector<Level>> ground_;
   std::unordered_map<ColumnKey, std::vector<Vec3f>> obstacles_;
