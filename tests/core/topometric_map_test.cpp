@@ -235,6 +235,19 @@ TEST(TopometricMap, TwoAgentsMergeThroughASharedPlace) {
   EXPECT_EQ(a.edge_count(), edges);
 }
 
+// counts[a] trajectory nodes of agent a at random places and times.
+void add_random_nodes(TopometricMap& map, std::mt19937& rng, const std::vector<int>& counts) {
+  std::uniform_real_distribution<double> u(-10, 10);
+  for (std::size_t a = 0; a < counts.size(); ++a) {
+    for (int k = 0; k < counts[a]; ++k) {
+      ASSERT_TRUE(map.add_trajectory_node(static_cast<AgentId>(a), static_cast<PoseId>(k),
+                                          static_cast<double>(rng() % 100),
+                                          Vec3(u(rng), u(rng), 0.2 * u(rng)))
+                      .ok());
+    }
+  }
+}
+
 TEST(TopometricMap, AStarMatchesDijkstraOnRandomGraphs) {
   std::mt19937 rng(2024);
   int compared = 0;
@@ -244,17 +257,9 @@ TEST(TopometricMap, AStarMatchesDijkstraOnRandomGraphs) {
     o.link_radius_m = std::uniform_real_distribution<double>(0.0, 3.0)(rng);
     o.link_same_agent = (g % 2) == 0;
     TopometricMap map(o);
-    std::uniform_real_distribution<double> u(-10, 10);
     const int agents = 1 + g % 4;
     const int per_agent = 3 + static_cast<int>(rng() % 15);
-    for (int a = 0; a < agents; ++a) {
-      for (int k = 0; k < per_agent; ++k) {
-        ASSERT_TRUE(map.add_trajectory_node(static_cast<AgentId>(a), static_cast<PoseId>(k),
-                                            static_cast<double>(rng() % 100),
-                                            Vec3(u(rng), u(rng), 0.2 * u(rng)))
-                        .ok());
-      }
-    }
+    ASSERT_NO_FATAL_FAILURE(add_random_nodes(map, rng, std::vector<int>(agents, per_agent)));
     const auto n = static_cast<TopoNodeId>(map.node_count());
     const int extra = static_cast<int>(rng() % 10);
     for (int e = 0; e < extra; ++e) {
@@ -313,15 +318,9 @@ TEST(TopometricMap, OneSearchGivesEveryFrontiersDistanceAsAStarDoes) {
     TopometricMap map(o);
     std::uniform_real_distribution<double> u(-10, 10);
     const int agents = 1 + g % 3;
-    for (int a = 0; a < agents; ++a) {
-      const int count = 2 + static_cast<int>(rng() % 12);
-      for (int k = 0; k < count; ++k) {
-        ASSERT_TRUE(map.add_trajectory_node(static_cast<AgentId>(a), static_cast<PoseId>(k),
-                                            static_cast<double>(rng() % 100),
-                                            Vec3(u(rng), u(rng), 0.2 * u(rng)))
-                        .ok());
-      }
-    }
+    std::vector<int> counts;
+    for (int a = 0; a < agents; ++a) counts.push_back(2 + static_cast<int>(rng() % 12));
+    ASSERT_NO_FATAL_FAILURE(add_random_nodes(map, rng, counts));
     map.link_agents();
     std::vector<FrontierKey> keys;
     for (int f = 0; f < 12; ++f) {
