@@ -454,13 +454,11 @@ int run_explore(const ExploreArgs& a) {
     // Agents due an update (tens of milliseconds, against a few for the
     // others) start first, so that the threads finish together; the order
     // changes no result.
-    order.clear();
-    for (std::size_t i = 0; i < members.size(); ++i) {
-      if (members[i].agent.update_due(t, members[i].sensor_pose.position)) order.push_back(i);
-    }
-    for (std::size_t i = 0; i < members.size(); ++i) {
-      if (!members[i].agent.update_due(t, members[i].sensor_pose.position)) order.push_back(i);
-    }
+    order.resize(members.size());
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::stable_partition(order.begin(), order.end(), [&](std::size_t i) {
+      return members[i].agent.update_due(t, members[i].sensor_pose.position);
+    });
     pool.run(members.size(), [&](std::size_t k) {
       const std::size_t i = order[k];
       Member& m = members[i];
