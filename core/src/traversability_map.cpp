@@ -22,6 +22,9 @@ Status validate(const TraversabilityOptions& o) {
   if (!(o.footprint_radius_m >= 0.0 && o.footprint_radius_m <= 3.0)) {
     return bad("footprint_radius_m must be in [0, 3]");
   }
+  if (!(o.body_slope_deg >= 0.0 && o.body_slope_deg <= 80.0)) {
+    return bad("body_slope_deg must be in [0, 80]");
+  }
   if (o.max_expansions < 1 || o.max_expansions > 100'000'000) {
     return bad("max_expansions must be in [1, 1e8]");
   }
@@ -270,11 +273,34 @@ void TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std::int64_
       if (auto g = ground_.find(k); g != ground_.end()) ground_grid[at(ix, iy)] = &g->second;
     }
   }
+  // Higher ground (dx, dy) cells from a cell at height z, rising from z to
+  // `up`, lies on a ramp when the rise is within max_step_m plus body_slope_deg
+  // over the distance and the cell halfway holds ground between the two,
+  // each half within the same bound (a stair's middle tread; a box's top has
+  // the floor or itself halfway).
+  const double rise_per_m = std::tan(options_.body_slope_deg * 3.14159265358979 / 180.0);
+  std::int64_t cx0 = 0, cy0 = 0;  // the cell being classified
+  auto on_ramp = [&](std::int64_t dx, std::int64_t dy, float z, float up) {
+    const double d = std::hypot(static_cast<double>(dx), static_cast<double>(dy)) * c;
+    if (up - z > options_.max_step_m + d * rise_per_m) return false;
+    const std::int64_t mx = dx / 2, my = dy / 2;
+    if (mx == 0 && my == 0) return false;
+    const auto* mid = ground_grid[at(cx0 + mx, cy0 + my)];
+    if (mid == nullptr) return false;
+    const double d1 = std::hypot(static_cast<double>(mx), static_cast<double>(my)) * c;
+    const double d2 = std::hypot(static_cast<double>(dx - mx), static_cast<double>(dy - my)) * c;
+    return std::any_of(mid->begin(), mid->end(), [&](const Level& m) {
+      return m.z > z && m.z < up && m.z - z <= options_.max_step_m + d1 * rise_per_m &&
+             up - m.z <= options_.max_step_m + d2 * rise_per_m;
+    });
+  };
   std::vector<Vec3f> near;  // obstacles (and higher ground) around one cell
   for (std::int64_t ix = ix0; ix <= ix1; ++ix) {
     for (std::int64_t iy = iy0; iy <= iy1; ++iy) {
       std::vector<Level>* column = ground_grid[at(ix, iy)];
       if (column == nullptr) continue;
+      cx0 = ix;
+      cy0 = iy;
       const double cx = (static_cast<double>(ix) + 0.5) * c;
       const double cy = (static_cast<double>(iy) + 0.5) * c;
       for (Level& l : *column) {
@@ -302,7 +328,9 @@ void TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std::int64_
               const float gx = static_cast<float>((static_cast<double>(ix + dx) + 0.5) * c);
               const float gy = static_cast<float>((static_cast<double>(iy + dy) + 0.5) * c);
               for (const Level& other : *g) {
-                if (other.z > lo && other.z <= hi) near.emplace_back(gx, gy, other.z);
+                if (!(other.z > lo && other.z <= hi)) continue;
+                if (on_ramp(dx, dy, l.z, other.z)) continue;
+                near.emplace_back(gx, gy, other.z);
               }
             }
           }

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "scenes.h"
@@ -24,13 +25,14 @@ VoxelCache fine_cache() {
   return VoxelCache(o);
 }
 
-TraversabilityMap map_of(const Scene& scene, const Vec3& eye, double radius = 30.0) {
+TraversabilityMap map_of(const Scene& scene, const Vec3& eye, double radius = 30.0,
+                         const TraversabilityOptions& options = {}) {
   VoxelCache cache = fine_cache();
   const auto pts = scene.visible_from(scene.sample(0.05), eye);
   (void)cache.insert(pts, eye.cast<float>());
   std::vector<Vec3> voxels;
   cache.collect_means_in_range(eye, radius + 5.0, voxels);
-  TraversabilityMap map;
+  TraversabilityMap map(options);
   map.update(voxels, eye, radius);
   return map;
 }
@@ -89,14 +91,15 @@ TEST(TraversabilityMap, ObstacleIsDrivenAround) {
 
 // A straight stair of `n` risers of `riser` over treads of `tread`, rising
 // along +x from a floor at z = 0 (x < 0) to a landing (x > n * tread).
-Scene stairs(int n, double riser, double tread) {
+Scene stairs(int n, double riser, double tread, double x0 = 0.0) {
   Scene s;
-  s.add(Rect{2, 0.0, Vec3(-4, 0, 0), Vec3(0, 2, 0), {}});
+  s.add(Rect{2, 0.0, Vec3(-4, 0, 0), Vec3(x0, 2, 0), {}});
   for (int i = 0; i < n; ++i) {
-    s.add(Rect{0, i * tread, Vec3(0, 0, i * riser), Vec3(0, 2, (i + 1) * riser), {}});  // riser
-    s.add(Rect{2, (i + 1) * riser, Vec3(i * tread, 0, 0), Vec3((i + 1) * tread, 2, 0), {}});
+    const double x = x0 + i * tread;
+    s.add(Rect{0, x, Vec3(0, 0, i * riser), Vec3(0, 2, (i + 1) * riser), {}});  // riser
+    s.add(Rect{2, (i + 1) * riser, Vec3(x, 0, 0), Vec3(x + tread, 2, 0), {}});
   }
-  s.add(Rect{2, n * riser, Vec3(n * tread, 0, 0), Vec3(n * tread + 4, 2, 0), {}});
+  s.add(Rect{2, n * riser, Vec3(x0 + n * tread, 0, 0), Vec3(x0 + n * tread + 4, 2, 0), {}});
   return s;
 }
 
@@ -113,6 +116,68 @@ TEST(TraversabilityMap, StairsAreClimbedAndHighStepsAreNot) {
   const Scene step = stairs(1, 0.45, 0.28);  // a single 0.45 m step
   const TraversabilityMap blocked = map_of(step, Vec3(0, 1, 3.0));
   EXPECT_FALSE(blocked.path(Vec3(-3, 1, 0), Vec3(3, 1, 0.45)).has_value());
+}
+
+// The simulator's UGV keeps 0.38 m from obstacles. On a 33-degree ramp (a
+// stair's treads seen through 0.15 m voxels rise like one; the building's
+// flights are 32 degrees) the ground at the footprint's edge is 0.23 m up,
+// more than a step. The body tilts with the ramp, so it stays traversable; a
+// box as low as a step and a half still keeps the body off.
+TEST(TraversabilityMap, AWideBodyClimbsARampButKeepsOffALowBox) {
+  TraversabilityOptions wide;
+  wide.footprint_radius_m = 0.38;
+  const double rise = std::tan(33.0 * 3.14159265358979 / 180.0);
+  std::vector<Vec3f> pts;
+  for (double x = -3.0; x <= 6.0; x += 0.05) {
+    for (double y = 0.0; y <= 2.0; y += 0.05) {
+      pts.emplace_back(x, y, std::clamp(x, 0.0, 3.0) * rise);
+    }
+  }
+  const Vec3 eye(1.5, 1.0, 4.0);
+  auto ramp_map = [&](const TraversabilityOptions& o) {
+    VoxelCache cache = fine_cache();
+    (void)cache.insert(pts, eye.cast<float>());
+    std::vector<Vec3> voxels;
+    cache.collect_means_in_range(eye, 30.0, voxels);
+    TraversabilityMap map(o);
+    map.update(voxels, eye, 25.0);
+    return map;
+  };
+  // The ramp's cells along its centre line.
+  auto on_ramp = [](const TraversabilityMap& map) {
+    int count = 0;
+    for (double x = 0.5; x < 2.5; x += 0.15) {
+      std::vector<Vec3> cells;
+      map.traversable_within(Vec3(x, 1.0, 0.0), 0.08, -0.1, 3.0, cells);
+      if (!cells.empty()) ++count;
+    }
+    return count;
+  };
+  const TraversabilityMap tilted = ramp_map(wide);
+  EXPECT_EQ(on_ramp(tilted), 14);
+  const auto p = tilted.path(Vec3(-2, 1, 0), Vec3(5, 1, 3.0 * rise));
+  ASSERT_TRUE(p.has_value());
+  EXPECT_NEAR(p->back().z(), 3.0 * rise, 0.1);
+
+  TraversabilityOptions rigid = wide;
+  rigid.body_slope_deg = 0.0;
+  const TraversabilityMap flat = ramp_map(rigid);
+  EXPECT_LT(on_ramp(flat), 14);
+  EXPECT_FALSE(flat.path(Vec3(-2, 1, 0), Vec3(5, 1, 3.0 * rise)).has_value());
+
+  // A 0.35 m box (its top is ground, its sides are within a step and a half
+  // of the floor): the floor within the footprint of it stays closed.
+  Scene low = room(0, false);
+  low.add_box(Box{Vec3(4, 2, 0), Vec3(6, 4, 0.35)});
+  const TraversabilityMap boxed = map_of(low, Vec3(5, 1, 2.5), 30.0, wide);
+  for (double d : {0.1, 0.2, 0.3}) {
+    std::vector<Vec3> cells;
+    boxed.traversable_within(Vec3(5.0, 2.0 - d, 0.0), 0.01, -0.1, 0.1, cells);
+    EXPECT_TRUE(cells.empty()) << "floor " << d << " m from the box";
+  }
+  std::vector<Vec3> clear;
+  boxed.traversable_within(Vec3(5.0, 2.0 - 0.6, 0.0), 0.08, -0.1, 0.1, clear);
+  EXPECT_FALSE(clear.empty());
 }
 
 // reachable() finds exactly the traversable cells a path of at most the
@@ -399,6 +464,11 @@ TEST(TraversabilityMap, InvalidOptionsThrow) {
   o.cell_m = 0;
   EXPECT_FALSE(validate(o).ok());
   EXPECT_THROW(TraversabilityMap{o}, std::invalid_argument);
+  TraversabilityOptions slope;
+  slope.body_slope_deg = 81.0;
+  EXPECT_FALSE(validate(slope).ok());
+  slope.body_slope_deg = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(validate(slope).ok());
 }
 
 }  // namespace

@@ -52,6 +52,14 @@ struct TraversabilityOptions {
   /// No obstacle within this horizontal distance of the cell centre, metres
   /// (half the robot's width). Range [0, 3].
   double footprint_radius_m = 0.3;
+  /// The body tilts with a ramp or a stair: higher ground within the
+  /// footprint is no obstacle when it rises no more than max_step_m plus this
+  /// slope over its distance and ground at a height between lies halfway
+  /// (a ramp; a box's top has none). The vehicle's climbable slope
+  /// (UgvLimits::max_slope_deg). Without it, on a 32-degree stair the tread
+  /// at the footprint's edge (0.38 m ahead, 0.24 m up) sealed most treads.
+  /// Range [0, 80].
+  double body_slope_deg = 38.0;
   /// Largest number of cells A* expands per query. Range [1, 1e8].
   std::size_t max_expansions = 2'000'000;
 };
