@@ -129,17 +129,20 @@ bool DiscountSet::remove(Handle handle) {
   return true;
 }
 
-double DiscountSet::factor(const Vec3& observer, std::optional<AgentId> self) const {
-  return factor_where(observer, self, std::nullopt);
+double DiscountSet::factor(const Vec3& observer, std::optional<AgentId> self,
+                           std::optional<AgentId> owner) const {
+  return factor_where(observer, self, owner, std::nullopt);
 }
 
 double DiscountSet::factor_of(DiscountPointKind kind, const Vec3& observer,
-                              std::optional<AgentId> self) const {
-  return factor_where(observer, self, kind);
+                              std::optional<AgentId> self, std::optional<AgentId> owner) const {
+  return factor_where(observer, self, owner, kind);
 }
 
 double DiscountSet::factor_where(const Vec3& observer, std::optional<AgentId> self,
+                                 std::optional<AgentId> owner,
                                  std::optional<DiscountPointKind> only) const {
+  if (options_.owner_trajectory) owner.reset();
   if (!is_finite(observer)) return 1.0;
   const double s = options_.radius_m;
   const std::int64_t cx = cell_coord(observer.x(), s);
@@ -154,6 +157,7 @@ double DiscountSet::factor_where(const Vec3& observer, std::optional<AgentId> se
         for (const Handle h : it->second) {
           const Point& pt = points_.at(h);
           if (self && pt.kind == DiscountPointKind::kCurrentGoal && pt.agent == *self) continue;
+          if (owner && pt.kind == DiscountPointKind::kTrajectory && pt.agent == *owner) continue;
           if (only && pt.kind != *only) continue;
           const double r = (pt.p - observer).norm();
           if (r < s) product *= discount_factor(options_.rho, s, r);

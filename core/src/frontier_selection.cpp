@@ -262,10 +262,10 @@ double UgvSelector::effective_reward(const SelectionContext& ctx, const Frontier
       // Discounted where the summary says; a goal that failed at its
       // observer still counts there (else a failed climb is chosen again
       // and again).
-      r *= ctx.discount->factor(*f.discount_at, ctx.self) *
+      r *= ctx.discount->factor(*f.discount_at, ctx.self, f.owner) *
            ctx.discount->factor_of(DiscountPointKind::kFailedGoal, *f.observer, ctx.self);
     } else {
-      r = ctx.discount->discounted(r, *f.observer, ctx.self);
+      r = ctx.discount->discounted(r, *f.observer, ctx.self, f.owner);
     }
   }
   if (failed_since_update(f)) r -= options_.failure_penalty;

@@ -106,6 +106,30 @@ TEST(FrontierDiscount, OwnCurrentGoalDoesNotDiscountButOthersDo) {
   EXPECT_DOUBLE_EQ(set.factor(o), 1.0);
 }
 
+// The trajectory of a frontier's owner does not discount it (its own
+// viewpoints say what it has seen); other agents' trajectories, and the
+// owner's failed goals, do. DiscountOptions::owner_trajectory counts it.
+TEST(FrontierDiscount, TheOwnersTrajectoryLeavesItsFrontiersAlone) {
+  const Vec3 o(0, 0, 0);
+  const double d1 = discount_factor(0.2, 6, 1.0);
+  const double d2 = discount_factor(0.2, 6, 2.0);
+  const double d3 = discount_factor(0.2, 6, 3.0);
+  for (const bool counted : {false, true}) {
+    DiscountOptions opts;
+    opts.owner_trajectory = counted;
+    DiscountSet set(opts);
+    set.add(DiscountPointKind::kTrajectory, 1, Vec3(1, 0, 0));
+    set.add(DiscountPointKind::kTrajectory, 2, Vec3(0, 2, 0));
+    set.add_failed_goal(1, Vec3(0, 0, 3));
+    EXPECT_NEAR(set.factor(o), d1 * d2 * d3, 1e-12);
+    EXPECT_NEAR(set.factor(o, AgentId{1}, AgentId{1}), (counted ? d1 : 1.0) * d2 * d3, 1e-12);
+    EXPECT_NEAR(set.factor(o, AgentId{1}, AgentId{2}), d1 * (counted ? d2 : 1.0) * d3, 1e-12);
+    EXPECT_NEAR(set.factor_of(DiscountPointKind::kTrajectory, o, AgentId{2}, AgentId{1}),
+                counted ? d1 * d2 : d2, 1e-12);
+    EXPECT_NEAR(set.discounted(10.0, o, std::nullopt, AgentId{3}), 10.0 * d1 * d2 * d3, 1e-12);
+  }
+}
+
 TEST(FrontierDiscount, FactorOfOneKindCountsOnlyThatKind) {
   DiscountSet L;
   const Vec3 o(1, 1, 0);

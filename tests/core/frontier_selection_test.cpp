@@ -194,17 +194,38 @@ TEST(FrontierSelection, DiscountSteersAwayFromVisitedPlaces) {
   goals.set_current_goal(3, Vec3(0, 6, 0));
   UgvSelector other;
   EXPECT_EQ(*other.select(c).frontier, kC);
+  // Without DiscountOptions::owner_trajectory: B is our own frontier, and our
+  // trajectory past its observer leaves it to our own viewpoints (paper
+  // III-D); C is agent 2's, and our trajectory past its observer discounts it
+  // (100 * 0.2 / 30 = 0.67 < A's 2.5).
+  DiscountOptions others_only;
+  others_only.owner_trajectory = false;
+  DiscountSet ours(others_only);
+  ours.add(DiscountPointKind::kTrajectory, 1, Vec3(0, 6, 0));
+  ours.add(DiscountPointKind::kTrajectory, 1, Vec3(-30, 0, 0));
+  c.discount = &ours;
+  EXPECT_NEAR(UgvSelector().effective_reward(c, s.f[1]), 60.0, 1e-12);
+  EXPECT_NEAR(UgvSelector().effective_reward(c, s.f[2]), 20.0, 1e-12);
+  const std::vector<FrontierSummary> a_and_c = {s.f[0], s.f[2]};
+  SelectionContext without_b = c;
+  without_b.frontiers = a_and_c;
+  EXPECT_EQ(*UgvSelector().select(without_b).frontier, kA);
+  // With it (the default) our trajectory discounts B as well.
+  DiscountSet all;
+  all.add(DiscountPointKind::kTrajectory, 1, Vec3(0, 6, 0));
+  c.discount = &all;
+  EXPECT_NEAR(UgvSelector().effective_reward(c, s.f[1]), 12.0, 1e-12);
 }
 
 // A frontier up a stair whose summary says to discount it at its mean (3 m
-// above its observer at the stair's foot): the trajectory at the foot saw
-// nothing of the floor above. A goal that failed at the observer still
-// discounts it. Without discount_at the observer is where (the paper).
+// above its observer at the stair's foot): a teammate's trajectory at the
+// foot saw nothing of the floor above. A goal that failed at the observer
+// still discounts it. Without discount_at the observer is where (the paper).
 TEST(FrontierSelection, ASummaryCanSayWhereItIsDiscounted) {
   FrontierSummary up = frontier(1, 1, Vec3(2, 0, 0), 30.0, 3.0);
   up.gaussian.mean = Vec3(2.5, 0, 3.0);
   DiscountSet L;
-  for (int i = 0; i < 4; ++i) L.add(DiscountPointKind::kTrajectory, 1, Vec3(2.0 + 0.2 * i, 0, 0));
+  for (int i = 0; i < 4; ++i) L.add(DiscountPointKind::kTrajectory, 2, Vec3(2.0 + 0.2 * i, 0, 0));
   SelectionContext c;
   c.self = 1;
   c.discount = &L;

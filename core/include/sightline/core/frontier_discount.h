@@ -27,6 +27,17 @@ struct DiscountOptions {
   /// Trajectory points are kept one per this many seconds (the paper's 5 s).
   /// Range (0, 3600].
   double trajectory_interval_s = 5.0;
+  /// Whether the trajectory of a frontier's own agent discounts it. The paper
+  /// shares trajectories so that "if a remote agent's trajectory passes
+  /// through a frontier from the local agent, its reward is discounted, and
+  /// likewise" for the local trajectory and remote frontiers (III-D), which
+  /// reads as off; its "a position previously visited by the agent" reads as
+  /// on. Measured on the building (one UGV, run seeds 1-4, 30 minutes): off,
+  /// a robot no longer forgets a storey it passed on the stairs (run seed 2:
+  /// 93.7 % against 51.3 %), but nothing damps its flipping between two rooms'
+  /// doors across a corridor (run seed 1: 12.9 % against 70.0 %; 4 seeds'
+  /// mean 42.1 % against 72.6 %). So on.
+  bool owner_trajectory = true;
 };
 
 Status validate(const DiscountOptions& options);
@@ -86,15 +97,19 @@ class DiscountSet {
   bool remove(Handle handle);
 
   /// The product of eq. 14 at `observer`. The current goal of `self` (an agent
-  /// is not discounted by its own goal) is left out when given.
-  double factor(const Vec3& observer, std::optional<AgentId> self = std::nullopt) const;
+  /// is not discounted by its own goal) is left out when given, and so are the
+  /// trajectory points of the frontier's `owner` unless
+  /// DiscountOptions::owner_trajectory.
+  double factor(const Vec3& observer, std::optional<AgentId> self = std::nullopt,
+                std::optional<AgentId> owner = std::nullopt) const;
   /// The same over the points of one kind only.
   double factor_of(DiscountPointKind kind, const Vec3& observer,
-                   std::optional<AgentId> self = std::nullopt) const;
+                   std::optional<AgentId> self = std::nullopt,
+                   std::optional<AgentId> owner = std::nullopt) const;
   /// r_f times factor().
-  double discounted(double reward, const Vec3& observer,
-                    std::optional<AgentId> self = std::nullopt) const {
-    return reward * factor(observer, self);
+  double discounted(double reward, const Vec3& observer, std::optional<AgentId> self = std::nullopt,
+                    std::optional<AgentId> owner = std::nullopt) const {
+    return reward * factor(observer, self, owner);
   }
 
   std::size_t size() const { return points_.size(); }
@@ -102,7 +117,7 @@ class DiscountSet {
 
  private:
   double factor_where(const Vec3& observer, std::optional<AgentId> self,
-                      std::optional<DiscountPointKind> only) const;
+                      std::optional<AgentId> owner, std::optional<DiscountPointKind> only) const;
   struct Point {
     DiscountPointKind kind;
     AgentId agent;
