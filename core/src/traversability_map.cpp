@@ -36,6 +36,7 @@ constexpr std::int64_t kHalf = std::int64_t{1} << 26;  // columns within +-2^26 
 constexpr int kShift = 27;
 constexpr std::uint64_t kLowMask = (std::uint64_t{1} << kShift) - 1;
 constexpr std::size_t kMaxLevels = 64;
+constexpr double kRadPerDeg = 3.14159265358979 / 180.0;
 }  // namespace
 
 TraversabilityMap::TraversabilityMap(const TraversabilityOptions& options) : options_(options) {
@@ -278,14 +279,14 @@ void TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std::int64_
   // over the distance and the cell halfway holds ground between the two,
   // each half within the same bound (a stair's middle tread; a box's top has
   // the floor or itself halfway).
-  const double rise_per_m = std::tan(options_.body_slope_deg * 3.14159265358979 / 180.0);
-  std::int64_t cx0 = 0, cy0 = 0;  // the cell being classified
-  auto on_ramp = [&](std::int64_t dx, std::int64_t dy, float z, float up) {
+  const double rise_per_m = std::tan(options_.body_slope_deg * kRadPerDeg);
+  auto on_ramp = [&](std::int64_t ix, std::int64_t iy, std::int64_t dx, std::int64_t dy, float z,
+                     float up) {
     const double d = std::hypot(static_cast<double>(dx), static_cast<double>(dy)) * c;
     if (up - z > options_.max_step_m + d * rise_per_m) return false;
     const std::int64_t mx = dx / 2, my = dy / 2;
     if (mx == 0 && my == 0) return false;
-    const auto* mid = ground_grid[at(cx0 + mx, cy0 + my)];
+    const auto* mid = ground_grid[at(ix + mx, iy + my)];
     if (mid == nullptr) return false;
     const double d1 = std::hypot(static_cast<double>(mx), static_cast<double>(my)) * c;
     const double d2 = std::hypot(static_cast<double>(dx - mx), static_cast<double>(dy - my)) * c;
@@ -299,8 +300,6 @@ void TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std::int64_
     for (std::int64_t iy = iy0; iy <= iy1; ++iy) {
       std::vector<Level>* column = ground_grid[at(ix, iy)];
       if (column == nullptr) continue;
-      cx0 = ix;
-      cy0 = iy;
       const double cx = (static_cast<double>(ix) + 0.5) * c;
       const double cy = (static_cast<double>(iy) + 0.5) * c;
       for (Level& l : *column) {
@@ -329,7 +328,7 @@ void TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std::int64_
               const float gy = static_cast<float>((static_cast<double>(iy + dy) + 0.5) * c);
               for (const Level& other : *g) {
                 if (!(other.z > lo && other.z <= hi)) continue;
-                if (on_ramp(dx, dy, l.z, other.z)) continue;
+                if (on_ramp(ix, iy, dx, dy, l.z, other.z)) continue;
                 near.emplace_back(gx, gy, other.z);
               }
             }
@@ -435,7 +434,7 @@ std::optional<Vec3> TraversabilityMap::nearest_traversable(const Vec3& p, double
 
 template <typename F>
 void TraversabilityMap::for_each_step(const CellRef& cell, F&& visit) const {
-  const double max_rise_per_m = std::tan(options_.max_slope_deg * 3.14159265358979 / 180.0);
+  const double max_rise_per_m = std::tan(options_.max_slope_deg * kRadPerDeg);
   const Level& from = ground_.at(cell.column)[cell.level];
   const Vec3 p(from.x, from.y, from.z);
   const auto ix = static_cast<std::int64_t>(cell.column >> kShift) - kHalf;
