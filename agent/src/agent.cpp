@@ -911,6 +911,24 @@ struct Agent::Impl {
     }
   }
 
+  // An updated frontier whose observer climb_towards() put up a stair keeps
+  // it when the update offers only a lower place. climb_towards() looks from
+  // where the base stands, and on the way up a place further up may not show
+  // from there: the observer then dropped back to the foot at every other
+  // update, and the robot, its goal gone each time, turned between the stair
+  // and another goal (building, run seed 1: from 400 s to 430 s, and again
+  // from 960 s to the end, with the owner's trajectory not discounting).
+  // Upwards only, as climb_towards(); the goal's failure or arrival ends it.
+  void keep_climb_observer(std::uint64_t uid, ObserverInfo& info) const {
+    const auto old = observers.find(uid);
+    if (old == observers.end() || !old->second.climb || !old->second.observer || info.climb) {
+      return;
+    }
+    if (info.observer && info.observer->z() >= old->second.observer->z()) return;
+    info.observer = old->second.observer;
+    info.climb = true;
+  }
+
   bool pending_path_ok() const { return !pending_path || !pending_path->empty(); }
 
   // UGV: the traversable place nearest `p`, if the agent's map connects it
@@ -969,6 +987,7 @@ struct Agent::Impl {
         info.observer = reachable_place_near(f->gaussian.mean);
         climb_towards(f->gaussian.mean, info);
         keep_closer_observer(uid, f->gaussian.mean, info);
+        keep_climb_observer(uid, info);
       } else {
         info.observer = f->gaussian.mean;
       }
@@ -1048,6 +1067,7 @@ struct Agent::Impl {
         }
         climb_towards(f->gaussian.mean, info);
         keep_closer_observer(uid, f->gaussian.mean, info);
+        keep_climb_observer(uid, info);
       } else {
         info.observer = f->gaussian.mean;  // the UAV goes to the frontier's mean (IV-B)
         info.reward = f->area_m2;

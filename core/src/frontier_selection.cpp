@@ -3,8 +3,10 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 namespace sightline::core {
@@ -50,6 +52,12 @@ Status validate(const ProgressOptions& o) {
   }
   if (!(o.keep_radius_m >= 0.0 && o.keep_radius_m <= 100.0)) {
     return range_error("keep_radius_m", "[0, 100]", o.keep_radius_m);
+  }
+  if (!(o.confirm_s >= 0.0 && o.confirm_s <= 600.0)) {
+    return range_error("confirm_s", "[0, 600]", o.confirm_s);
+  }
+  if (!(o.hold_s >= 0.0 && o.hold_s <= 600.0)) {
+    return range_error("hold_s", "[0, 600]", o.hold_s);
   }
   return Ok{};
 }
@@ -157,6 +165,67 @@ bool FrontierSelector::failed_since_update(const FrontierSummary& f) const {
   return it != failed_.end() && it->second == f.version;
 }
 
+namespace {
+
+// Where a frontier stands for confirmation: its mean. (Not its observer:
+// observers sit on the 0.8 m traversability graph and are shared, so some
+// frontier nearly always has one near any other's.)
+Vec3 site_of(const FrontierSummary& f) { return f.gaussian.mean; }
+
+std::uint64_t site_cell(const Vec3& p, double size) {
+  const auto c = [size](double v) {
+    return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v / size)) & 0x1FFFFF);
+  };
+  return (c(p.x()) << 42) | (c(p.y()) << 21) | c(p.z());
+}
+
+}  // namespace
+
+void FrontierSelector::refresh_sites(const SelectionContext& ctx) {
+  const double r = progress_options_.keep_radius_m;
+  const double cell = std::max(r, 0.5);
+  // The sites of the selection before, on a grid of cells at least r wide,
+  // so a lookup touches the 27 cells round a point however many there are.
+  std::unordered_map<std::uint64_t, std::vector<std::size_t>> grid;
+  for (std::size_t i = 0; i < sites_.size(); ++i) {
+    if (is_finite(sites_[i].position)) grid[site_cell(sites_[i].position, cell)].push_back(i);
+  }
+  const std::map<FrontierKey, double> before = std::move(frontier_since_s_);
+  frontier_since_s_.clear();
+  std::vector<Site> next;
+  next.reserve(ctx.frontiers.size());
+  for (const FrontierSummary& f : ctx.frontiers) {
+    const Vec3 p = site_of(f);
+    double since = ctx.time_s;
+    if (const auto it = before.find(key_of(f)); it != before.end()) {
+      since = std::min(since, it->second);
+    }
+    if (is_finite(p)) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        for (int dy = -1; dy <= 1; ++dy) {
+          for (int dz = -1; dz <= 1; ++dz) {
+            const Vec3 q = p + cell * Vec3(dx, dy, dz);
+            const auto it = grid.find(site_cell(q, cell));
+            if (it == grid.end()) continue;
+            for (const std::size_t i : it->second) {
+              if ((sites_[i].position - p).norm() <= r) since = std::min(since, sites_[i].since_s);
+            }
+          }
+        }
+      }
+    }
+    next.push_back(Site{p, since});
+    auto [it, inserted] = frontier_since_s_.emplace(key_of(f), since);
+    if (!inserted) it->second = std::min(it->second, since);
+  }
+  sites_ = std::move(next);
+}
+
+bool FrontierSelector::confirmed(const FrontierKey& key, double time_s) const {
+  const auto it = frontier_since_s_.find(key);
+  return it == frontier_since_s_.end() || time_s - it->second >= progress_options_.confirm_s;
+}
+
 Selection FrontierSelector::select(const SelectionContext& ctx) {
   // Failures clear when the owner updates the frontier.
   for (const FrontierSummary& f : ctx.frontiers) {
@@ -166,34 +235,79 @@ Selection FrontierSelector::select(const SelectionContext& ctx) {
   // The goal being pursued, even if its frontier is gone under that uid.
   const std::optional<Vec3> pursued =
       current_.frontier ? std::optional<Vec3>(current_.goal) : std::nullopt;
+  const Selection held = current_;
   if (current_.frontier) {
     const bool present =
         std::any_of(ctx.frontiers.begin(), ctx.frontiers.end(),
                     [&](const FrontierSummary& f) { return key_of(f) == *current_.frontier; });
     if (!present) current_ = Selection{};
   }
+  refresh_sites(ctx);
   Selection next = choose(ctx);
   const double keep = progress_options_.keep_radius_m;
-  if (next.frontier && pursued && commits() && progress_options_.switch_ratio > 1.0 &&
-      next.utility > 0.0 && (next.goal - *pursued).norm() > keep) {
-    // Commitment: score the frontiers at the pursued goal on their own.
-    // (By observer or by mean: a selector's goal is one or the other.)
+  // By observer or by mean: a selector's goal is one or the other.
+  const auto at_pursued = [&](const FrontierSummary& f) {
+    return (f.observer && (*f.observer - *pursued).norm() <= keep) ||
+           (f.gaussian.mean - *pursued).norm() <= keep;
+  };
+  if (next.frontier && pursued && commits() && progress_options_.confirm_s > 0.0 &&
+      (next.goal - *pursued).norm() > keep && !confirmed(*next.frontier, ctx.time_s)) {
+    // Confirmation: a frontier just seen does not take over the pursued
+    // goal; the choice among those that have stood long enough (and those at
+    // the pursued goal) does, when there is one.
+    std::vector<FrontierSummary> settled;
+    for (const FrontierSummary& f : ctx.frontiers) {
+      if (confirmed(key_of(f), ctx.time_s) || at_pursued(f)) settled.push_back(f);
+    }
+    SelectionContext among = ctx;
+    among.frontiers = settled;
+    if (Selection alt = choose(among); alt.frontier) next = alt;
+  }
+  // The frontiers at the pursued goal scored on their own: whether the place
+  // still offers a goal, and (commitment) whether that is worth keeping.
+  Selection cont;
+  if (pursued && commits()) {
     std::vector<FrontierSummary> here;
     for (const FrontierSummary& f : ctx.frontiers) {
-      if ((f.observer && (*f.observer - *pursued).norm() <= keep) ||
-          (f.gaussian.mean - *pursued).norm() <= keep) {
-        here.push_back(f);
-      }
+      if (at_pursued(f)) here.push_back(f);
     }
     if (!here.empty()) {
       SelectionContext at = ctx;
       at.frontiers = here;
-      const Selection cont = choose(at);
-      if (cont.frontier && cont.utility > 0.0 &&
-          cont.utility * progress_options_.switch_ratio >= next.utility) {
-        next = cont;
-      }
+      cont = choose(at);
     }
+    if (!(cont.frontier && cont.utility > 0.0)) cont = Selection{};
+  }
+  bool holding = false;
+  if (pursued && commits() && !cont.frontier) {
+    // The pursued goal's place offers nothing now. A place that did so
+    // before and came back is held for hold_s since last seen (a frontier
+    // whose observer comes and goes at alternate updates); otherwise it is
+    // left, and remembered.
+    if (goal_flickers_ && progress_options_.hold_s > 0.0 &&
+        ctx.time_s - goal_seen_s_ < progress_options_.hold_s) {
+      next = held;
+      holding = true;
+    } else {
+      vanished_.push_back(Site{*pursued, ctx.time_s});
+    }
+  } else if (next.frontier && cont.frontier && progress_options_.switch_ratio > 1.0 &&
+             next.utility > 0.0 && (next.goal - *pursued).norm() > keep &&
+             cont.utility * progress_options_.switch_ratio >= next.utility) {
+    // Commitment.
+    next = cont;
+  }
+  if (next.frontier && !holding) {
+    if (!pursued || (next.goal - *pursued).norm() > keep) {
+      // A new place: does it flicker (left when it vanished, and back)?
+      std::erase_if(vanished_, [&](const Site& v) {
+        return ctx.time_s - v.since_s > progress_options_.window_s;
+      });
+      goal_flickers_ = std::any_of(vanished_.begin(), vanished_.end(), [&](const Site& v) {
+        return (v.position - next.goal).norm() <= keep;
+      });
+    }
+    goal_seen_s_ = ctx.time_s;
   }
   if (!next.frontier) {
     monitor_.stop();

@@ -323,6 +323,7 @@ TEST(FrontierSelection, ThePursuedGoalIsKeptUnlessAnotherIsWorthMore) {
   EXPECT_EQ(fresh.select(c).frontier->uid, 2u);
   UgvSelectionOptions paper_only;
   paper_only.progress.switch_ratio = 1.0;
+  paper_only.progress.confirm_s = 0.0;
   UgvSelector plain(paper_only);
   (void)plain.select(
       SelectionContext{0.0, Vec3::Zero(), 1, std::span(f).first(1), {}, nullptr, {}});
@@ -357,6 +358,8 @@ TEST(FrontierSelection, ThePursuedGoalIsKeptUnlessAnotherIsWorthMore) {
   ASSERT_EQ(again.select(c).frontier->uid, 1u);
   f.push_back(frontier(1, 3, Vec3(0, -6, 0), 61.0, 2.0));  // u = 10.2
   c.frontiers = f;
+  EXPECT_EQ(again.select(c).frontier->uid, 1u);  // just seen (confirm_s)
+  c.time_s += 1.0;
   EXPECT_EQ(again.select(c).frontier->uid, 3u);
   UgvSelectionOptions bad;
   bad.progress.switch_ratio = 0.5;
@@ -512,6 +515,110 @@ TEST(UavSelection, ReachingChiBlacklistOfTheCentreCompletesTheFrontier) {
   EXPECT_EQ(direct.blacklist_size(), 1u);
 }
 
+// Confirmation (beyond the paper): while a goal is pursued, a frontier must
+// have stood at its place for confirm_s before it takes over; one that comes
+// and goes never does, one re-segmented under new uids at the same place
+// keeps its age, and with no goal pursued a new frontier is chosen at once.
+TEST(FrontierSelection, AFrontierJustSeenDoesNotTakeOverThePursuedGoal) {
+  const FrontierSummary pursued = frontier(1, 1, Vec3(6, 0, 0), 30.0, 2.0);  // u = 5
+  SelectionContext c;
+  c.self = 1;
+  std::vector<FrontierSummary> f = {pursued};
+  c.frontiers = f;
+  UgvSelector paper;
+  ASSERT_EQ(paper.select(c).frontier->uid, 1u);
+  // A door frontier worth 4 times as much shows at every fourth selection.
+  std::uint64_t uid = 10;
+  for (int t = 1; t <= 39; ++t) {
+    c.time_s = t;
+    f = {pursued};
+    if (t % 4 == 0) f.push_back(frontier(1, ++uid, Vec3(0, 3, 0), 60.0, 2.0));  // u = 20
+    c.frontiers = f;
+    ASSERT_EQ(paper.select(c).frontier->uid, 1u) << t;
+  }
+  // Seen at two selections 1 s apart (under two uids, 0.4 m apart): taken.
+  c.time_s = 41.0;
+  f = {pursued, frontier(1, 100, Vec3(0, 3, 0), 60.0, 2.0)};
+  c.frontiers = f;
+  EXPECT_EQ(paper.select(c).frontier->uid, 1u);
+  c.time_s = 41.9;
+  f = {pursued, frontier(1, 101, Vec3(0.4, 3, 0), 60.0, 2.0)};
+  c.frontiers = f;
+  EXPECT_EQ(paper.select(c).frontier->uid, 1u);  // 0.9 s < confirm_s
+  c.time_s = 42.0;
+  EXPECT_EQ(paper.select(c).frontier->uid, 101u);
+  // With nothing pursued, a new frontier is chosen at once; with
+  // confirm_s 0 it takes over at once.
+  UgvSelector fresh;
+  EXPECT_EQ(fresh.select(c).frontier->uid, 101u);
+  UgvSelectionOptions unconfirmed;
+  unconfirmed.progress.confirm_s = 0.0;
+  UgvSelector eager(unconfirmed);
+  f = {pursued};
+  c.frontiers = f;
+  ASSERT_EQ(eager.select(c).frontier->uid, 1u);
+  f = {pursued, frontier(1, 102, Vec3(0, 3, 0), 60.0, 2.0)};
+  c.frontiers = f;
+  EXPECT_EQ(eager.select(c).frontier->uid, 102u);
+  UgvSelectionOptions bad;
+  bad.progress.confirm_s = -1.0;
+  EXPECT_NE(validate(bad).error().message.find("confirm_s"), std::string::npos);
+}
+
+// Hold (beyond the paper): a goal left because its place offered nothing,
+// chosen again when it came back, is held through its place offering
+// nothing for up to hold_s since it last did; the progress window runs on.
+TEST(FrontierSelection, AGoalThatCameBackIsHeldThroughItsNextAbsence) {
+  const Vec3 place(4, 0, 0);
+  FrontierSummary a = frontier(1, 1, place, 40.0, 2.0);  // u = 10
+  FrontierSummary gone = a;
+  gone.observer.reset();  // its observer comes and goes
+  const FrontierSummary b = frontier(1, 2, Vec3(0, -8, 0), 40.0, 2.0);  // u = 5
+  const auto run = [&](UgvSelector& sel, int from, int to, std::vector<std::uint64_t>& chosen) {
+    for (int t = from; t <= to; ++t) {
+      std::vector<FrontierSummary> f = {(t % 2 == 0) ? a : gone, b};
+      SelectionContext c;
+      c.time_s = t;
+      c.self = 1;
+      c.frontiers = f;
+      const Selection s = sel.select(c);
+      chosen.push_back(s.has_goal() ? s.frontier->uid : 0);
+    }
+  };
+  UgvSelector paper;
+  std::vector<std::uint64_t> chosen;
+  run(paper, 0, 8, chosen);
+  // Left at its first absence (t = 1), held from its second (t = 3) on.
+  EXPECT_EQ(chosen, (std::vector<std::uint64_t>{1, 2, 1, 1, 1, 1, 1, 1, 1}));
+  EXPECT_EQ(paper.current().goal, place);
+  // The window started when it was first chosen at t = 2 runs out at 17.
+  EXPECT_EQ(paper.track(16.5, Vec3::Zero()).progress, GoalProgress::kProgressing);
+  EXPECT_EQ(paper.track(17.0, Vec3::Zero()).progress, GoalProgress::kFailed);
+  // Gone for good: held for hold_s (3 s) after it was last seen, then left.
+  UgvSelector held;
+  chosen.clear();
+  run(held, 0, 4, chosen);
+  for (int t = 5; t <= 8; ++t) {
+    std::vector<FrontierSummary> f = {gone, b};
+    SelectionContext c;
+    c.time_s = t;
+    c.self = 1;
+    c.frontiers = f;
+    chosen.push_back(held.select(c).frontier->uid);
+  }
+  EXPECT_EQ(chosen, (std::vector<std::uint64_t>{1, 2, 1, 1, 1, 1, 1, 2, 2}));
+  // Without hold: it alternates.
+  UgvSelectionOptions no_hold;
+  no_hold.progress.hold_s = 0.0;
+  UgvSelector flipping(no_hold);
+  chosen.clear();
+  run(flipping, 0, 5, chosen);
+  EXPECT_EQ(chosen, (std::vector<std::uint64_t>{1, 2, 1, 2, 1, 2}));
+  UgvSelectionOptions bad;
+  bad.progress.hold_s = -1.0;
+  EXPECT_NE(validate(bad).error().message.find("hold_s"), std::string::npos);
+}
+
 // The baselines commit too: the nearest goal is kept until another is
 // switch_ratio (1.5) times nearer; the largest until another is 1.5 times
 // larger.
@@ -530,6 +637,8 @@ TEST(FrontierSelection, BaselinesKeepTheirGoalUnlessAnotherIsWorthMore) {
   EXPECT_EQ(fresh.select(c).frontier->uid, 2u);
   f.push_back(frontier(1, 3, Vec3(0, -2.5, 0), 2.0, 2.0));  // 1.6 x nearer
   c.frontiers = f;
+  EXPECT_EQ(nearest.select(c).frontier->uid, 1u);  // just seen (confirm_s)
+  c.time_s += 1.0;
   EXPECT_EQ(nearest.select(c).frontier->uid, 3u);
 
   std::vector<FrontierSummary> g = {frontier(1, 1, Vec3(4, 0, 0), 2.0, 2.0)};
@@ -541,6 +650,8 @@ TEST(FrontierSelection, BaselinesKeepTheirGoalUnlessAnotherIsWorthMore) {
   EXPECT_EQ(largest.select(c).frontier->uid, 1u);
   g.push_back(frontier(1, 3, Vec3(0, -3, 0), 2.0, 3.2));  // 1.6 x larger
   c.frontiers = g;
+  EXPECT_EQ(largest.select(c).frontier->uid, 1u);
+  c.time_s += 1.0;
   EXPECT_EQ(largest.select(c).frontier->uid, 3u);
 }
 
@@ -551,7 +662,7 @@ TEST(FrontierSelection, BaselinesSkipFailedFrontiersUntilUpdated) {
   EXPECT_EQ(nearest.fail_current().progress, GoalProgress::kFailed);
   EXPECT_EQ(*nearest.select(s.context()).frontier, kB);
   s.f[0].version = 2;
-  EXPECT_EQ(*nearest.select(s.context()).frontier, kA);
+  EXPECT_EQ(*nearest.select(s.context(1.0)).frontier, kA);
   LargestSelector largest;
   ASSERT_EQ(*largest.select(s.context()).frontier, kC);
   EXPECT_EQ(largest.track(15.0, Vec3::Zero()).progress, GoalProgress::kFailed);

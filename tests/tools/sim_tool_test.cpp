@@ -1,6 +1,7 @@
 // sightline-sim as a user runs it: worlds, scans, trajectories, bad input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -213,6 +214,22 @@ TEST_F(SimTool, AUgvToldToGoUpAFlightClimbsIt) {
   EXPECT_DOUBLE_EQ(track[0][0].get<double>(), 0.0);
   EXPECT_NEAR(track[0][3].get<double>(), 0.0, 0.05);
   EXPECT_GT(track[2][3].get<double>(), 1.2);
+}
+
+// Exploring from the foot of a stair, the frontiers up it pull the UGV to
+// the next storey (3.5 m up, round the half landing at 1.75 m). Its
+// observer, put up the stair, stays there when an update from a place on
+// the way offers only a lower one: when it dropped back to the foot at
+// every other update, the robot turned between the stair and the ground
+// floor and got no higher than 1.2 m in 90 s. Seed 1 is at 3.5 m at 40 s.
+TEST_F(SimTool, AUgvExploringFromAStairsFootClimbsToTheNextStorey) {
+  const auto doc = explore(
+      "--world building --seed 1 --agents ugv:1 --duration 45 --start 39.3,2.55,0,180", "stair");
+  ASSERT_TRUE(doc.has_value());
+  const auto& agent = doc->at("agents").at(0);
+  double highest = 0.0;
+  for (const auto& p : agent.at("track")) highest = std::max(highest, p[3].get<double>());
+  EXPECT_GT(highest, 3.0) << agent.dump();
 }
 
 // Explore-sync (issue 4): with the base station's link short, the UGV

@@ -21,6 +21,7 @@
 #include <set>
 #include <span>
 #include <string_view>
+#include <vector>
 
 #include "sightline/core/frontier_discount.h"
 #include "sightline/core/frontier_summary.h"
@@ -47,6 +48,27 @@ struct ProgressOptions {
   double switch_ratio = 1.5;
   /// Metres. Range [0, 100].
   double keep_radius_m = 1.5;
+  /// Beyond the paper: confirmation. While a goal is pursued, a frontier
+  /// present for less than this many seconds does not take it over. Present
+  /// means under its key or at its place (its mean within keep_radius_m of a
+  /// frontier's mean) at every selection since; one that vanishes and comes
+  /// back starts again. Without it
+  /// a frontier that one viewpoint shows and the next resolves pulled the
+  /// robot back and forth: on the building (run seed 1, the owner's
+  /// trajectory not discounting) it drove to and fro over 2 m from 60 s to
+  /// the end, 1,215 goals in 30 minutes, a door frontier seen at every
+  /// fourth update. 0 disables it. Range [0, 600].
+  double confirm_s = 1.0;
+  /// Beyond the paper: hold. When no frontier at the pursued goal's place
+  /// (keep_radius_m) offers a goal, the goal is left, and the place is
+  /// remembered for window_s. A goal chosen at a place so remembered (it came
+  /// back) is held through its place offering nothing for up to this many
+  /// seconds since it last did, so it is not left at every other update.
+  /// The progress window still runs. Without it the robot on the building
+  /// (run seed 1, the owner's trajectory not discounting) alternated between
+  /// two goals at every update for minutes, one of them a frontier whose
+  /// observer came and went. 0 disables it. Range [0, 600].
+  double hold_s = 3.0;
 };
 
 Status validate(const ProgressOptions& options);
@@ -165,10 +187,27 @@ class FrontierSelector {
                                         const Vec3& goal);
 
  private:
+  // Places frontiers have stood at since the selection before, and since
+  // when (ProgressOptions::confirm_s).
+  struct Site {
+    Vec3 position;
+    double since_s;
+  };
+  void refresh_sites(const SelectionContext& ctx);
+  bool confirmed(const FrontierKey& key, double time_s) const;
+
   ProgressOptions progress_options_;
   ProgressMonitor monitor_;
   Selection current_;
-  std::map<FrontierKey, std::uint32_t> failed_;  // version at failure
+  std::vector<Site> sites_;
+  // Goals left because their place offered nothing, and when (pruned after
+  // window_s); whether the current goal's place is one of them; when it last
+  // offered a goal (ProgressOptions::hold_s).
+  std::vector<Site> vanished_;
+  bool goal_flickers_ = false;
+  double goal_seen_s_ = 0.0;
+  std::map<FrontierKey, double> frontier_since_s_;  // of ctx.frontiers, refreshed by select()
+  std::map<FrontierKey, std::uint32_t> failed_;     // version at failure
 };
 
 struct UgvSelectionOptions {
