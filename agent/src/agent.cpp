@@ -1028,6 +1028,15 @@ struct Agent::Impl {
         std::fprintf(stderr, "t=%.1f agent %u   candidate mean (%.1f %.1f %.1f) area %.1f\n", now,
                      id, m.x(), m.y(), m.z(), c.area_m2);
       }
+      // The largest tracked frontiers by triangle count (a frontier seen
+      // again and again can pile up triangles over the same surface).
+      std::vector<std::pair<std::size_t, std::uint64_t>> sizes;
+      for (const auto& f : tracker.frontiers()) sizes.emplace_back(f.triangles.size(), f.uid);
+      std::sort(sizes.rbegin(), sizes.rend());
+      for (std::size_t i = 0; i < std::min<std::size_t>(3, sizes.size()); ++i) {
+        std::fprintf(stderr, "t=%.1f agent %u   tracked uid %lu: %zu triangles\n", now, id,
+                     static_cast<unsigned long>(sizes[i].second), sizes[i].first);
+      }
     }
     ++stats.updates;
     for (const std::uint64_t uid : report->removed) {
