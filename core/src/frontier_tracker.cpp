@@ -59,9 +59,13 @@ bool observed_or_superseded(const StarMeshIndex& view, const Vec3& p, double eta
                             double supersede_m) {
   if (supersede_m <= 0.0) return view.observes(p, eta_vis, d_max);
   const double r = (p - view.origin()).norm();
-  if (!(r <= d_max)) return false;
+  // A point on the view's range sphere lies at d_max give or take rounding
+  // and the agent's small moves: it can lie on the mesh up to supersede_m
+  // beyond d_max.
+  if (!(r <= d_max + supersede_m)) return false;
   const auto hit = view.first_hit(p);
-  return hit.has_value() && (*hit >= r + eta_vis || std::abs(*hit - r) <= supersede_m);
+  if (!hit.has_value()) return false;
+  return (r <= d_max && *hit >= r + eta_vis) || std::abs(*hit - r) <= supersede_m;
 }
 
 // Eq. 9 over arrays: marks in `removed` the triangles (not yet removed) whose
@@ -73,8 +77,10 @@ NotVisCounts not_vis_masks(const std::vector<Vec3>& vertices, const std::vector<
                            const Eigen::Isometry3d& to_view, double eta_vis, double d_max,
                            double supersede_m, std::vector<std::int8_t>& state) {
   NotVisCounts counts;
-  // Range culling: skip when no live frontier point is within d_max.
-  const double d_max2 = d_max * d_max;
+  // Range culling: skip when no live frontier point is within d_max (plus
+  // supersede_m, see observed_or_superseded).
+  const double reach = d_max + std::max(0.0, supersede_m);
+  const double d_max2 = reach * reach;
   for (std::size_t t = 0; t < tris.size() && !counts.in_range; ++t) {
     if (removed[t]) continue;
     for (const std::int32_t v : tris[t]) {
@@ -579,7 +585,9 @@ Result<UpdateReport> FrontierTracker::update(const ViewpointFrontiers& vf, PoseI
   std::vector<std::uint64_t> updated_uids;
   std::vector<Gaussian3> updated_gaussians;  // as they were before this update
   for (const auto& [uid, f] : frontiers_) {
-    if ((f.center - vf.viewpoint).norm() - f.radius > o.max_range_m) continue;
+    if ((f.center - vf.viewpoint).norm() - f.radius > o.max_range_m + o.supersede_distance_m) {
+      continue;
+    }
     ++report.old_frontiers_in_range;
     const std::vector<Vec3> w = world_vertices(f);
     is_fp.assign(w.size(), 0);

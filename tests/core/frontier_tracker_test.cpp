@@ -992,6 +992,36 @@ TEST(FrontierTrackerScenes, ViewpointsConsultedStayBoundedAlongALongCorridor) {
   RecordProperty("max_notvis_tests", static_cast<int>(max_tests));
 }
 
+TEST(FrontierTrackerScenes, AnAgentDwellingInPlaceDoesNotPileUpFrontierTriangles) {
+  // A corridor open beyond range both ways; the agent stays within 0.2 m of
+  // one place for 40 updates (a robot stuck or turning on the spot: too
+  // little motion to store a viewpoint after the first). Each view re-detects
+  // the same two range-sphere frontiers; the remnants of the previous ones
+  // lie on the new mesh give or take the small move, and a point of the
+  // range sphere lies at d_max give or take rounding. Without the tolerance
+  // beyond d_max those remnants were never superseded and each update added
+  // its triangles again: 539 triangles after 40 updates against 86 from the
+  // first view (at most 194 with the tolerance).
+  const test::Box corridor{Vec3(-60, -1, 0), Vec3(90, 1, 2.5)};
+  Rig rig;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> jitter(-0.1, 0.1);
+  std::size_t first = 0;
+  std::size_t most = 0;
+  for (int i = 0; i < 40; ++i) {
+    const Vec3 eye(jitter(rng), 0.1 + jitter(rng), 1.0);
+    rig.feed(in_box(corridor, eye), i == 0);
+    std::size_t triangles = 0;
+    for (const TrackedFrontier& f : rig.tracker.frontiers()) triangles += f.triangles.size();
+    if (i == 0) first = triangles;
+    most = std::max(most, triangles);
+    // Remnants of a view or two may stay as fragments, never a pile.
+    EXPECT_LE(rig.tracker.frontier_count(), 6u) << "update " << i;
+  }
+  ASSERT_GT(first, 0u);
+  EXPECT_LE(most, 3 * first);
+}
+
 TEST(FrontierTrackerScenes, DeterministicAcrossRuns) {
   const test::Scene scene = two_rooms();
   const std::vector<Vec3f> samples = scene.sample(0.1);

@@ -62,8 +62,12 @@ struct TrackerOptions {
   /// a discontinuity frontier across an opening, which lies on the mesh of
   /// every viewpoint that sees the opening from the same side, is duplicated
   /// at each update (neither NotVis direction removes it) until the agent
-  /// sees through the opening. Half a voxel (d_vox / 2). Metres; 0 gives the
-  /// paper's rule. Range [0, 10].
+  /// sees through the opening. The test reaches this far beyond d_max, so a
+  /// point of an older view's range sphere (at d_max from where that view
+  /// stood) is superseded by a view a few centimetres away; without that an
+  /// agent dwelling in place piled up a copy of its range-sphere frontier
+  /// at every update. Half a voxel (d_vox / 2). Metres; 0 gives the paper's
+  /// rule. Range [0, 10].
   double supersede_distance_m = 0.15;
   /// Re-clustering (c), not in the paper: two triangles join when a vertex of
   /// one lies within this distance of a vertex of the other, metres. 2 d_vox:
