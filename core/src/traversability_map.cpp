@@ -176,7 +176,13 @@ void TraversabilityMap::update(std::span<const Vec3> voxel_means, const Vec3& ce
       }
       std::sort(levels.begin(), levels.end(),
                 [](const Level& a, const Level& b) { return a.z > b.z; });
-      if (obstacles.empty()) obstacles_.erase(oit);
+      if (obstacles.empty()) {
+        obstacles_.erase(oit);
+      } else {
+        // By height, so a clearance test reads only its body's band.
+        std::stable_sort(obstacles.begin(), obstacles.end(),
+                         [](const Vec3f& a, const Vec3f& b) { return a.z() < b.z(); });
+      }
     }
   }
   const auto margin = static_cast<std::int64_t>(std::ceil(options_.footprint_radius_m / c)) + 1;
@@ -319,9 +325,10 @@ void TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std::int64_
         for (std::int64_t dx = -reach; dx <= reach; ++dx) {
           for (std::int64_t dy = -reach; dy <= reach; ++dy) {
             if (const auto* o = obstacle_grid[at(ix + dx, iy + dy)]) {
-              for (const Vec3f& q : *o) {
-                if (q.z() > lo && q.z() <= hi) near.push_back(q);
-              }
+              // Sorted by height: the band (lo, hi] only.
+              auto q = std::upper_bound(o->begin(), o->end(), lo,
+                                        [](double z, const Vec3f& v) { return z < v.z(); });
+              for (; q != o->end() && q->z() <= hi; ++q) near.push_back(*q);
             }
             if (const auto* g = ground_grid[at(ix + dx, iy + dy)]) {
               const float gx = static_cast<float>((static_cast<double>(ix + dx) + 0.5) * c);
