@@ -379,7 +379,20 @@ struct Agent::Impl {
     }
     std::vector<core::Vec3> nodes = route->waypoints;
     if (!key) nodes.push_back(goal);
+    skip_nodes_behind(nodes);
     return refine_route(nodes);
+  }
+
+  // A route starts at the node nearest the base, which can lie behind it.
+  // Re-planned every few seconds, such a path made a robot drive the same
+  // small loop for minutes (mine, four UGVs): leading nodes the ground map
+  // can skip are dropped (core::waypoints_behind).
+  void skip_nodes_behind(std::vector<core::Vec3>& nodes) const {
+    const std::size_t behind = core::waypoints_behind(
+        nodes, base, kMaxRefinedLegM, [&](const core::Vec3& to, double max_length_m) {
+          return ground.path_length(base, to, 1.0, max_length_m).has_value();
+        });
+    nodes.erase(nodes.begin(), nodes.begin() + static_cast<std::ptrdiff_t>(behind));
   }
 
   // A topometric route's nodes are places driven through, about 3 m apart; a

@@ -516,4 +516,17 @@ std::optional<double> TopometricMap::FrontierDistances::operator()(const Frontie
   return metres_[*target] + leg_m_;
 }
 
+std::size_t waypoints_behind(const std::vector<Vec3>& route, const Vec3& from, double max_leg_m,
+                             const std::function<bool(const Vec3&, double)>& reaches) {
+  std::size_t first = 0;
+  while (first + 1 < route.size()) {
+    const Vec3& a = route[first];
+    const Vec3& b = route[first + 1];
+    if (!((b - from).norm() <= max_leg_m)) break;
+    if (!reaches(b, (a - from).norm() + (b - a).norm())) break;
+    ++first;
+  }
+  return first;
+}
+
 }  // namespace sightline::core

@@ -412,5 +412,36 @@ TEST(TopometricMap, NodesWithinMatchBruteForceNearestFirst) {
   EXPECT_TRUE(map.nodes_within(Vec3::Zero(), -1.0).empty());
 }
 
+TEST(WaypointsBehind, NodesBehindTheRobotAreSkippedWhenTheGroundLeadsOnDirectly) {
+  // A corridor along x; the robot at x = 4 drove past nodes at 0 and 3.
+  const Vec3 base(4, 0, 0);
+  const std::vector<Vec3> route = {Vec3(3, 0, 0), Vec3(6, 0, 0), Vec3(9, 0, 0), Vec3(30, 0, 0)};
+  std::vector<std::pair<Vec3, double>> asked;
+  // Open ground: a path as long as the straight line.
+  auto open = [&](const Vec3& to, double max_length_m) {
+    asked.emplace_back(to, max_length_m);
+    return (to - base).norm() <= max_length_m;
+  };
+  // 3 behind (via it 1 + 3 = 4 m against 2 m straight), 6 then skipped too
+  // (via 6: 2 + 3 = 5 m against 5 m); 30 is beyond the 12 m leg limit.
+  EXPECT_EQ(waypoints_behind(route, base, 12.0, open), 2u);
+  ASSERT_EQ(asked.size(), 2u);
+  EXPECT_DOUBLE_EQ(asked[0].second, 4.0);
+  EXPECT_DOUBLE_EQ(asked[1].second, 5.0);
+  // A wall between the robot and the next node: the ground path is longer
+  // than the way through the first node, which is kept.
+  auto walled = [&](const Vec3& to, double max_length_m) {
+    return (to - base).norm() + 10.0 <= max_length_m;
+  };
+  EXPECT_EQ(waypoints_behind(route, base, 12.0, walled), 0u);
+  // No ground path at all, or a next node out of reach of one leg.
+  EXPECT_EQ(waypoints_behind(route, base, 12.0, [](const Vec3&, double) { return false; }), 0u);
+  EXPECT_EQ(waypoints_behind(route, base, 1.0, open), 0u);
+  // The last waypoint (the goal) is never dropped, nor one alone.
+  EXPECT_EQ(waypoints_behind({Vec3(3, 0, 0), Vec3(5, 0, 0)}, base, 12.0, open), 1u);
+  EXPECT_EQ(waypoints_behind({Vec3(3, 0, 0)}, base, 12.0, open), 0u);
+  EXPECT_EQ(waypoints_behind({}, base, 12.0, open), 0u);
+}
+
 }  // namespace
 }  // namespace sightline::core

@@ -226,4 +226,15 @@ class TopometricMap {
   double cell_m_ = 3.0;
 };
 
+/// How many leading waypoints of a route from `from` lie behind it. A route
+/// starts at the node nearest `from`, which can lie behind a robot that drove
+/// on past it: the route then goes there and back past the robot. Leading
+/// nodes are dropped while `reaches(to, max_length_m)` (a ground path from
+/// `from` to the next node of at most that length, e.g. the traversability
+/// map's) holds for a next node within `max_leg_m` of `from`, no longer than
+/// the way through the dropped node. The last waypoint is never dropped.
+std::size_t waypoints_behind(
+    const std::vector<Vec3>& route, const Vec3& from, double max_leg_m,
+    const std::function<bool(const Vec3& to, double max_length_m)>& reaches);
+
 }  // namespace sightline::core
