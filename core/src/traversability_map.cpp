@@ -176,13 +176,7 @@ void TraversabilityMap::update(std::span<const Vec3> voxel_means, const Vec3& ce
       }
       std::sort(levels.begin(), levels.end(),
                 [](const Level& a, const Level& b) { return a.z > b.z; });
-      if (obstacles.empty()) {
-        obstacles_.erase(oit);
-      } else {
-        // By height, so a clearance test reads only its body's band.
-        std::stable_sort(obstacles.begin(), obstacles.end(),
-                         [](const Vec3f& a, const Vec3f& b) { return a.z() < b.z(); });
-      }
+      if (obstacles.empty()) obstacles_.erase(oit);
     }
   }
   const auto margin = static_cast<std::int64_t>(std::ceil(options_.footprint_radius_m / c)) + 1;
@@ -267,11 +261,7 @@ void TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std::int64_
   const std::int64_t gx0 = ix0 - reach, gy0 = iy0 - reach;
   const std::int64_t gw = ix1 - ix0 + 1 + 2 * reach, gh = iy1 - iy0 + 1 + 2 * reach;
   if (gw <= 0 || gh <= 0) return;
-  // Each column's obstacles are read by (2 reach + 1)^2 cells and each of
-  // their levels: copied once into one array (by column, each by height) so
-  // those reads stay in cache.
-  std::vector<std::uint32_t> obstacle_begin(static_cast<std::size_t>(gw * gh) + 1, 0);
-  std::vector<Vec3f> obstacle_pts;
+  std::vector<const std::vector<Vec3f>*> obstacle_grid(static_cast<std::size_t>(gw * gh), nullptr);
   std::vector<std::vector<Level>*> ground_grid(static_cast<std::size_t>(gw * gh), nullptr);
   auto at = [&](std::int64_t ix, std::int64_t iy) {
     return static_cast<std::size_t>((ix - gx0) * gh + (iy - gy0));
@@ -279,10 +269,8 @@ void TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std::int64_
   for (std::int64_t ix = gx0; ix < gx0 + gw; ++ix) {
     for (std::int64_t iy = gy0; iy < gy0 + gh; ++iy) {
       const ColumnKey k = key(ix, iy);
-      if (auto o = obstacles_.find(k); o != obstacles_.end()) {
-        obstacle_pts.insert(obstacle_pts.end(), o->second.begin(), o->second.end());
-      }
-      obstacle_begin[at(ix, iy) + 1] = static_cast<std::uint32_t>(obstacle_pts.size());
+      if (auto o = obstacles_.find(k); o != obstacles_.end())
+        obstacle_grid[at(ix, iy)] = &o->second;
       if (auto g = ground_.find(k); g != ground_.end()) ground_grid[at(ix, iy)] = &g->second;
     }
   }
@@ -330,14 +318,10 @@ void TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std::int64_
         near.clear();
         for (std::int64_t dx = -reach; dx <= reach; ++dx) {
           for (std::int64_t dy = -reach; dy <= reach; ++dy) {
-            {
-              // Sorted by height: the band (lo, hi] only.
-              const std::size_t col = at(ix + dx, iy + dy);
-              const Vec3f* const first = obstacle_pts.data() + obstacle_begin[col];
-              const Vec3f* const end = obstacle_pts.data() + obstacle_begin[col + 1];
-              const Vec3f* q = std::upper_bound(first, end, lo,
-                                                [](double z, const Vec3f& v) { return z < v.z(); });
-              for (; q != end && q->z() <= hi; ++q) near.push_back(*q);
+            if (const auto* o = obstacle_grid[at(ix + dx, iy + dy)]) {
+              for (const Vec3f& q : *o) {
+                if (q.z() > lo && q.z() <= hi) near.push_back(q);
+              }
             }
             if (const auto* g = ground_grid[at(ix + dx, iy + dy)]) {
               const float gx = static_cast<float>((static_cast<double>(ix + dx) + 0.5) * c);
