@@ -95,6 +95,9 @@ Status validate(const UavSelectionOptions& o) {
 }
 
 Status validate(const BaselineSelectionOptions& o) {
+  if (!(o.failed_goal_radius_m >= 0.0 && o.failed_goal_radius_m <= 100.0)) {
+    return range_error("failed_goal_radius_m", "[0, 100]", o.failed_goal_radius_m);
+  }
   return prefixed(validate(o.progress), "progress.");
 }
 
@@ -158,6 +161,12 @@ std::optional<double> FrontierSelector::distance(const SelectionContext& ctx,
   const std::optional<double> d = ctx.path_distance(f, goal);
   if (!d || !std::isfinite(*d) || *d < 0.0) return std::nullopt;
   return d;
+}
+
+bool FrontierSelector::near_failed_goal(const Vec3& goal, double radius_m) const {
+  if (!(radius_m > 0.0)) return false;
+  return std::any_of(failed_goals_.begin(), failed_goals_.end(),
+                     [&](const Vec3& g) { return (g - goal).norm() <= radius_m; });
 }
 
 bool FrontierSelector::failed_since_update(const FrontierSummary& f) const {
@@ -355,6 +364,7 @@ GoalUpdate FrontierSelector::fail_current() {
   u.frontier = current_.frontier;
   u.goal = current_.goal;
   failed_[*current_.frontier] = current_.version;
+  failed_goals_.push_back(current_.goal);
   on_failed(*current_.frontier);
   current_ = Selection{};
   monitor_.stop();
@@ -479,7 +489,7 @@ Selection NearestSelector::choose(const SelectionContext& ctx) {
     if (options_.goal_is_observer && !f.observer) continue;
     if (is_taken(ctx, key) || failed_since_update(f)) continue;
     const Vec3 goal = options_.goal_is_observer ? *f.observer : f.gaussian.mean;
-    if (!is_finite(goal)) continue;
+    if (!is_finite(goal) || near_failed_goal(goal, options_.failed_goal_radius_m)) continue;
     const std::optional<double> d = distance(ctx, f, goal);
     if (!d) continue;
     const bool wins = !best.frontier || *d < best.distance_m ||
@@ -514,7 +524,7 @@ Selection LargestSelector::choose(const SelectionContext& ctx) {
     if (options_.goal_is_observer && !f.observer) continue;
     if (is_taken(ctx, key) || failed_since_update(f)) continue;
     const Vec3 goal = options_.goal_is_observer ? *f.observer : f.gaussian.mean;
-    if (!is_finite(goal)) continue;
+    if (!is_finite(goal) || near_failed_goal(goal, options_.failed_goal_radius_m)) continue;
     const std::optional<double> d = distance(ctx, f, goal);
     if (!d) continue;
     const bool wins = !best.frontier || f.area_m2 > best.utility ||

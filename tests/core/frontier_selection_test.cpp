@@ -661,12 +661,69 @@ TEST(FrontierSelection, BaselinesSkipFailedFrontiersUntilUpdated) {
   ASSERT_EQ(*nearest.select(s.context()).frontier, kA);
   EXPECT_EQ(nearest.fail_current().progress, GoalProgress::kFailed);
   EXPECT_EQ(*nearest.select(s.context()).frontier, kB);
+  // Updated, its goal still where it failed: still skipped (the place
+  // failed); updated with its observer elsewhere: chosen again.
   s.f[0].version = 2;
-  EXPECT_EQ(*nearest.select(s.context(1.0)).frontier, kA);
+  NearestSelector nearest2;
+  EXPECT_EQ(*nearest2.select(s.context()).frontier, kA);
+  EXPECT_EQ(nearest2.fail_current().progress, GoalProgress::kFailed);
+  EXPECT_EQ(*nearest2.select(s.context(1.0)).frontier, kB);
+  s.f[0].version = 3;
+  EXPECT_EQ(*nearest2.select(s.context(2.0)).frontier, kB);
+  s.f[0].observer = Vec3(2, 1.5, 0);
+  EXPECT_EQ(*nearest.select(s.context(3.0)).frontier, kA);
   LargestSelector largest;
   ASSERT_EQ(*largest.select(s.context()).frontier, kC);
   EXPECT_EQ(largest.track(15.0, Vec3::Zero()).progress, GoalProgress::kFailed);
   EXPECT_EQ(*largest.select(s.context()).frontier, kB);
+}
+
+// Several frontiers may share one observer (a robot that starts against a
+// wall sees all of its first frontiers from the one traversable place it
+// knows). When the goal there fails, the baselines skip every frontier whose
+// goal is that place, not only the frontier that failed, until the failures
+// are forgotten.
+TEST(FrontierSelection, BaselinesSkipEveryFrontierAtAFailedGoal) {
+  std::vector<FrontierSummary> f = {
+      frontier(1, 1, Vec3(0.7, 0, 0.6), 2.0, 2.0),
+      frontier(1, 2, Vec3(0.7, 0, 0.6), 2.0, 3.0),
+      frontier(1, 3, Vec3(0.9, 0.3, 0.6), 2.0, 4.0),  // 0.36 m from it
+      frontier(1, 4, Vec3(0, 4, 0), 2.0, 1.0),
+  };
+  SelectionContext c;
+  c.self = 1;
+  c.frontiers = f;
+  NearestSelector nearest;
+  ASSERT_EQ(nearest.select(c).frontier->uid, 2u);  // the larger of the two nearest
+  EXPECT_EQ(nearest.fail_current().progress, GoalProgress::kFailed);
+  EXPECT_TRUE(nearest.near_failed_goal(Vec3(0.7, 0.9, 0.6), 1.0));
+  EXPECT_FALSE(nearest.near_failed_goal(Vec3(0.7, 1.1, 0.6), 1.0));
+  c.time_s = 1.0;
+  EXPECT_EQ(nearest.select(c).frontier->uid, 4u);
+  nearest.forget_failures();
+  c.time_s = 2.0;
+  NearestSelector again;
+  EXPECT_EQ(again.select(c).frontier->uid, 2u);
+
+  // The largest: the same.
+  LargestSelector largest;
+  ASSERT_EQ(largest.select(c).frontier->uid, 3u);
+  EXPECT_EQ(largest.fail_current().progress, GoalProgress::kFailed);
+  c.time_s = 3.0;
+  EXPECT_EQ(largest.select(c).frontier->uid, 4u);
+
+  // A radius of 0 skips only the failed frontier (at its version).
+  BaselineSelectionOptions only_frontier;
+  only_frontier.failed_goal_radius_m = 0.0;
+  NearestSelector plain(only_frontier);
+  ASSERT_EQ(plain.select(c).frontier->uid, 2u);
+  EXPECT_EQ(plain.fail_current().progress, GoalProgress::kFailed);
+  c.time_s = 4.0;
+  EXPECT_EQ(plain.select(c).frontier->uid, 1u);
+
+  BaselineSelectionOptions bad;
+  bad.failed_goal_radius_m = -1.0;
+  EXPECT_NE(validate(bad).error().message.find("failed_goal_radius_m"), std::string::npos);
 }
 
 TEST(FrontierSelection, SelectorsSwapBehindTheInterface) {

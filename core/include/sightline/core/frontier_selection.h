@@ -167,9 +167,17 @@ class FrontierSelector {
   /// True when `frontier` failed at its present version.
   bool failed_since_update(const FrontierSummary& frontier) const;
   std::size_t failure_count() const { return failed_.size(); }
-  /// Gives every failed frontier another chance (e.g. when nothing else is
-  /// left and the agent's map has changed since).
-  void forget_failures() { failed_.clear(); }
+  /// True when `goal` lies within `radius_m` of the goal of a frontier that
+  /// failed (at any version): the place, not the frontier, is what failed
+  /// when several frontiers share an observer.
+  bool near_failed_goal(const Vec3& goal, double radius_m) const;
+  /// Gives every failed frontier, and every failed goal's place, another
+  /// chance (e.g. when nothing else is left and the agent's map has changed
+  /// since).
+  void forget_failures() {
+    failed_.clear();
+    failed_goals_.clear();
+  }
 
  protected:
   explicit FrontierSelector(const ProgressOptions& progress);
@@ -208,6 +216,7 @@ class FrontierSelector {
   double goal_seen_s_ = 0.0;
   std::map<FrontierKey, double> frontier_since_s_;  // of ctx.frontiers, refreshed by select()
   std::map<FrontierKey, std::uint32_t> failed_;     // version at failure
+  std::vector<Vec3> failed_goals_;                  // goals of the failures since forgotten
 };
 
 struct UgvSelectionOptions {
@@ -299,6 +308,15 @@ struct BaselineSelectionOptions {
   /// Go to the observer o_f (frontiers without one are skipped), as the UGV
   /// does; false goes to the frontier's mean.
   bool goal_is_observer = true;
+  /// A frontier whose goal lies within this many metres of a goal that
+  /// failed is skipped (until the failures are forgotten), as a goal
+  /// blacklist does in common frontier explorers. Without it a robot that
+  /// started against a wall in the mine chose one unreachable observer that
+  /// all the first frontiers shared, under each uid in turn, for the whole
+  /// run (2.2 % explored in 30 minutes). The paper's selector has eq. 14's
+  /// failed goals in L instead. 0 skips only the failed frontier itself.
+  /// Range [0, 100].
+  double failed_goal_radius_m = 1.0;
   ProgressOptions progress;
 };
 
@@ -306,7 +324,8 @@ Status validate(const BaselineSelectionOptions& options);
 
 /// Baseline: the frontier with the shortest path distance to its goal. Like
 /// the paper's selector it skips M and unreachable frontiers; failed frontiers
-/// are skipped until updated. No discount.
+/// are skipped until updated, and frontiers whose goal is a failed goal's
+/// place (BaselineSelectionOptions::failed_goal_radius_m). No discount.
 class NearestSelector : public FrontierSelector {
  public:
   explicit NearestSelector(const BaselineSelectionOptions& options = {});
