@@ -1240,10 +1240,15 @@ void Agent::on_motion(double time_s, const MotionFeedback& feedback) {
   if (feedback.arrived) m.path_active = false;
   if (feedback.arrived && m.backing_off) {
     m.backing_off = false;
-    if (m.goal_point && !m.near(*m.goal_point)) {
+    if (m.goal_point && !m.reached(*m.goal_point)) {
       m.set_path(m.plan(*m.goal_point, m.goal_frontier));
     }
-  } else if (feedback.arrived && m.goal_point && m.goal_frontier && !m.near(*m.goal_point)) {
+  } else if (feedback.arrived && m.goal_point && m.goal_frontier && !m.reached(*m.goal_point)) {
+    // Short of the goal, or near it but not on it (a goal up a stair or a
+    // ledge, reached only within kStairToleranceM): plan again, with what
+    // the map learnt on the way (blocked places are forbidden). Near was
+    // enough before, and a robot that backed off from a ledge by the wall it
+    // started at (mine) stood still until the progress window failed it.
     m.set_path(m.plan(*m.goal_point, m.goal_frontier));
   }
 }
