@@ -7,6 +7,10 @@ if(SIGHTLINE_WITH_SIM)
   target_link_libraries(sightline-bench-frontiers PRIVATE
     sightline::core sightline::agent sightline::sim CLI11::CLI11 sightline_warnings)
 
+  add_executable(sightline-bench-ground ground_bench.cpp)
+  target_link_libraries(sightline-bench-ground PRIVATE
+    sightline::core sightline::sim CLI11::CLI11 sightline_warnings)
+
   add_executable(sightline-bench-raycast raycast_bench.cpp)
   target_link_libraries(sightline-bench-raycast PRIVATE sightline::sim CLI11::CLI11 sightline_warnings)
   target_compile_definitions(sightline-bench-raycast PRIVATE
@@ -41,4 +45,5 @@ endif()
 if(SIGHTLINE_WITH_SIM AND SIGHTLINE_BUILD_TESTS)
   add_test(NAME bench_frontiers_smoke COMMAND sightline-bench-frontiers --scans 40)
   add_test(NAME bench_raycast_smoke COMMAND sightline-bench-raycast --scans 2)
+  add_test(NAME bench_ground_smoke COMMAND sightline-bench-ground --max-scans 60)
 endif()

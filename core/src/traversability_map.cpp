@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <queue>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <unordered_set>
 
 namespace sightline::core {
@@ -36,6 +38,7 @@ constexpr std::int64_t kHalf = std::int64_t{1} << 26;  // columns within +-2^26 
 constexpr int kShift = 27;
 constexpr std::uint64_t kLowMask = (std::uint64_t{1} << kShift) - 1;
 constexpr std::size_t kMaxLevels = 64;
+constexpr std::size_t kMaxPendingChanges = 100'000;
 constexpr double kRadPerDeg = 3.14159265358979 / 180.0;
 }  // namespace
 
@@ -108,79 +111,217 @@ void TraversabilityMap::update(std::span<const Vec3> voxel_means, const Vec3& ce
       samples[next[column_of[n]]++] = Eigen::Vector4f(m.x(), m.y(), m.z(), above);
     }
   }
+  // The classification region (the disc's box and the footprint's reach)
+  // and, per column, the heights at which something changed.
+  const auto margin = static_cast<std::int64_t>(std::ceil(options_.footprint_radius_m / c)) + 1;
+  const bool incremental = options_.incremental_classify && !classify_all_next_;
+  ChangedHeights changed;
+  changed.x0 = x0 - margin;
+  changed.y0 = y0 - margin;
+  changed.w = w + 2 * margin;
+  changed.h = h + 2 * margin;
+  if (incremental) {
+    const auto n = static_cast<std::size_t>(changed.w * changed.h);
+    changed.lo.assign(n, std::numeric_limits<float>::infinity());
+    changed.hi.assign(n, -std::numeric_limits<float>::infinity());
+  }
+  // add_footprint()'s levels within the disc's box: every column they can
+  // affect is in the region (the rest wait for an update around them).
+  std::erase_if(pending_changes_, [&](const PendingChange& pc) {
+    if (pc.ix < x0 || pc.ix > x1 || pc.iy < y0 || pc.iy > y1) return false;
+    if (incremental) changed.add(pc.ix, pc.iy, pc.z);
+    return true;
+  });
+  classify_all_next_ = false;
+  auto by_height = [](const Vec3f& a, const Vec3f& b) {
+    return std::tie(a.z(), a.x(), a.y()) < std::tie(b.z(), b.x(), b.y());
+  };
+  std::vector<Level> old_levels;
+  std::vector<Vec3f> old_obstacles;
+  std::vector<Vec3f> new_obstacles;
+  std::vector<std::uint8_t> matched;
   for (std::int64_t ix = x0; ix <= x1; ++ix) {
     for (std::int64_t iy = y0; iy <= y1; ++iy) {
       const std::size_t col = local(ix, iy);
       if (in_disc[col] == 0) continue;
       const ColumnKey k = key(ix, iy);
-      // Forget what was sensed here (footprints stay: they were driven on).
       auto git = ground_.find(k);
+      auto oit = obstacles_.find(k);
+      const auto first = samples.begin() + offset[col];
+      const auto last_sample = samples.begin() + offset[col + 1];
+      old_levels.clear();
+      old_obstacles.clear();
+      if (git != ground_.end()) old_levels = git->second;
+      if (oit != obstacles_.end()) old_obstacles = oit->second;
+      if (first == last_sample && old_levels.empty() && old_obstacles.empty()) {
+        if (git != ground_.end()) ground_.erase(git);
+        if (oit != obstacles_.end()) obstacles_.erase(oit);
+        continue;
+      }
+      // Forget what was sensed here (footprints stay: they were driven on).
       if (git != ground_.end()) {
         auto& old = git->second;
         old.erase(
             std::remove_if(old.begin(), old.end(), [](const Level& l) { return !l.footprint; }),
             old.end());
       }
-      auto oit = obstacles_.find(k);
-      if (oit != obstacles_.end()) oit->second.clear();
-      const auto first = samples.begin() + offset[col];
-      const auto last_sample = samples.begin() + offset[col + 1];
-      if (first == last_sample) {
-        if (git != ground_.end() && git->second.empty()) ground_.erase(git);
-        if (oit != obstacles_.end()) obstacles_.erase(oit);
-        continue;
-      }
-      // Levels split by gaps above the body height.
-      std::sort(first, last_sample,
-                [](const Eigen::Vector4f& a, const Eigen::Vector4f& b) { return a.z() < b.z(); });
-      const std::span<const Eigen::Vector4f> pts(first, last_sample);
-      if (git == ground_.end()) git = ground_.try_emplace(k).first;
-      if (oit == obstacles_.end()) oit = obstacles_.try_emplace(k).first;
-      auto& levels = git->second;  // kept even when empty: the column was sensed
-      auto& obstacles = oit->second;
-      std::size_t start = 0;
-      for (std::size_t i = 0; i < pts.size(); ++i) {
-        const bool top =
-            i + 1 == pts.size() || pts[i + 1].z() - pts[i].z() > options_.body_height_m;
-        if (!top) continue;
-        // The level's ground: its highest voxel seen from above; what lies
-        // over it is obstacle, and a level seen only from below has none.
-        std::size_t g = i + 1;
-        for (std::size_t j = i + 1; j-- > start;) {
-          if (pts[j].w() > 0.5f) {
-            g = j;
-            break;
-          }
+      new_obstacles.clear();
+      bool sensed = first != last_sample;
+      if (!sensed) {
+        if (git != ground_.end() && git->second.empty()) {
+          ground_.erase(git);
+          git = ground_.end();
         }
-        if (g > i) {
-          for (std::size_t j = start; j <= i; ++j) obstacles.push_back(pts[j].head<3>());
-          start = i + 1;
-          continue;
-        }
-        for (std::size_t j = g + 1; j <= i; ++j) obstacles.push_back(pts[j].head<3>());
-        const float ground_z = pts[g].z();
-        if (levels.size() < kMaxLevels) {
-          bool merged = false;
-          for (Level& l : levels) {  // a footprint at this height becomes this level
-            if (l.footprint && std::abs(l.z - ground_z) <= options_.max_step_m) {
-              l.z = ground_z;
-              merged = true;
+      } else {
+        // Levels split by gaps above the body height. (A total order: the
+        // same voxels give the same column whatever order the cache lists
+        // them in.)
+        std::sort(first, last_sample, [](const Eigen::Vector4f& a, const Eigen::Vector4f& b) {
+          return std::tie(a.z(), a.x(), a.y(), a.w()) < std::tie(b.z(), b.x(), b.y(), b.w());
+        });
+        const std::span<const Eigen::Vector4f> pts(first, last_sample);
+        if (git == ground_.end()) git = ground_.try_emplace(k).first;
+        auto& levels = git->second;  // kept even when empty: the column was sensed
+        auto& obstacles = new_obstacles;
+        std::size_t start = 0;
+        for (std::size_t i = 0; i < pts.size(); ++i) {
+          const bool top =
+              i + 1 == pts.size() || pts[i + 1].z() - pts[i].z() > options_.body_height_m;
+          if (!top) continue;
+          // The level's ground: its highest voxel seen from above; what lies
+          // over it is obstacle, and a level seen only from below has none.
+          std::size_t g = i + 1;
+          for (std::size_t j = i + 1; j-- > start;) {
+            if (pts[j].w() > 0.5f) {
+              g = j;
+              break;
             }
           }
-          if (!merged) levels.push_back(Level{ground_z, 0.0f, 0.0f, false, false});
+          if (g > i) {
+            for (std::size_t j = start; j <= i; ++j) obstacles.push_back(pts[j].head<3>());
+            start = i + 1;
+            continue;
+          }
+          for (std::size_t j = g + 1; j <= i; ++j) obstacles.push_back(pts[j].head<3>());
+          const float ground_z = pts[g].z();
+          if (levels.size() < kMaxLevels) {
+            bool merged = false;
+            for (Level& l : levels) {  // a footprint at this height becomes this level
+              if (l.footprint && std::abs(l.z - ground_z) <= options_.max_step_m) {
+                l.z = ground_z;
+                merged = true;
+              }
+            }
+            if (!merged) levels.push_back(Level{ground_z, 0.0f, 0.0f, false, false, false, true});
+          }
+          for (std::size_t j = start; j < g; ++j) {
+            if (pts[j].z() < ground_z - options_.max_step_m) obstacles.push_back(pts[j].head<3>());
+          }
+          start = i + 1;
         }
-        for (std::size_t j = start; j < g; ++j) {
-          if (pts[j].z() < ground_z - options_.max_step_m) obstacles.push_back(pts[j].head<3>());
-        }
-        start = i + 1;
+        std::sort(levels.begin(), levels.end(),
+                  [](const Level& a, const Level& b) { return a.z > b.z; });
       }
-      std::sort(levels.begin(), levels.end(),
-                [](const Level& a, const Level& b) { return a.z > b.z; });
-      if (obstacles.empty()) obstacles_.erase(oit);
+      // Obstacles by height: classify() reads only its body's band.
+      std::sort(new_obstacles.begin(), new_obstacles.end(), by_height);
+      // What changed: a level kept (same height and kind) keeps its
+      // classification; the heights of levels and obstacles that came or
+      // went are recorded for their neighbours.
+      std::vector<Level>* now_levels = git != ground_.end() ? &git->second : nullptr;
+      matched.assign(old_levels.size(), 0);
+      if (now_levels != nullptr) {
+        for (Level& l : *now_levels) {
+          bool kept = false;
+          for (std::size_t o = 0; o < old_levels.size(); ++o) {
+            const Level& ol = old_levels[o];
+            if (matched[o] == 0 && ol.z == l.z && ol.footprint == l.footprint &&
+                ol.center == l.center) {
+              matched[o] = 1;
+              l.x = ol.x;
+              l.y = ol.y;
+              l.traversable = ol.traversable;
+              l.fresh = ol.fresh;
+              kept = true;
+              break;
+            }
+          }
+          if (!kept) {
+            l.fresh = true;
+            if (incremental) changed.add(ix, iy, l.z);
+          }
+        }
+      }
+      if (incremental) {
+        for (std::size_t o = 0; o < old_levels.size(); ++o) {
+          if (matched[o] == 0) changed.add(ix, iy, old_levels[o].z);
+        }
+        // (Stored obstacles are sorted by height, old_obstacles too.)
+        std::size_t a = 0, b = 0;
+        while (a < old_obstacles.size() || b < new_obstacles.size()) {
+          if (b == new_obstacles.size() ||
+              (a < old_obstacles.size() && by_height(old_obstacles[a], new_obstacles[b]))) {
+            changed.add(ix, iy, old_obstacles[a++].z());
+          } else if (a == old_obstacles.size() || by_height(new_obstacles[b], old_obstacles[a])) {
+            changed.add(ix, iy, new_obstacles[b++].z());
+          } else {
+            ++a;
+            ++b;
+          }
+        }
+      }
+      if (new_obstacles.empty()) {
+        if (oit != obstacles_.end()) obstacles_.erase(oit);
+      } else if (oit != obstacles_.end()) {
+        oit->second.swap(new_obstacles);
+      } else {
+        obstacles_.emplace(k, std::move(new_obstacles));
+        new_obstacles = {};
+      }
     }
   }
-  const auto margin = static_cast<std::int64_t>(std::ceil(options_.footprint_radius_m / c)) + 1;
-  classify(x0 - margin, y0 - margin, x1 + margin, y1 + margin);
+  if (incremental) changed.grow(margin);
+  classify(x0 - margin, y0 - margin, x1 + margin, y1 + margin, incremental ? &changed : nullptr);
+}
+
+void TraversabilityMap::ChangedHeights::add(std::int64_t ix, std::int64_t iy, float z) {
+  const std::int64_t u = ix - x0, v = iy - y0;
+  if (u < 0 || v < 0 || u >= w || v >= h) return;
+  const auto i = static_cast<std::size_t>(u * h + v);
+  lo[i] = std::min(lo[i], z);
+  hi[i] = std::max(hi[i], z);
+}
+
+// Each column takes the least and greatest height of the columns within
+// `reach` (a square, as classify() reaches), one axis at a time.
+void TraversabilityMap::ChangedHeights::grow(std::int64_t reach) {
+  if (w <= 0 || h <= 0 || reach <= 0) return;
+  std::vector<float> lo2(lo.size()), hi2(hi.size());
+  for (std::int64_t u = 0; u < w; ++u) {
+    for (std::int64_t v = 0; v < h; ++v) {
+      float a = std::numeric_limits<float>::infinity(), b = -a;
+      for (std::int64_t d = std::max<std::int64_t>(0, u - reach);
+           d <= std::min<std::int64_t>(w - 1, u + reach); ++d) {
+        const auto i = static_cast<std::size_t>(d * h + v);
+        a = std::min(a, lo[i]);
+        b = std::max(b, hi[i]);
+      }
+      lo2[static_cast<std::size_t>(u * h + v)] = a;
+      hi2[static_cast<std::size_t>(u * h + v)] = b;
+    }
+  }
+  for (std::int64_t u = 0; u < w; ++u) {
+    for (std::int64_t v = 0; v < h; ++v) {
+      float a = std::numeric_limits<float>::infinity(), b = -a;
+      for (std::int64_t d = std::max<std::int64_t>(0, v - reach);
+           d <= std::min<std::int64_t>(h - 1, v + reach); ++d) {
+        const auto i = static_cast<std::size_t>(u * h + d);
+        a = std::min(a, lo2[i]);
+        b = std::max(b, hi2[i]);
+      }
+      lo[static_cast<std::size_t>(u * h + v)] = a;
+      hi[static_cast<std::size_t>(u * h + v)] = b;
+    }
+  }
 }
 
 void TraversabilityMap::add_footprint(const Vec3& base) {
@@ -210,6 +351,11 @@ void TraversabilityMap::add_footprint(const Vec3& base) {
       if (!found && levels.size() < kMaxLevels) {
         levels.push_back(Level{static_cast<float>(base.z()), static_cast<float>(cx),
                                static_cast<float>(cy), true, own, own});
+        if (pending_changes_.size() < kMaxPendingChanges) {
+          pending_changes_.push_back(PendingChange{ix, iy, static_cast<float>(base.z())});
+        } else {
+          classify_all_next_ = true;
+        }
         std::sort(levels.begin(), levels.end(),
                   [](const Level& a, const Level& b) { return a.z > b.z; });
       }
@@ -242,6 +388,12 @@ void TraversabilityMap::forbid(const Vec3& p, const Vec3& base) {
     auto& v = it->second;
     if (auto f = std::find(v.begin(), v.end(), old_z); f != v.end()) v.erase(f);
     if (v.empty()) forbidden_.erase(it);
+    // Its levels are tested again at the next classification there.
+    if (auto g = ground_.find(old_key); g != ground_.end()) {
+      for (Level& l : g->second) {
+        if (std::abs(l.z - old_z) <= options_.max_step_m) l.fresh = true;
+      }
+    }
   }
   if (auto g = ground_.find(k); g != ground_.end()) {
     for (Level& l : g->second) {
@@ -251,7 +403,7 @@ void TraversabilityMap::forbid(const Vec3& p, const Vec3& base) {
 }
 
 void TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std::int64_t ix1,
-                                 std::int64_t iy1) {
+                                 std::int64_t iy1, const ChangedHeights* changed) {
   const double c = options_.cell_m;
   const double r = options_.footprint_radius_m;
   const auto reach = static_cast<std::int64_t>(std::ceil(r / c)) + 1;
@@ -303,6 +455,18 @@ void TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std::int64_
       const double cx = (static_cast<double>(ix) + 0.5) * c;
       const double cy = (static_cast<double>(iy) + 0.5) * c;
       for (Level& l : *column) {
+        if (changed != nullptr && !l.fresh && !l.center) {
+          // Nothing changed within the footprint's reach and the body's
+          // height band over this level: its test would give what it gave.
+          const std::int64_t u = ix - changed->x0, v = iy - changed->y0;
+          if (u >= 0 && v >= 0 && u < changed->w && v < changed->h) {
+            const auto i = static_cast<std::size_t>(u * changed->h + v);
+            if (!(changed->lo[i] <= l.z + options_.body_height_m && changed->hi[i] >= l.z)) {
+              continue;
+            }
+          }
+        }
+        l.fresh = false;
         l.x = static_cast<float>(cx);
         l.y = static_cast<float>(cy);
         if (l.center) {
@@ -319,9 +483,11 @@ void TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std::int64_
         for (std::int64_t dx = -reach; dx <= reach; ++dx) {
           for (std::int64_t dy = -reach; dy <= reach; ++dy) {
             if (const auto* o = obstacle_grid[at(ix + dx, iy + dy)]) {
-              for (const Vec3f& q : *o) {
-                if (q.z() > lo && q.z() <= hi) near.push_back(q);
-              }
+              // Sorted by height: the band (lo, hi] only.
+              auto q = std::upper_bound(o->begin(), o->end(), lo, [](double z, const Vec3f& v) {
+                return z < static_cast<double>(v.z());
+              });
+              for (; q != o->end() && q->z() <= hi; ++q) near.push_back(*q);
             }
             if (const auto* g = ground_grid[at(ix + dx, iy + dy)]) {
               const float gx = static_cast<float>((static_cast<double>(ix + dx) + 0.5) * c);

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <tuple>
 
 #include "scenes.h"
 
@@ -334,6 +335,80 @@ TEST(TraversabilityMap, ForbiddenCellsStayUntraversableAcrossUpdates) {
   }
   EXPECT_EQ(map.forbidden_count(), TraversabilityMap::kMaxForbidden);
   map.forbid(Vec3(std::nan(""), 0, 0), Vec3(0, 0, 0));  // ignored
+}
+
+// The incremental classification (TraversabilityOptions::
+// incremental_classify) gives exactly what classifying every level gives. A
+// robot drives through two storeys joined by a stair, with a split room and
+// boxes below and a room above: each scan adds noisy points (voxel means
+// move where it looks, stay where it does not), footprints are laid, and now
+// and then a cell is forbidden, enough to make old entries expire. After
+// every update both maps hold the same traversable cells at the same clear
+// positions.
+TEST(TraversabilityMap, IncrementalClassificationEqualsAFullOne) {
+  Scene scene = room(1.2);
+  scene.add_box(Box{Vec3(2.0, 1.0, 0), Vec3(2.6, 1.5, 0.3)});    // a low box
+  scene.add_box(Box{Vec3(7.0, 4.0, 0), Vec3(7.4, 4.6, 1.2)});    // a crate
+  scene.add(Rect{2, 3.0, Vec3(0, 0, 0), Vec3(10, 4.0, 0), {}});  // upper floor
+  scene.add(Rect{2, 3.2, Vec3(0, 0, 0), Vec3(10, 4.0, 0), {}});  // its underside
+  for (int i = 0; i < 10; ++i) {  // a flight up to it along x, beside it
+    const double x = 6.0 + 0.3 * i;
+    scene.add(Rect{0, x, Vec3(0, 4, 0.3 * i), Vec3(0, 6, 0.3 * (i + 1)), {}});
+    scene.add(Rect{2, 0.3 * (i + 1), Vec3(x, 4, 0), Vec3(x + 0.3, 6, 0), {}});
+  }
+  const std::vector<Vec3f> surface = scene.sample(0.05);
+  TraversabilityOptions full_options;
+  full_options.incremental_classify = false;
+  TraversabilityMap incremental;
+  TraversabilityMap full(full_options);
+  VoxelCache cache = fine_cache();
+  std::mt19937 rng(11);
+  std::normal_distribution<float> noise(0.0f, 0.01f);
+  const std::vector<Vec3> route = {Vec3(1, 1, 0),  Vec3(4, 3, 0),   Vec3(6, 3, 0),
+                                   Vec3(9, 2, 0),  Vec3(8, 5, 0.0), Vec3(7.5, 5, 1.5),
+                                   Vec3(3, 2, 3.2)};
+  std::size_t compared = 0;
+  for (std::size_t leg = 0; leg + 1 < route.size(); ++leg) {
+    for (int k = 0; k < 6; ++k) {
+      const Vec3 base = route[leg] + (route[leg + 1] - route[leg]) * (k / 6.0);
+      const Vec3 eye = base + Vec3(0, 0, 0.6);
+      std::vector<Vec3f> seen = scene.visible_from(surface, eye);
+      for (Vec3f& q : seen) q += Vec3f(noise(rng), noise(rng), noise(rng));
+      (void)cache.insert(seen, eye.cast<float>());
+      std::vector<Vec3> voxels;
+      std::vector<std::uint8_t> above;
+      cache.collect_means_in_range(base, 8.0, voxels, above);
+      for (TraversabilityMap* m : {&incremental, &full}) {
+        m->update(voxels, base, 6.0, above);
+        m->add_footprint(base);
+        if (k == 3) m->forbid(base + Vec3(0.6, 0.0, 0.0), base);
+      }
+      std::vector<Vec3> a, b;
+      incremental.traversable_within(base, 12.0, -1.0, 10.0, a);
+      full.traversable_within(base, 12.0, -1.0, 10.0, b);
+      auto order = [](const Vec3& p, const Vec3& q) {
+        return std::tie(p.x(), p.y(), p.z()) < std::tie(q.x(), q.y(), q.z());
+      };
+      std::sort(a.begin(), a.end(), order);
+      std::sort(b.begin(), b.end(), order);
+      ASSERT_EQ(a, b) << "leg " << leg << " step " << k;
+      EXPECT_EQ(incremental.cell_count(), full.cell_count());
+      compared += a.size();
+    }
+  }
+  EXPECT_GT(compared, 10'000u);
+  // A forbidden entry that expires is tested again.
+  for (int i = 0; i < static_cast<int>(TraversabilityMap::kMaxForbidden) + 10; ++i) {
+    const Vec3 far(40.0 + 0.15 * (i % 100), 40.0 + 0.15 * (i / 100), 0.0);
+    incremental.forbid(far, Vec3(0, 0, 0));
+    full.forbid(far, Vec3(0, 0, 0));
+  }
+  std::vector<Vec3> voxels;
+  std::vector<std::uint8_t> above;
+  cache.collect_means_in_range(Vec3(5, 3, 0), 8.0, voxels, above);
+  incremental.update(voxels, Vec3(5, 3, 0), 6.0, above);
+  full.update(voxels, Vec3(5, 3, 0), 6.0, above);
+  EXPECT_EQ(incremental.traversable_count(), full.traversable_count());
 }
 
 // A robot that brushed a wall proves the floor beside it, not room for its

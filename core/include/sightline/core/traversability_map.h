@@ -62,6 +62,14 @@ struct TraversabilityOptions {
   double body_slope_deg = 38.0;
   /// Largest number of cells A* expands per query. Range [1, 1e8].
   std::size_t max_expansions = 2'000'000;
+  /// update() classifies again only the levels whose clearance test can have
+  /// changed: new or moved levels, and levels with a changed obstacle or
+  /// level within the footprint's reach and their body's height band. The
+  /// result is the same as classifying every level of the region (a test
+  /// checks it); on the building a late update spent most of its time
+  /// classifying the other storeys' unchanged levels again. False classifies
+  /// them all.
+  bool incremental_classify = true;
 };
 
 Status validate(const TraversabilityOptions& options);
@@ -176,11 +184,21 @@ class TraversabilityMap {
     bool footprint = false;    // under the robot's body: the ground is there
     bool center = false;       // the robot's base stood in this cell: it fits here
     bool traversable = false;  // computed by classify()
+    bool fresh = true;         // not classified since it appeared or changed
   };
   using ColumnKey = std::uint64_t;
   ColumnKey key(std::int64_t ix, std::int64_t iy) const;
   std::int64_t column_index(double v) const;
-  void classify(std::int64_t ix0, std::int64_t iy0, std::int64_t ix1, std::int64_t iy1);
+  // Per column of a region, the heights at which obstacles or levels changed
+  // (their least and greatest), grown by the footprint's reach (update()).
+  struct ChangedHeights {
+    std::int64_t x0 = 0, y0 = 0, w = 0, h = 0;
+    std::vector<float> lo, hi;
+    void add(std::int64_t ix, std::int64_t iy, float z);
+    void grow(std::int64_t reach);
+  };
+  void classify(std::int64_t ix0, std::int64_t iy0, std::int64_t ix1, std::int64_t iy1,
+                const ChangedHeights* changed = nullptr);
   struct CellRef {
     ColumnKey column;
     std::uint32_t level;
@@ -198,6 +216,15 @@ class TraversabilityMap {
   std::unordered_map<ColumnKey, std::vector<Vec3f>> obstacles_;
   std::unordered_map<ColumnKey, std::vector<float>> forbidden_;  // heights, by forbid()
   std::deque<std::pair<ColumnKey, float>> forbidden_order_;
+  // Levels add_footprint() made since the last update() (their neighbours'
+  // clearance tests see them); beyond kMaxPendingChanges the next update()
+  // classifies its whole region.
+  struct PendingChange {
+    std::int64_t ix, iy;
+    float z;
+  };
+  std::vector<PendingChange> pending_changes_;
+  bool classify_all_next_ = false;
   bool is_forbidden(ColumnKey k, float z) const;
 };
 
