@@ -1,6 +1,7 @@
 #include "sightline/agent/agent.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -1017,14 +1018,24 @@ struct Agent::Impl {
   }
 
   // The frontier update (Algorithm 2 and III-C) for the current pose.
+  // SL_AGENT_DEBUG_TIMING: milliseconds of an update's stages, one line each.
+  static double ms_since(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  }
+  double timing_ms[6] = {0, 0, 0, 0, 0, 0};  // insert, viewpoint, tracker, ground, observers, think
+
   void update_frontiers(core::PoseId anchor, bool store) {
     if (octo) {
       update_octomap_frontiers(anchor);
       return;
     }
+    auto t0 = std::chrono::steady_clock::now();
     auto vf = core::compute_viewpoint_frontiers(frontier_cache, sensor, options.pipeline, yaw);
+    timing_ms[1] = ms_since(t0);
     if (!vf) return;  // too few points so far (e.g. the first scans)
+    t0 = std::chrono::steady_clock::now();
     auto report = tracker.update(*vf, anchor, now, store);
+    timing_ms[2] = ms_since(t0);
     if (!report) return;
     if (std::getenv("SL_AGENT_DEBUG_TRACKER")) {
       std::fprintf(stderr,
@@ -1058,7 +1069,10 @@ struct Agent::Impl {
     }
     std::vector<std::uint64_t> changed = report->added;
     for (const auto& u : report->updated) changed.push_back(u.uid);
+    t0 = std::chrono::steady_clock::now();
     if (options.kind == VehicleKind::kUgv) update_ground();
+    timing_ms[3] = ms_since(t0);
+    t0 = std::chrono::steady_clock::now();
     core::TraversableGraph graph;
     if (options.kind == VehicleKind::kUgv && !changed.empty()) {
       if (auto g = core::build_traversable_graph(vf->mesh, base, options.observers)) graph = *g;
@@ -1102,6 +1116,7 @@ struct Agent::Impl {
     (void)frontier_cache.evict_outside(sensor, options.cache_radius_m);
     if (options.kind == VehicleKind::kUgv)
       (void)ground_cache.evict_outside(sensor, options.cache_radius_m);
+    timing_ms[4] = ms_since(t0);
   }
 };
 
@@ -1130,6 +1145,7 @@ bool Agent::on_scan(double time_s, const std::vector<core::Vec3f>& points,
       points.size() != origins.size() || (m.have_pose && time_s <= m.now)) {
     return false;  // a bad or out-of-order sample changes nothing
   }
+  const auto t_scan = std::chrono::steady_clock::now();
   m.now = time_s;
   m.sensor = sensor_position;
   m.base = m.base_of(sensor_position);
@@ -1164,9 +1180,19 @@ bool Agent::on_scan(double time_s, const std::vector<core::Vec3f>& points,
 
   const core::ScheduleDecision d = m.scheduler.offer(sensor_position, time_s);
   const bool process = d.process || m.force_update;
+  m.timing_ms[0] = Impl::ms_since(t_scan);
   if (process) m.update_frontiers(pose, d.store_viewpoint || m.force_update);
   m.force_update = false;
+  const auto t_think = std::chrono::steady_clock::now();
   m.think(process);
+  m.timing_ms[5] = Impl::ms_since(t_think);
+  if (process && std::getenv("SL_AGENT_DEBUG_TIMING")) {
+    std::fprintf(stderr,
+                 "timing t=%.1f agent %u insert %.2f viewpoint %.2f tracker %.2f ground %.2f "
+                 "observers %.2f think %.2f frontiers %zu\n",
+                 time_s, m.id, m.timing_ms[0], m.timing_ms[1], m.timing_ms[2], m.timing_ms[3],
+                 m.timing_ms[4], m.timing_ms[5], m.tracker.frontiers().size());
+  }
   return process;
 }
 
