@@ -132,6 +132,7 @@ int main(int argc, char** argv) {
   const double d_max = core::PointSetOptions{}.max_range_m;
 
   std::vector<double> t_inc, t_full;
+  std::size_t tested_inc = 0, tested_full = 0;
   std::vector<std::vector<double>> part_inc(4), part_full(4);
   std::vector<Vec3> voxels;
   std::vector<std::uint8_t> above;
@@ -157,6 +158,8 @@ int main(int argc, char** argv) {
     auto t1 = Clock::now();
     full.update(voxels, bases[i], d_max, above);
     auto t2 = Clock::now();
+    tested_inc += incremental.tested_last_update();
+    tested_full += full.tested_last_update();
     t_inc.push_back(ms(t0, t1));
     t_full.push_back(ms(t1, t2));
     part_inc[static_cast<std::size_t>(parts[i])].push_back(t_inc.back());
@@ -198,5 +201,7 @@ int main(int argc, char** argv) {
   }
   const Stats si = stats(t_inc), sf = stats(t_full);
   if (si.median > 0.0) std::printf("\nMedian speed-up: %.2fx\n", sf.median / si.median);
+  std::printf("Levels tested: %zu incremental, %zu full (%.0f %%)\n", tested_inc, tested_full,
+              tested_full > 0 ? 100.0 * static_cast<double>(tested_inc) / tested_full : 0.0);
   return 0;
 }

@@ -38,7 +38,6 @@ constexpr std::int64_t kHalf = std::int64_t{1} << 26;  // columns within +-2^26 
 constexpr int kShift = 27;
 constexpr std::uint64_t kLowMask = (std::uint64_t{1} << kShift) - 1;
 constexpr std::size_t kMaxLevels = 64;
-constexpr std::size_t kMaxPendingChanges = 100'000;
 constexpr double kRadPerDeg = 3.14159265358979 / 180.0;
 }  // namespace
 
@@ -114,7 +113,7 @@ void TraversabilityMap::update(std::span<const Vec3> voxel_means, const Vec3& ce
   // The classification region (the disc's box and the footprint's reach)
   // and, per column, the heights at which something changed.
   const auto margin = static_cast<std::int64_t>(std::ceil(options_.footprint_radius_m / c)) + 1;
-  const bool incremental = options_.incremental_classify && !classify_all_next_;
+  const bool incremental = options_.incremental_classify;
   ChangedHeights changed;
   changed.x0 = x0 - margin;
   changed.y0 = y0 - margin;
@@ -125,14 +124,6 @@ void TraversabilityMap::update(std::span<const Vec3> voxel_means, const Vec3& ce
     changed.lo.assign(n, std::numeric_limits<float>::infinity());
     changed.hi.assign(n, -std::numeric_limits<float>::infinity());
   }
-  // add_footprint()'s levels within the disc's box: every column they can
-  // affect is in the region (the rest wait for an update around them).
-  std::erase_if(pending_changes_, [&](const PendingChange& pc) {
-    if (pc.ix < x0 || pc.ix > x1 || pc.iy < y0 || pc.iy > y1) return false;
-    if (incremental) changed.add(pc.ix, pc.iy, pc.z);
-    return true;
-  });
-  classify_all_next_ = false;
   auto by_height = [](const Vec3f& a, const Vec3f& b) {
     return std::tie(a.z(), a.x(), a.y()) < std::tie(b.z(), b.x(), b.y());
   };
@@ -280,7 +271,8 @@ void TraversabilityMap::update(std::span<const Vec3> voxel_means, const Vec3& ce
     }
   }
   if (incremental) changed.grow(margin);
-  classify(x0 - margin, y0 - margin, x1 + margin, y1 + margin, incremental ? &changed : nullptr);
+  tested_last_update_ = classify(x0 - margin, y0 - margin, x1 + margin, y1 + margin,
+                                 incremental ? &changed : nullptr);
 }
 
 void TraversabilityMap::ChangedHeights::add(std::int64_t ix, std::int64_t iy, float z) {
@@ -331,6 +323,7 @@ void TraversabilityMap::add_footprint(const Vec3& base) {
   const double r = std::max(options_.footprint_radius_m, 0.5 * c);
   const std::int64_t x0 = column_index(base.x() - r), x1 = column_index(base.x() + r);
   const std::int64_t y0 = column_index(base.y() - r), y1 = column_index(base.y() + r);
+  bool added = false;  // a level where none was
   for (std::int64_t ix = x0; ix <= x1; ++ix) {
     for (std::int64_t iy = y0; iy <= y1; ++iy) {
       const double cx = (static_cast<double>(ix) + 0.5) * c;
@@ -351,13 +344,25 @@ void TraversabilityMap::add_footprint(const Vec3& base) {
       if (!found && levels.size() < kMaxLevels) {
         levels.push_back(Level{static_cast<float>(base.z()), static_cast<float>(cx),
                                static_cast<float>(cy), true, own, own});
-        if (pending_changes_.size() < kMaxPendingChanges) {
-          pending_changes_.push_back(PendingChange{ix, iy, static_cast<float>(base.z())});
-        } else {
-          classify_all_next_ = true;
-        }
         std::sort(levels.begin(), levels.end(),
                   [](const Level& a, const Level& b) { return a.z > b.z; });
+        added = true;
+      }
+    }
+  }
+  if (added) {
+    // A new level is in the clearance tests of the levels within the
+    // footprint's reach whose body's band holds it: they are tested again
+    // at the next classification (incremental_classify).
+    const auto reach = static_cast<std::int64_t>(std::ceil(options_.footprint_radius_m / c)) + 1;
+    const auto z = static_cast<float>(base.z());
+    for (std::int64_t ix = x0 - reach; ix <= x1 + reach; ++ix) {
+      for (std::int64_t iy = y0 - reach; iy <= y1 + reach; ++iy) {
+        auto it = ground_.find(key(ix, iy));
+        if (it == ground_.end()) continue;
+        for (Level& l : it->second) {
+          if (z >= l.z && z <= l.z + options_.body_height_m) l.fresh = true;
+        }
       }
     }
   }
@@ -402,8 +407,9 @@ void TraversabilityMap::forbid(const Vec3& p, const Vec3& base) {
   }
 }
 
-void TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std::int64_t ix1,
-                                 std::int64_t iy1, const ChangedHeights* changed) {
+std::size_t TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std::int64_t ix1,
+                                        std::int64_t iy1, const ChangedHeights* changed) {
+  std::size_t tested = 0;
   const double c = options_.cell_m;
   const double r = options_.footprint_radius_m;
   const auto reach = static_cast<std::int64_t>(std::ceil(r / c)) + 1;
@@ -412,7 +418,7 @@ void TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std::int64_
   // was most of an update's cost).
   const std::int64_t gx0 = ix0 - reach, gy0 = iy0 - reach;
   const std::int64_t gw = ix1 - ix0 + 1 + 2 * reach, gh = iy1 - iy0 + 1 + 2 * reach;
-  if (gw <= 0 || gh <= 0) return;
+  if (gw <= 0 || gh <= 0) return 0;
   std::vector<const std::vector<Vec3f>*> obstacle_grid(static_cast<std::size_t>(gw * gh), nullptr);
   std::vector<std::vector<Level>*> ground_grid(static_cast<std::size_t>(gw * gh), nullptr);
   auto at = [&](std::int64_t ix, std::int64_t iy) {
@@ -467,6 +473,7 @@ void TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std::int64_
           }
         }
         l.fresh = false;
+        ++tested;
         l.x = static_cast<float>(cx);
         l.y = static_cast<float>(cy);
         if (l.center) {
@@ -534,6 +541,7 @@ void TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std::int64_
       }
     }
   }
+  return tested;
 }
 
 std::optional<TraversabilityMap::CellRef> TraversabilityMap::snap(const Vec3& p,

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <string>
 #include <tuple>
 
 #include "scenes.h"
@@ -368,6 +369,20 @@ TEST(TraversabilityMap, IncrementalClassificationEqualsAFullOne) {
                                    Vec3(9, 2, 0),  Vec3(8, 5, 0.0), Vec3(7.5, 5, 1.5),
                                    Vec3(3, 2, 3.2)};
   std::size_t compared = 0;
+  std::size_t tested_incremental = 0, tested_full = 0;
+  auto same = [&](const Vec3& around, const char* what) {
+    std::vector<Vec3> a, b;
+    incremental.traversable_within(around, 12.0, -1.0, 10.0, a);
+    full.traversable_within(around, 12.0, -1.0, 10.0, b);
+    auto order = [](const Vec3& p, const Vec3& q) {
+      return std::tie(p.x(), p.y(), p.z()) < std::tie(q.x(), q.y(), q.z());
+    };
+    std::sort(a.begin(), a.end(), order);
+    std::sort(b.begin(), b.end(), order);
+    EXPECT_EQ(a, b) << what;
+    EXPECT_EQ(incremental.cell_count(), full.cell_count()) << what;
+    return a.size();
+  };
   for (std::size_t leg = 0; leg + 1 < route.size(); ++leg) {
     for (int k = 0; k < 6; ++k) {
       const Vec3 base = route[leg] + (route[leg + 1] - route[leg]) * (k / 6.0);
@@ -383,20 +398,30 @@ TEST(TraversabilityMap, IncrementalClassificationEqualsAFullOne) {
         m->add_footprint(base);
         if (k == 3) m->forbid(base + Vec3(0.6, 0.0, 0.0), base);
       }
-      std::vector<Vec3> a, b;
-      incremental.traversable_within(base, 12.0, -1.0, 10.0, a);
-      full.traversable_within(base, 12.0, -1.0, 10.0, b);
-      auto order = [](const Vec3& p, const Vec3& q) {
-        return std::tie(p.x(), p.y(), p.z()) < std::tie(q.x(), q.y(), q.z());
-      };
-      std::sort(a.begin(), a.end(), order);
-      std::sort(b.begin(), b.end(), order);
-      ASSERT_EQ(a, b) << "leg " << leg << " step " << k;
-      EXPECT_EQ(incremental.cell_count(), full.cell_count());
-      compared += a.size();
+      tested_incremental += incremental.tested_last_update();
+      tested_full += full.tested_last_update();
+      const std::string what = "leg " + std::to_string(leg) + " step " + std::to_string(k);
+      compared += same(base, what.c_str());
+      ASSERT_FALSE(HasFailure()) << what;
     }
   }
   EXPECT_GT(compared, 10'000u);
+  // It skipped levels: what is out of view keeps its result.
+  EXPECT_LT(tested_incremental, tested_full * 9 / 10);
+  // A footprint laid outside an update's box, at a height in the band of
+  // the floor next to the box: the floor there is tested again.
+  {
+    std::vector<Vec3> voxels;
+    std::vector<std::uint8_t> above;
+    const Vec3 c(3, 3, 0);
+    cache.collect_means_in_range(c, 8.0, voxels, above);
+    for (TraversabilityMap* m : {&incremental, &full}) {
+      m->update(voxels, c, 2.0, above);
+      m->add_footprint(Vec3(5.45, 3.0, 0.3));
+      m->update(voxels, c, 2.0, above);
+    }
+    (void)same(c, "a footprint beside the box");
+  }
   // A forbidden entry that expires is tested again.
   for (int i = 0; i < static_cast<int>(TraversabilityMap::kMaxForbidden) + 10; ++i) {
     const Vec3 far(40.0 + 0.15 * (i % 100), 40.0 + 0.15 * (i / 100), 0.0);

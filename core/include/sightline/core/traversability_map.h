@@ -176,6 +176,9 @@ class TraversabilityMap {
 
   std::size_t cell_count() const;
   std::size_t traversable_count() const;
+  /// Levels whose clearance the last update() tested (incremental_classify
+  /// skips the others).
+  std::size_t tested_last_update() const { return tested_last_update_; }
 
  private:
   struct Level {
@@ -197,8 +200,9 @@ class TraversabilityMap {
     void add(std::int64_t ix, std::int64_t iy, float z);
     void grow(std::int64_t reach);
   };
-  void classify(std::int64_t ix0, std::int64_t iy0, std::int64_t ix1, std::int64_t iy1,
-                const ChangedHeights* changed = nullptr);
+  // Returns how many levels it tested.
+  std::size_t classify(std::int64_t ix0, std::int64_t iy0, std::int64_t ix1, std::int64_t iy1,
+                       const ChangedHeights* changed = nullptr);
   struct CellRef {
     ColumnKey column;
     std::uint32_t level;
@@ -216,15 +220,7 @@ class TraversabilityMap {
   std::unordered_map<ColumnKey, std::vector<Vec3f>> obstacles_;
   std::unordered_map<ColumnKey, std::vector<float>> forbidden_;  // heights, by forbid()
   std::deque<std::pair<ColumnKey, float>> forbidden_order_;
-  // Levels add_footprint() made since the last update() (their neighbours'
-  // clearance tests see them); beyond kMaxPendingChanges the next update()
-  // classifies its whole region.
-  struct PendingChange {
-    std::int64_t ix, iy;
-    float z;
-  };
-  std::vector<PendingChange> pending_changes_;
-  bool classify_all_next_ = false;
+  std::size_t tested_last_update_ = 0;
   bool is_forbidden(ColumnKey k, float z) const;
 };
 
