@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_stats.h"
 #include "sightline/agent/octomap_frontiers.h"
 #include "sightline/core/frontier_pipeline.h"
 #include "sightline/core/options_json.h"
@@ -39,22 +40,8 @@ double ms(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
-struct Stats {
-  double median = 0, p95 = 0, max = 0, mean = 0;
-  std::size_t n = 0;
-};
-
-Stats stats(std::vector<double> v) {
-  Stats s;
-  if (v.empty()) return s;
-  std::sort(v.begin(), v.end());
-  s.n = v.size();
-  s.median = v[v.size() / 2];
-  s.p95 = v[std::min(v.size() - 1, static_cast<std::size_t>(std::ceil(0.95 * v.size())) - 1)];
-  s.max = v.back();
-  s.mean = std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
-  return s;
-}
+using bench::Stats;
+using bench::stats;
 
 // A path through the floor: down the corridor, into every other room through
 // its door and back, sampled every `step_m`.

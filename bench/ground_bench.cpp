@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_stats.h"
 #include "sightline/core/point_set.h"
 #include "sightline/core/traversability_map.h"
 #include "sightline/core/voxel_cache.h"
@@ -40,21 +41,8 @@ double ms(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
-struct Stats {
-  double median = 0, p95 = 0, max = 0;
-  std::size_t n = 0;
-};
-
-Stats stats(std::vector<double> v) {
-  Stats s;
-  if (v.empty()) return s;
-  std::sort(v.begin(), v.end());
-  s.n = v.size();
-  s.median = v[v.size() / 2];
-  s.p95 = v[std::min(v.size() - 1, static_cast<std::size_t>(std::ceil(0.95 * v.size())) - 1)];
-  s.max = v.back();
-  return s;
-}
+using bench::Stats;
+using bench::stats;
 
 int fail(const std::string& m) {
   std::fprintf(stderr, "sightline-bench-ground: %s\n", m.c_str());

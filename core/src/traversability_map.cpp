@@ -287,33 +287,28 @@ void TraversabilityMap::ChangedHeights::add(std::int64_t ix, std::int64_t iy, fl
 // `reach` (a square, as classify() reaches), one axis at a time.
 void TraversabilityMap::ChangedHeights::grow(std::int64_t reach) {
   if (w <= 0 || h <= 0 || reach <= 0) return;
+  // One pass: the window along u (along_u) or along v, from (slo, shi).
+  auto pass = [&](bool along_u, const std::vector<float>& slo, const std::vector<float>& shi,
+                  std::vector<float>& dlo, std::vector<float>& dhi) {
+    const std::int64_t n = along_u ? w : h;
+    for (std::int64_t u = 0; u < w; ++u) {
+      for (std::int64_t v = 0; v < h; ++v) {
+        const std::int64_t at = along_u ? u : v;
+        float a = std::numeric_limits<float>::infinity(), b = -a;
+        for (std::int64_t d = std::max<std::int64_t>(0, at - reach);
+             d <= std::min<std::int64_t>(n - 1, at + reach); ++d) {
+          const auto i = static_cast<std::size_t>(along_u ? d * h + v : u * h + d);
+          a = std::min(a, slo[i]);
+          b = std::max(b, shi[i]);
+        }
+        dlo[static_cast<std::size_t>(u * h + v)] = a;
+        dhi[static_cast<std::size_t>(u * h + v)] = b;
+      }
+    }
+  };
   std::vector<float> lo2(lo.size()), hi2(hi.size());
-  for (std::int64_t u = 0; u < w; ++u) {
-    for (std::int64_t v = 0; v < h; ++v) {
-      float a = std::numeric_limits<float>::infinity(), b = -a;
-      for (std::int64_t d = std::max<std::int64_t>(0, u - reach);
-           d <= std::min<std::int64_t>(w - 1, u + reach); ++d) {
-        const auto i = static_cast<std::size_t>(d * h + v);
-        a = std::min(a, lo[i]);
-        b = std::max(b, hi[i]);
-      }
-      lo2[static_cast<std::size_t>(u * h + v)] = a;
-      hi2[static_cast<std::size_t>(u * h + v)] = b;
-    }
-  }
-  for (std::int64_t u = 0; u < w; ++u) {
-    for (std::int64_t v = 0; v < h; ++v) {
-      float a = std::numeric_limits<float>::infinity(), b = -a;
-      for (std::int64_t d = std::max<std::int64_t>(0, v - reach);
-           d <= std::min<std::int64_t>(h - 1, v + reach); ++d) {
-        const auto i = static_cast<std::size_t>(u * h + d);
-        a = std::min(a, lo2[i]);
-        b = std::max(b, hi2[i]);
-      }
-      lo[static_cast<std::size_t>(u * h + v)] = a;
-      hi[static_cast<std::size_t>(u * h + v)] = b;
-    }
-  }
+  pass(true, lo, hi, lo2, hi2);
+  pass(false, lo2, hi2, lo, hi);
 }
 
 void TraversabilityMap::add_footprint(const Vec3& base) {
