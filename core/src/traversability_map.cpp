@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
 #include <queue>
 #include <stdexcept>
@@ -130,6 +131,7 @@ void TraversabilityMap::update(std::span<const Vec3> voxel_means, const Vec3& ce
   std::vector<Level> old_levels;
   std::vector<Vec3f> old_obstacles;
   std::vector<Vec3f> new_obstacles;
+  std::vector<Vec3f> obstacle_diff;
   std::vector<std::uint8_t> matched;
   for (std::int64_t ix = x0; ix <= x1; ++ix) {
     for (std::int64_t iy = y0; iy <= y1; ++iy) {
@@ -157,7 +159,7 @@ void TraversabilityMap::update(std::span<const Vec3> voxel_means, const Vec3& ce
             old.end());
       }
       new_obstacles.clear();
-      bool sensed = first != last_sample;
+      const bool sensed = first != last_sample;
       if (!sensed) {
         if (git != ground_.end() && git->second.empty()) {
           ground_.erase(git);
@@ -246,19 +248,13 @@ void TraversabilityMap::update(std::span<const Vec3> voxel_means, const Vec3& ce
         for (std::size_t o = 0; o < old_levels.size(); ++o) {
           if (matched[o] == 0) changed.add(ix, iy, old_levels[o].z);
         }
-        // (Stored obstacles are sorted by height, old_obstacles too.)
-        std::size_t a = 0, b = 0;
-        while (a < old_obstacles.size() || b < new_obstacles.size()) {
-          if (b == new_obstacles.size() ||
-              (a < old_obstacles.size() && by_height(old_obstacles[a], new_obstacles[b]))) {
-            changed.add(ix, iy, old_obstacles[a++].z());
-          } else if (a == old_obstacles.size() || by_height(new_obstacles[b], old_obstacles[a])) {
-            changed.add(ix, iy, new_obstacles[b++].z());
-          } else {
-            ++a;
-            ++b;
-          }
-        }
+        // Obstacles that came or went (stored ones are sorted by height, so
+        // old_obstacles is too).
+        obstacle_diff.clear();
+        std::set_symmetric_difference(old_obstacles.begin(), old_obstacles.end(),
+                                      new_obstacles.begin(), new_obstacles.end(),
+                                      std::back_inserter(obstacle_diff), by_height);
+        for (const Vec3f& q : obstacle_diff) changed.add(ix, iy, q.z());
       }
       if (new_obstacles.empty()) {
         if (oit != obstacles_.end()) obstacles_.erase(oit);
