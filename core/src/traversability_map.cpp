@@ -35,6 +35,15 @@ Status validate(const TraversabilityOptions& o) {
 }
 
 namespace {
+
+constexpr std::uint8_t kKnownFlags =
+    voxel_flags::kSeenFromAbove | voxel_flags::kVertical | voxel_flags::kSparse;
+
+// A sample's voxel_flags (held in w as a small whole number).
+bool has(const Eigen::Vector4f& sample, std::uint8_t flag) {
+  return (static_cast<std::uint8_t>(sample.w()) & flag) != 0;
+}
+
 constexpr std::int64_t kHalf = std::int64_t{1} << 26;  // columns within +-2^26 cells
 constexpr int kShift = 27;
 constexpr std::uint64_t kLowMask = (std::uint64_t{1} << kShift) - 1;
@@ -55,12 +64,12 @@ std::int64_t TraversabilityMap::column_index(double v) const {
 }
 
 void TraversabilityMap::update(std::span<const Vec3> voxel_means, const Vec3& center,
-                               double radius_m, std::span<const std::uint8_t> seen_from_above) {
+                               double radius_m, std::span<const std::uint8_t> flags) {
   if (!center.allFinite() || !(radius_m >= 0.0 && radius_m <= kMaxQueryRadiusM) ||
       center.head<2>().cwiseAbs().maxCoeff() > kMaxCoordinateM) {
     return;
   }
-  if (!seen_from_above.empty() && seen_from_above.size() != voxel_means.size()) return;
+  if (!flags.empty() && flags.size() != voxel_means.size()) return;
   ++revision_;
   const double c = options_.cell_m;
   const std::int64_t x0 = column_index(center.x() - radius_m);
@@ -84,8 +93,7 @@ void TraversabilityMap::update(std::span<const Vec3> voxel_means, const Vec3& ce
     }
   }
   // Voxel heights per column (a stable counting sort: each column keeps the
-  // voxels in their input order). The w component is 1 for a voxel seen from
-  // above.
+  // voxels in their input order). The w component holds the voxel_flags.
   constexpr auto kOutside = std::numeric_limits<std::uint32_t>::max();
   std::vector<std::uint32_t> column_of(voxel_means.size(), kOutside);
   std::vector<std::uint32_t> offset(columns + 1, 0);
@@ -106,9 +114,10 @@ void TraversabilityMap::update(std::span<const Vec3> voxel_means, const Vec3& ce
     std::vector<std::uint32_t> next(offset.begin(), offset.end() - 1);
     for (std::size_t n = 0; n < voxel_means.size(); ++n) {
       if (column_of[n] == kOutside) continue;
-      const float above = seen_from_above.empty() || seen_from_above[n] != 0 ? 1.0f : 0.0f;
+      const std::uint8_t f = flags.empty() ? voxel_flags::kSeenFromAbove
+                                           : static_cast<std::uint8_t>(flags[n] & kKnownFlags);
       const Vec3f m = voxel_means[n].cast<float>();
-      samples[next[column_of[n]]++] = Eigen::Vector4f(m.x(), m.y(), m.z(), above);
+      samples[next[column_of[n]]++] = Eigen::Vector4f(m.x(), m.y(), m.z(), static_cast<float>(f));
     }
   }
   // The classification region (the disc's box and the footprint's reach)
@@ -181,11 +190,19 @@ void TraversabilityMap::update(std::span<const Vec3> voxel_means, const Vec3& ce
           const bool top =
               i + 1 == pts.size() || pts[i + 1].z() - pts[i].z() > options_.body_height_m;
           if (!top) continue;
-          // The level's ground: its highest voxel seen from above; what lies
-          // over it is obstacle, and a level seen only from below has none.
+          // The level's ground: its highest voxel seen from above that is
+          // not a wall; what lies over it is obstacle, and a level seen only
+          // from below (or only as a wall) has none. Where the stack holds a
+          // wall, a voxel of too few points to have a shape is no ground
+          // either: a wall's top seen from a sensor above it was a ledge,
+          // and the columns along a wall a stair up it.
+          bool wall = false;
+          for (std::size_t j = start; j <= i; ++j)
+            wall = wall || has(pts[j], voxel_flags::kVertical);
           std::size_t g = i + 1;
           for (std::size_t j = i + 1; j-- > start;) {
-            if (pts[j].w() > 0.5f) {
+            if (has(pts[j], voxel_flags::kSeenFromAbove) && !has(pts[j], voxel_flags::kVertical) &&
+                !(wall && has(pts[j], voxel_flags::kSparse))) {
               g = j;
               break;
             }

@@ -84,6 +84,19 @@ VoxelStats to_stats(const Block& b, const Voxel& v) {
 
 }  // namespace
 
+bool is_vertical_surface(std::uint32_t count, const Mat3& covariance, double voxel_m) {
+  if (count < kMinShapePoints || !covariance.allFinite()) return false;
+  const double vz = covariance(2, 2);
+  const double min_spread = 0.1 * voxel_m;
+  if (!(vz >= min_spread * min_spread)) return false;
+  // The least eigenvalue of the horizontal 2 x 2 block.
+  const double a = covariance(0, 0);
+  const double b = covariance(0, 1);
+  const double c = covariance(1, 1);
+  const double across = 0.5 * (a + c) - std::sqrt(0.25 * (a - c) * (a - c) + b * b);
+  return across <= 0.1 * vz;
+}
+
 struct VoxelCache::Impl {
   VoxelCacheOptions options;
   double inv_size = 0.0;
@@ -321,10 +334,20 @@ void VoxelCache::collect_means_in_range(const Vec3& center, double radius_m,
 }
 
 void VoxelCache::collect_means_in_range(const Vec3& center, double radius_m, std::vector<Vec3>& out,
-                                        std::vector<std::uint8_t>& seen_from_above) const {
+                                        std::vector<std::uint8_t>& flags) const {
+  const double voxel_m = impl_->options.voxel_size_m;
   for_each_in_range(*impl_, center, radius_m, [&](const Block&, const Voxel& v) {
     out.emplace_back(v.mean[0], v.mean[1], v.mean[2]);
-    seen_from_above.push_back(v.above);
+    std::uint8_t f = v.above != 0 ? voxel_flags::kSeenFromAbove : 0;
+    if (v.count < kMinShapePoints) {
+      f |= voxel_flags::kSparse;
+    } else {
+      const double inv = 1.0 / static_cast<double>(v.count);
+      Mat3 c;
+      c << v.m2[0], v.m2[1], v.m2[2], v.m2[1], v.m2[3], v.m2[4], v.m2[2], v.m2[4], v.m2[5];
+      if (is_vertical_surface(v.count, c * inv, voxel_m)) f |= voxel_flags::kVertical;
+    }
+    flags.push_back(f);
   });
 }
 

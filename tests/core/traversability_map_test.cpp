@@ -509,6 +509,60 @@ TEST(TraversabilityMap, NearestTraversableCanWeightHeights) {
   EXPECT_FALSE(map.nearest_traversable(p, 3.0, std::nan("")).has_value());
 }
 
+// A wall seen from a sensor 0.7 m up beside it: each of its voxels below the
+// sensor is seen from above, and a column that holds the wall and the floor
+// at its foot had its ground on the wall, at the sensor's height. The columns
+// along the wall and across a door jamb then made a stair of ledges up it
+// (building, run seed 2: the first three goals, 45 s, went to a "ledge" 0.6 m
+// up in the corridor's corner, reached by ledges along a door jamb). With
+// the wall flags the floor is the ground.
+TEST(TraversabilityMap, AWallBelowTheSensorIsNoLedge) {
+  Scene s = room(0.0, false);
+  s.add(Rect{1, 3.4, Vec3(0, 0, 0), Vec3(2.0, 0, 2.5), {}});  // a wall from the corner
+  const Vec3 eye(1.0, 4.0, 0.7);
+  VoxelCache cache = fine_cache();
+  // A first scan sees the wall up to a little above the sensor (a VLP-16's
+  // +15 degrees at 1 m), not the wall above the ledge it makes.
+  std::vector<Vec3f> pts = s.visible_from(s.sample(0.02), eye);
+  std::erase_if(pts, [](const Vec3f& p) { return p.z() > 0.8f; });
+  (void)cache.insert(pts, eye.cast<float>());
+  std::vector<Vec3> voxels;
+  std::vector<std::uint8_t> flags;
+  cache.collect_means_in_range(eye, 12.0, voxels, flags);
+  std::size_t walls = 0;
+  for (std::size_t i = 0; i < voxels.size(); ++i) {
+    const Vec3& v = voxels[i];
+    const bool corner = v.x() < 0.2 && std::abs(v.y() - 3.4) < 0.2;
+    const bool on_wall =
+        v.z() > 0.1 && v.z() < 0.7 && !corner && (v.x() < 0.02 || std::abs(v.y() - 3.4) < 0.02);
+    if (on_wall && (flags[i] & voxel_flags::kSparse) == 0) {
+      EXPECT_NE(flags[i] & voxel_flags::kVertical, 0) << v.transpose();
+      ++walls;
+    }
+    if (std::abs(v.z()) < 0.01 && v.x() > 0.2 && std::abs(v.y() - 3.4) > 0.2) {
+      EXPECT_EQ(flags[i] & voxel_flags::kVertical, 0) << v.transpose();
+    }
+  }
+  EXPECT_GT(walls, 50u);
+  std::vector<std::uint8_t> above_only(flags.size());
+  for (std::size_t i = 0; i < flags.size(); ++i) {
+    above_only[i] = flags[i] & voxel_flags::kSeenFromAbove;
+  }
+  auto highest_near_wall = [&](std::span<const std::uint8_t> f) {
+    TraversabilityMap map;
+    map.update(voxels, eye, 10.0, f);
+    std::vector<Vec3> cells;
+    map.traversable_within(Vec3(0.3, 3.7, 0.0), 0.6, -1.0, 3.0, cells);
+    double top = -1.0;
+    for (const Vec3& c : cells) top = std::max(top, c.z());
+    return top;
+  };
+  EXPECT_GT(highest_near_wall(above_only), 0.3);  // the ledge on the wall
+  const double after = highest_near_wall(flags);
+  EXPECT_LT(after, 0.05);
+  EXPECT_GE(after, -0.05);  // the floor at the wall's foot stays
+}
+
 // A mezzanine 2 m over half the room, seen from beneath it: its underside is
 // not ground (before the flags it was, at z = 2, a "floor" the planner sent
 // the robot onto: the underside of a flight above a landing made a ramp).
@@ -525,10 +579,10 @@ TEST(TraversabilityMap, ASurfaceSeenOnlyFromBelowIsNotGround) {
   std::size_t below = 0;
   for (std::size_t i = 0; i < voxels.size(); ++i) {
     if (std::abs(voxels[i].z() - 2.0) < 0.05 && voxels[i].x() < 4.9) {
-      EXPECT_EQ(from_above[i], 0) << voxels[i].transpose();
+      EXPECT_EQ(from_above[i] & voxel_flags::kSeenFromAbove, 0) << voxels[i].transpose();
       ++below;
     } else if (std::abs(voxels[i].z()) < 0.05) {
-      EXPECT_EQ(from_above[i], 1) << voxels[i].transpose();
+      EXPECT_NE(from_above[i] & voxel_flags::kSeenFromAbove, 0) << voxels[i].transpose();
     }
   }
   EXPECT_GT(below, 100u);

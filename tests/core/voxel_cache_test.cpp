@@ -127,5 +127,69 @@ TEST(VoxelCache, EvictionDropsOnlyFarBlocks) {
   EXPECT_EQ(cache.insert(Vec3(25.05, 0.05, 0.05), Vec3(0, 5, 0)).inserted, 1u);
 }
 
+// Planes through a 0.15 m voxel, sampled with 1 cm of noise across them: a
+// wall and surfaces steeper than about 72 degrees are vertical, floors and a
+// 38 degree ramp (the UGV's limit) are not; fewer than three points or too
+// little spread in height say nothing. The flags reach collect_means_in_range.
+TEST(VoxelCache, VerticalSurfacesAreFlaggedAndGroundIsNot) {
+  constexpr double kVoxel = 0.15;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.0, kVoxel);
+  std::normal_distribution<double> noise(0.0, 0.01);
+  // The points of a plane of slope `deg` rising along x, in voxel (0, 0, 0).
+  auto plane = [&](double deg) {
+    const double t = std::tan(deg * std::acos(-1.0) / 180.0);
+    std::vector<Vec3> pts;
+    while (pts.size() < 60) {
+      const double a = u(rng);
+      const double y = u(rng);
+      // Along the slope: x = a, z = a * t (steep planes: z = a, x = a / t).
+      Vec3 p = t <= 1.0 ? Vec3(a, y, a * t) : Vec3(a / t, y, a);
+      const Vec3 n = Vec3(-std::sin(std::atan(t)), 0.0, std::cos(std::atan(t)));
+      p += noise(rng) * n;
+      if ((p.array() >= 0.0).all() && (p.array() < kVoxel).all()) pts.push_back(p);
+    }
+    return pts;
+  };
+  auto vertical = [&](const std::vector<Vec3>& pts) {
+    const Gaussian3 g = fit_gaussian(pts);
+    return is_vertical_surface(static_cast<std::uint32_t>(pts.size()), g.covariance, kVoxel);
+  };
+  EXPECT_FALSE(vertical(plane(0.0)));
+  EXPECT_FALSE(vertical(plane(38.0)));
+  EXPECT_FALSE(vertical(plane(60.0)));
+  EXPECT_TRUE(vertical(plane(80.0)));
+  EXPECT_TRUE(vertical(plane(90.0)));
+  const std::vector<Vec3> wall = plane(90.0);
+  EXPECT_FALSE(is_vertical_surface(2, fit_gaussian(wall).covariance, kVoxel));
+  // A wall's strip 1 cm tall: too little spread in height to tell.
+  Mat3 thin = fit_gaussian(wall).covariance;
+  thin(2, 2) = 1e-4;
+  thin(0, 2) = thin(2, 0) = thin(1, 2) = thin(2, 1) = 0.0;
+  EXPECT_FALSE(is_vertical_surface(60, thin, kVoxel));
+  EXPECT_FALSE(is_vertical_surface(60, Mat3::Constant(std::nan("")), kVoxel));
+
+  VoxelCacheOptions o;
+  o.voxel_size_m = kVoxel;
+  VoxelCache cache(o);
+  for (const Vec3& p : wall) (void)cache.insert(p, Vec3(1.0, 0.05, 1.0));  // from above
+  (void)cache.insert(Vec3(1.05, 0.05, 0.05), Vec3(1.0, 0.05, 1.0));        // one point
+  for (const Vec3& p : plane(0.0)) (void)cache.insert(p + Vec3(0.3, 0, 0), Vec3(0.3, 0, -1));
+  std::vector<Vec3> means;
+  std::vector<std::uint8_t> flags;
+  cache.collect_means_in_range(Vec3(0.5, 0, 0), 2.0, means, flags);
+  ASSERT_EQ(means.size(), 3u);
+  ASSERT_EQ(flags.size(), 3u);
+  for (std::size_t i = 0; i < means.size(); ++i) {
+    if (means[i].x() < 0.15) {
+      EXPECT_EQ(flags[i], voxel_flags::kSeenFromAbove | voxel_flags::kVertical);
+    } else if (means[i].x() > 1.0) {
+      EXPECT_EQ(flags[i], voxel_flags::kSeenFromAbove | voxel_flags::kSparse);
+    } else {
+      EXPECT_EQ(flags[i], 0);  // a floor seen only from below
+    }
+  }
+}
+
 }  // namespace
 }  // namespace sightline::core

@@ -85,15 +85,17 @@ class TraversabilityMap {
   /// `voxel_means` (every voxel of the map's cache there, e.g.
   /// collect_means_in_range(center, radius_m + body_height_m)); cells
   /// elsewhere are kept.
-  /// `seen_from_above`, when not empty, parallels `voxel_means`
-  /// (VoxelStats::seen_from_above): a level's ground is then its highest
-  /// voxel seen from above, the voxels over it are obstacles, and a level
-  /// seen only from below (a slab's or a flight's underside) is all obstacle,
-  /// never ground. Empty: every level's top is ground. A size mismatch, a
+  /// `flags`, when not empty, parallels `voxel_means` (the voxel_flags of
+  /// VoxelCache::collect_means_in_range): a level's ground is then its
+  /// highest voxel seen from above that is not a wall (kVertical) and, in a
+  /// stack that holds a wall, not sparse (kSparse); the voxels over it are
+  /// obstacles, and a level seen only from below (a slab's or a flight's
+  /// underside) or only as a wall is all obstacle, never ground. Empty: every
+  /// level's top is ground. A size mismatch, a
   /// radius outside [0, kMaxQueryRadiusM] or a centre not finite or beyond
   /// kMaxCoordinateM changes nothing.
   void update(std::span<const Vec3> voxel_means, const Vec3& center, double radius_m,
-              std::span<const std::uint8_t> seen_from_above = {});
+              std::span<const std::uint8_t> flags = {});
 
   /// Marks the place a robot stands on (its base, on the ground) as ground:
   /// every cell within the footprint radius, at the base's height. The cell

@@ -49,6 +49,29 @@ struct VoxelStats {
   bool seen_from_above = false;
 };
 
+/// Per-voxel surface hints for the traversability map, as bits
+/// (VoxelCache::collect_means_in_range).
+namespace voxel_flags {
+/// VoxelStats::seen_from_above.
+inline constexpr std::uint8_t kSeenFromAbove = 1;
+/// is_vertical_surface(): the points lie on a wall, not on ground.
+inline constexpr std::uint8_t kVertical = 2;
+/// Fewer than kMinShapePoints points: too few for a shape.
+inline constexpr std::uint8_t kSparse = 4;
+}  // namespace voxel_flags
+
+/// Points a voxel needs before its covariance says anything about its shape.
+inline constexpr std::uint32_t kMinShapePoints = 3;
+
+/// Whether the points of a voxel of edge `voxel_m` (their count and
+/// population covariance) lie on a surface steeper than about 72 degrees: they
+/// spread in height (a standard deviation of at least a tenth of the voxel)
+/// while, across some horizontal direction, their variance is at most a tenth
+/// of that in height (the cotangent squared of the surface's slope). A plane
+/// of slope theta has the ratio cot^2(theta). On the building's walls, with 1 cm
+/// of range noise and 0.15 m voxels, the ratio was 0.003-0.07; on its floors 39-300.
+bool is_vertical_surface(std::uint32_t count, const Mat3& covariance, double voxel_m);
+
 /// What an insertion did with its points.
 struct InsertCounts {
   std::size_t inserted = 0;
@@ -87,10 +110,10 @@ class VoxelCache {
   /// Appends the mean of every voxel within `radius_m` of `center` (cheaper
   /// than collect_in_range when the statistics are not needed).
   void collect_means_in_range(const Vec3& center, double radius_m, std::vector<Vec3>& out) const;
-  /// The same, with VoxelStats::seen_from_above of each voxel appended to
-  /// `seen_from_above` (parallel to `out`).
+  /// The same, with the voxel_flags of each voxel appended to `flags`
+  /// (parallel to `out`).
   void collect_means_in_range(const Vec3& center, double radius_m, std::vector<Vec3>& out,
-                              std::vector<std::uint8_t>& seen_from_above) const;
+                              std::vector<std::uint8_t>& flags) const;
 
   /// Key of the voxel containing `point`, or nullopt-like kNoVoxel when the
   /// point is not finite or outside the grid.
