@@ -211,6 +211,7 @@ struct Agent::Impl {
   std::optional<core::Vec3> selected_goal;         // the selection's goal (a UAV may stop short)
   std::optional<core::FrontierKey> goal_frontier;  // when it is a frontier's
   std::optional<std::vector<core::Vec3>> pending_path;
+  std::vector<core::Vec3> active_path;  // the last path handed over (path_ahead_lost())
   double last_plan_s = -1e9;
   double last_failure_s = -1e9;
   double last_dump_s = -1e9;                     // SL_AGENT_DEBUG_FRONTIERS
@@ -239,6 +240,10 @@ struct Agent::Impl {
   static constexpr std::size_t kMaxBlocksPerGoal = 3;
   /// ... within this distance of each other, metres.
   static constexpr double kBlockPlaceM = 2.0;
+  /// path_ahead_lost(): how far ahead of the base a path is checked, and how
+  /// near a traversable cell each of its points must stay, metres.
+  static constexpr double kCheckAheadM = 4.0;
+  static constexpr double kOnPathM = 0.1;
   /// Legs of a topometric route longer than this are not refined, metres.
   static constexpr double kMaxRefinedLegM = 12.0;
   /// Revisit edges (detect_revisit_edges): to own nodes within this radius,
@@ -450,6 +455,32 @@ struct Agent::Impl {
     pending_path = path ? std::move(*path) : std::vector<core::Vec3>{};
     path_active = pending_path->size() >= 2;
     last_plan_s = now;
+    active_path = *pending_path;
+  }
+
+  // UGV: whether the map, since the path was planned, has lost a place on it
+  // within kCheckAheadM of the base (a wall seen at last beside a stair's
+  // foot, a door jamb): the vehicle would drive the old path into it and
+  // be blocked. (Building, run seed 1: blocked at the same stair foot by
+  // the spine wall, three times per goal, five goals; the path was planned
+  // before that wall's face was seen.)
+  bool path_ahead_lost() const {
+    if (options.kind != VehicleKind::kUgv || !path_active || backing_off ||
+        active_path.size() < 2) {
+      return false;
+    }
+    std::size_t nearest = 0;
+    for (std::size_t i = 1; i < active_path.size(); ++i) {
+      if ((active_path[i] - base).squaredNorm() < (active_path[nearest] - base).squaredNorm()) {
+        nearest = i;
+      }
+    }
+    double ahead = 0.0;
+    for (std::size_t i = nearest + 1; i < active_path.size() && ahead < kCheckAheadM; ++i) {
+      ahead += (active_path[i] - active_path[i - 1]).norm();
+      if (!ground.nearest_traversable(active_path[i], kOnPathM)) return true;
+    }
+    return false;
   }
 
   void clear_goal() {
@@ -503,21 +534,6 @@ struct Agent::Impl {
   void select_and_plan() {
     for (int attempt = 0; attempt < 5; ++attempt) {
       const std::vector<core::FrontierSummary> frontiers = candidate_frontiers();
-      // SL_AGENT_DEBUG_FRONTIERS=PERIOD_S (20 when not a number above 0).
-      const char* dump = std::getenv("SL_AGENT_DEBUG_FRONTIERS");
-      const double dump_period_s = dump && std::atof(dump) > 0.0 ? std::atof(dump) : 20.0;
-      if (dump && now - last_dump_s >= dump_period_s) {
-        last_dump_s = now;
-        for (const auto& f : frontiers) {
-          const core::Vec3 m = f.gaussian.mean;
-          const core::Vec3 o = f.observer.value_or(core::Vec3::Constant(-99));
-          std::fprintf(stderr,
-                       "t=%.1f agent %u frontier %u/%lu mean (%.1f %.1f %.1f) area %.1f observer "
-                       "(%.1f %.1f %.1f) reward %.2f\n",
-                       now, id, f.owner, static_cast<unsigned long>(f.uid), m.x(), m.y(), m.z(),
-                       f.area_m2, o.x(), o.y(), o.z(), f.reward);
-        }
-      }
       const std::vector<core::FrontierKey> others = taken();
       core::SelectionContext ctx;
       ctx.time_s = now;
@@ -540,6 +556,25 @@ struct Agent::Impl {
           return straight;
         };
       }
+      // SL_AGENT_DEBUG_FRONTIERS=PERIOD_S (20 when not a number above 0):
+      // each candidate with its eq. 14 factor and topometric distance.
+      const char* dump = std::getenv("SL_AGENT_DEBUG_FRONTIERS");
+      const double dump_period_s = dump && std::atof(dump) > 0.0 ? std::atof(dump) : 20.0;
+      if (dump && now - last_dump_s >= dump_period_s) {
+        last_dump_s = now;
+        for (const auto& f : frontiers) {
+          const core::Vec3 m = f.gaussian.mean;
+          const core::Vec3 o = f.observer.value_or(core::Vec3::Constant(-99));
+          const double factor =
+              f.observer ? discount.factor(f.discount_at.value_or(*f.observer), id, f.owner) : 0.0;
+          const std::optional<double> d = topo_distance(core::key_of(f));
+          std::fprintf(stderr,
+                       "t=%.1f agent %u frontier %u/%lu mean (%.1f %.1f %.1f) area %.1f observer "
+                       "(%.1f %.1f %.1f) reward %.2f factor %.3f topo %.1f\n",
+                       now, id, f.owner, static_cast<unsigned long>(f.uid), m.x(), m.y(), m.z(),
+                       f.area_m2, o.x(), o.y(), o.z(), f.reward, factor, d.value_or(-1.0));
+        }
+      }
       const core::Selection sel = selector->select(ctx);
       if (!sel.has_goal() && selector->failure_count() > 0 &&
           now - last_failure_s >= options.retry_failed_s) {
@@ -556,7 +591,7 @@ struct Agent::Impl {
       }
       const bool same = goal_frontier && *goal_frontier == *sel.frontier && selected_goal &&
                         (*selected_goal - sel.goal).norm() < 0.5;
-      if (same && now - last_plan_s < options.replan_period_s) return;
+      if (same && now - last_plan_s < options.replan_period_s && !path_ahead_lost()) return;
       auto path = plan(sel.goal, sel.frontier);
       if (std::getenv("SL_AGENT_DEBUG")) {
         std::fprintf(stderr,

@@ -376,5 +376,40 @@ TEST(Agent, AFrontierGoalFailsOnTheThirdBlockAtOnePlace) {
   EXPECT_EQ(a.stats().goals_failed, failed);
 }
 
+// A path the map loses ahead of the base (a box seen only once the robot is
+// on its way) is planned again at the next update, not when the replan
+// period runs out, and the new one goes round the box.
+TEST(Agent, APathTheMapLosesAheadIsPlannedAgain) {
+  const Scene open_room = room();
+  Scene with_box = room();
+  const Box box{Vec3(4.0, 2.6, 0.15), Vec3(4.6, 3.4, 1.2)};
+  with_box.add_box(box);
+  AgentOptions o;
+  o.replan_period_s = 600.0;  // only a lost path makes it plan again
+  Agent a(1, o, Vec3(1.5, 3, 0.15));
+  a.explore();
+  double t = 0.0;
+  (void)drive_along_x(a, open_room, open_room.sample(0.04), o.sensor_height_m, t, 1.5, 10);
+  const auto goal = a.goal();
+  ASSERT_TRUE(goal.has_value());  // the doorway's frontier
+  auto first = a.take_path();
+  ASSERT_TRUE(first && first->size() >= 2);
+  // (The box's far faces are not seen from this side: only its outline,
+  // grown by 0.1 m, is kept clear of.)
+  auto through_box = [&](const std::vector<Vec3>& path) {
+    return std::any_of(path.begin(), path.end(), [&](const Vec3& q) {
+      return q.x() > box.lo.x() - 0.1 && q.x() < box.hi.x() + 0.1 && q.y() > box.lo.y() - 0.1 &&
+             q.y() < box.hi.y() + 0.1;
+    });
+  };
+  ASSERT_TRUE(through_box(*first));  // straight along y = 3
+  (void)drive_along_x(a, with_box, with_box.sample(0.04), o.sensor_height_m, t, 2.6, 10);
+  ASSERT_TRUE(a.goal().has_value());
+  ASSERT_LT((*a.goal() - *goal).norm(), 0.5);  // the same goal: only the path changed
+  const auto second = a.take_path();
+  ASSERT_TRUE(second && second->size() >= 2);
+  EXPECT_FALSE(through_box(*second));
+}
+
 }  // namespace
 }  // namespace sightline::agent
