@@ -36,8 +36,8 @@ Status validate(const TraversabilityOptions& o) {
 
 namespace {
 
-constexpr std::uint8_t kKnownFlags =
-    voxel_flags::kSeenFromAbove | voxel_flags::kVertical | voxel_flags::kSparse;
+constexpr std::uint8_t kKnownFlags = voxel_flags::kSeenFromAbove | voxel_flags::kVertical |
+                                     voxel_flags::kSparse | voxel_flags::kThin;
 
 // A sample's voxel_flags (held in w as a small whole number).
 bool has(const Eigen::Vector4f& sample, std::uint8_t flag) {
@@ -192,20 +192,30 @@ void TraversabilityMap::update(std::span<const Vec3> voxel_means, const Vec3& ce
           if (!top) continue;
           // The level's ground: its highest voxel seen from above that is
           // not a wall; what lies over it is obstacle, and a level seen only
-          // from below (or only as a wall) has none. Where the stack holds a
-          // wall, a voxel of too few points to have a shape is no ground
-          // either: a wall's top seen from a sensor above it was a ledge,
-          // and the columns along a wall a stair up it.
-          bool wall = false;
-          for (std::size_t j = start; j <= i; ++j)
-            wall = wall || has(pts[j], voxel_flags::kVertical);
-          std::size_t g = i + 1;
-          for (std::size_t j = i + 1; j-- > start;) {
-            if (has(pts[j], voxel_flags::kSeenFromAbove) && !has(pts[j], voxel_flags::kVertical) &&
-                !(wall && has(pts[j], voxel_flags::kSparse))) {
-              g = j;
+          // from below (or only as a wall) has none. (A wall's voxels below
+          // the sensor are seen from above: its top was a ledge, and the
+          // columns along a wall a stair up it.)
+          // (Sorted by height: the first wall voxel is the stack's lowest.)
+          float wall_foot = std::numeric_limits<float>::infinity();
+          for (std::size_t j = start; j <= i; ++j) {
+            if (has(pts[j], voxel_flags::kVertical)) {
+              wall_foot = pts[j].z();
               break;
             }
+          }
+          std::size_t g = i + 1;
+          for (std::size_t j = i + 1; j-- > start;) {
+            if (!has(pts[j], voxel_flags::kSeenFromAbove) || has(pts[j], voxel_flags::kVertical)) {
+              continue;
+            }
+            // A voxel without a shape of its own (sparse, thin) over a wall
+            // rising more than a step to it is the wall's top, no ground;
+            // over a riser (a step) it is a tread seen at a grazing angle.
+            const bool shapeless =
+                has(pts[j], voxel_flags::kSparse) || has(pts[j], voxel_flags::kThin);
+            if (shapeless && pts[j].z() - wall_foot > options_.max_step_m) continue;
+            g = j;
+            break;
           }
           if (g > i) {
             for (std::size_t j = start; j <= i; ++j) obstacles.push_back(pts[j].head<3>());
@@ -603,6 +613,15 @@ void TraversabilityMap::traversable_within(const Vec3& p, double radius_m, doubl
       }
     }
   }
+}
+
+bool TraversabilityMap::traversable_at(const Vec3& p) const {
+  if (!p.allFinite() || p.head<2>().cwiseAbs().maxCoeff() > kMaxCoordinateM) return false;
+  const auto it = ground_.find(key(column_index(p.x()), column_index(p.y())));
+  if (it == ground_.end()) return false;
+  return std::any_of(it->second.begin(), it->second.end(), [&](const Level& l) {
+    return l.traversable && std::abs(static_cast<double>(l.z) - p.z()) <= options_.max_step_m;
+  });
 }
 
 std::optional<Vec3> TraversabilityMap::nearest_traversable(const Vec3& p, double max_distance_m,

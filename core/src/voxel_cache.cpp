@@ -84,17 +84,56 @@ VoxelStats to_stats(const Block& b, const Voxel& v) {
 
 }  // namespace
 
+namespace {
+
+// Eigenvalues (least, greatest) of the horizontal 2 x 2 block of a
+// covariance, and the unit direction of the greatest.
+struct Horizontal {
+  double least = 0.0, greatest = 0.0;
+  double ux = 1.0, uy = 0.0;
+};
+
+Horizontal horizontal_spread(const Mat3& c) {
+  const double a = c(0, 0), b = c(0, 1), d = c(1, 1);
+  const double mid = 0.5 * (a + d);
+  const double half = std::sqrt(0.25 * (a - d) * (a - d) + b * b);
+  Horizontal h;
+  h.least = mid - half;
+  h.greatest = mid + half;
+  // (b, greatest - a) or (greatest - d, b) is its eigenvector; the longer is
+  // the better conditioned.
+  double ux = b, uy = h.greatest - a;
+  if (std::hypot(h.greatest - d, b) > std::hypot(ux, uy)) {
+    ux = h.greatest - d;
+    uy = b;
+  }
+  const double n = std::hypot(ux, uy);
+  if (n > 0.0) {
+    h.ux = ux / n;
+    h.uy = uy / n;
+  }
+  return h;
+}
+
+}  // namespace
+
 bool is_vertical_surface(std::uint32_t count, const Mat3& covariance, double voxel_m) {
   if (count < kMinShapePoints || !covariance.allFinite()) return false;
-  const double vz = covariance(2, 2);
+  const Horizontal h = horizontal_spread(covariance);
+  double vz = covariance(2, 2);
+  if (h.greatest > 0.0) {
+    const double cuz = h.ux * covariance(0, 2) + h.uy * covariance(1, 2);
+    vz -= cuz * cuz / h.greatest;
+  }
   const double min_spread = 0.1 * voxel_m;
   if (!(vz >= min_spread * min_spread)) return false;
-  // The least eigenvalue of the horizontal 2 x 2 block.
-  const double a = covariance(0, 0);
-  const double b = covariance(0, 1);
-  const double c = covariance(1, 1);
-  const double across = 0.5 * (a + c) - std::sqrt(0.25 * (a - c) * (a - c) + b * b);
-  return across <= 0.1 * vz;
+  return h.least <= 0.2 * vz;
+}
+
+bool is_thin(std::uint32_t count, const Mat3& covariance, double voxel_m) {
+  if (count < kMinShapePoints || !covariance.allFinite()) return false;
+  const double w = 0.1 * voxel_m;
+  return horizontal_spread(covariance).least < w * w;
 }
 
 struct VoxelCache::Impl {
@@ -345,7 +384,9 @@ void VoxelCache::collect_means_in_range(const Vec3& center, double radius_m, std
       const double inv = 1.0 / static_cast<double>(v.count);
       Mat3 c;
       c << v.m2[0], v.m2[1], v.m2[2], v.m2[1], v.m2[3], v.m2[4], v.m2[2], v.m2[4], v.m2[5];
-      if (is_vertical_surface(v.count, c * inv, voxel_m)) f |= voxel_flags::kVertical;
+      c *= inv;
+      if (is_vertical_surface(v.count, c, voxel_m)) f |= voxel_flags::kVertical;
+      if (is_thin(v.count, c, voxel_m)) f |= voxel_flags::kThin;
     }
     flags.push_back(f);
   });

@@ -563,6 +563,43 @@ TEST(TraversabilityMap, AWallBelowTheSensorIsNoLedge) {
   EXPECT_GE(after, -0.05);  // the floor at the wall's foot stays
 }
 
+// The ground of one column from hand-made voxels and flags (the traversable
+// cell's height, -99 for none): a voxel with no shape of its own (sparse or
+// thin) on top of a wall taller than a step is the wall's top, no ground; on
+// top of a riser (a step) it is the tread.
+TEST(TraversabilityMap, AShapelessTopCountsOverAStepButNotOverAWall) {
+  namespace vf = voxel_flags;
+  auto ground_of = [](const std::vector<Vec3>& voxels, const std::vector<std::uint8_t>& flags) {
+    TraversabilityMap map;
+    map.update(voxels, Vec3(0.07, 0.07, 0.0), 1.0, flags);
+    std::vector<Vec3> cells;
+    map.traversable_within(Vec3(0.07, 0.07, 0.0), 0.1, -1.0, 3.0, cells);
+    return cells.size() == 1 ? cells.front().z() : -99.0;
+  };
+  const std::uint8_t above = vf::kSeenFromAbove;
+  const std::uint8_t wall = vf::kSeenFromAbove | vf::kVertical;
+  for (const std::uint8_t shapeless :
+       {std::uint8_t(above | vf::kSparse), std::uint8_t(above | vf::kThin)}) {
+    // A riser (0.05-0.15 m) under a tread seen at a grazing angle (0.17 m).
+    EXPECT_NEAR(ground_of({Vec3(0.07, 0.07, 0.05), Vec3(0.07, 0.07, 0.12), Vec3(0.07, 0.07, 0.17)},
+                          {wall, wall, shapeless}),
+                0.17, 1e-5);
+    // A wall from the floor (0.0) to 0.5 m, its top strip at 0.55: the
+    // ground is the floor, and the wall over it leaves no room there.
+    EXPECT_EQ(ground_of({Vec3(0.07, 0.07, 0.0), Vec3(0.07, 0.07, 0.15), Vec3(0.07, 0.07, 0.3),
+                         Vec3(0.07, 0.07, 0.45), Vec3(0.07, 0.07, 0.55)},
+                        {above, wall, wall, wall, shapeless}),
+              -99.0);
+  }
+  // A shaped top over the same wall is ground (a real ledge), and a wall
+  // alone is none.
+  EXPECT_NEAR(ground_of({Vec3(0.07, 0.07, 0.0), Vec3(0.07, 0.07, 0.15), Vec3(0.07, 0.07, 0.3),
+                         Vec3(0.07, 0.07, 0.45), Vec3(0.07, 0.07, 0.55)},
+                        {above, wall, wall, wall, above}),
+              0.55, 1e-5);
+  EXPECT_EQ(ground_of({Vec3(0.07, 0.07, 0.15), Vec3(0.07, 0.07, 0.3)}, {wall, wall}), -99.0);
+}
+
 // A mezzanine 2 m over half the room, seen from beneath it: its underside is
 // not ground (before the flags it was, at z = 2, a "floor" the planner sent
 // the robot onto: the underside of a flight above a landing made a ramp).

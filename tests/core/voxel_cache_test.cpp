@@ -128,9 +128,9 @@ TEST(VoxelCache, EvictionDropsOnlyFarBlocks) {
 }
 
 // Planes through a 0.15 m voxel, sampled with 1 cm of noise across them: a
-// wall and surfaces steeper than about 72 degrees are vertical, floors and a
-// 38 degree ramp (the UGV's limit) are not; fewer than three points or too
-// little spread in height say nothing. The flags reach collect_means_in_range.
+// wall and surfaces steeper than about 66 degrees are vertical, floors and
+// 38 and 60 degree ramps are not; fewer than three points or too little
+// spread in height say nothing. The flags reach collect_means_in_range.
 TEST(VoxelCache, VerticalSurfacesAreFlaggedAndGroundIsNot) {
   constexpr double kVoxel = 0.15;
   std::mt19937 rng(7);
@@ -168,6 +168,21 @@ TEST(VoxelCache, VerticalSurfacesAreFlaggedAndGroundIsNot) {
   thin(0, 2) = thin(2, 0) = thin(1, 2) = thin(2, 1) = 0.0;
   EXPECT_FALSE(is_vertical_surface(60, thin, kVoxel));
   EXPECT_FALSE(is_vertical_surface(60, Mat3::Constant(std::nan("")), kVoxel));
+  // One scan line rising across a 38 degree ramp: thin, but no wall (its
+  // height follows its run); a tread's edge with its riser (an L) neither.
+  std::vector<Vec3> line;
+  std::vector<Vec3> edge;
+  for (int i = 0; i < 40; ++i) {
+    const double a = kVoxel * (i + 0.5) / 40.0;
+    line.emplace_back(a * std::cos(0.66), 0.07 + noise(rng), a * std::sin(0.66));
+    edge.emplace_back(i % 2 == 0 ? a : 0.0, u(rng), i % 2 == 0 ? kVoxel : kVoxel - a);
+  }
+  EXPECT_FALSE(vertical(line));
+  EXPECT_TRUE(is_thin(40, fit_gaussian(line).covariance, kVoxel));
+  EXPECT_FALSE(vertical(edge));
+  EXPECT_FALSE(is_thin(40, fit_gaussian(edge).covariance, kVoxel));
+  EXPECT_FALSE(is_thin(60, fit_gaussian(plane(0.0)).covariance, kVoxel));
+  EXPECT_TRUE(is_thin(60, fit_gaussian(wall).covariance, kVoxel));
 
   VoxelCacheOptions o;
   o.voxel_size_m = kVoxel;
@@ -182,7 +197,8 @@ TEST(VoxelCache, VerticalSurfacesAreFlaggedAndGroundIsNot) {
   ASSERT_EQ(flags.size(), 3u);
   for (std::size_t i = 0; i < means.size(); ++i) {
     if (means[i].x() < 0.15) {
-      EXPECT_EQ(flags[i], voxel_flags::kSeenFromAbove | voxel_flags::kVertical);
+      EXPECT_EQ(flags[i],
+                voxel_flags::kSeenFromAbove | voxel_flags::kVertical | voxel_flags::kThin);
     } else if (means[i].x() > 1.0) {
       EXPECT_EQ(flags[i], voxel_flags::kSeenFromAbove | voxel_flags::kSparse);
     } else {

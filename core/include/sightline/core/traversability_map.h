@@ -87,11 +87,12 @@ class TraversabilityMap {
   /// elsewhere are kept.
   /// `flags`, when not empty, parallels `voxel_means` (the voxel_flags of
   /// VoxelCache::collect_means_in_range): a level's ground is then its
-  /// highest voxel seen from above that is not a wall (kVertical) and, in a
-  /// stack that holds a wall, not sparse (kSparse); the voxels over it are
-  /// obstacles, and a level seen only from below (a slab's or a flight's
-  /// underside) or only as a wall is all obstacle, never ground. Empty: every
-  /// level's top is ground. A size mismatch, a
+  /// highest voxel seen from above that is not a wall (kVertical) and, when
+  /// it has no shape of its own (kSparse, kThin), does not top a wall rising
+  /// more than max_step_m to it; the voxels over it are obstacles, and a
+  /// level seen only from below (a slab's or a flight's underside) or only
+  /// as a wall is all obstacle, never ground. Empty: every level's top is
+  /// ground. A size mismatch, a
   /// radius outside [0, kMaxQueryRadiusM] or a centre not finite or beyond
   /// kMaxCoordinateM changes nothing.
   void update(std::span<const Vec3> voxel_means, const Vec3& center, double radius_m,
@@ -121,6 +122,11 @@ class TraversabilityMap {
   /// tread beside a frontier beats the floor below it. z_weight below 1 or not finite: nullopt.
   std::optional<Vec3> nearest_traversable(const Vec3& p, double max_distance_m,
                                           double z_weight = 1.0) const;
+
+  /// Whether the cell holding `p` has a traversable level within max_step_m
+  /// of p.z(): a path's point (a level's clear position lies in its cell)
+  /// is still on traversable ground. False for a point not finite.
+  bool traversable_at(const Vec3& p) const;
 
   /// Appends the ground point of every traversable cell whose column lies
   /// within `radius_m` (horizontally) of `p` and whose height is within

@@ -58,19 +58,28 @@ inline constexpr std::uint8_t kSeenFromAbove = 1;
 inline constexpr std::uint8_t kVertical = 2;
 /// Fewer than kMinShapePoints points: too few for a shape.
 inline constexpr std::uint8_t kSparse = 4;
+/// is_thin(): no extent across some horizontal direction (a scan line, or a
+/// strip of a wall too short to tell its slope).
+inline constexpr std::uint8_t kThin = 8;
 }  // namespace voxel_flags
 
 /// Points a voxel needs before its covariance says anything about its shape.
 inline constexpr std::uint32_t kMinShapePoints = 3;
 
 /// Whether the points of a voxel of edge `voxel_m` (their count and
-/// population covariance) lie on a surface steeper than about 72 degrees: they
-/// spread in height (a standard deviation of at least a tenth of the voxel)
-/// while, across some horizontal direction, their variance is at most a tenth
-/// of that in height (the cotangent squared of the surface's slope). A plane
-/// of slope theta has the ratio cot^2(theta). On the building's walls, with 1 cm
-/// of range noise and 0.15 m voxels, the ratio was 0.003-0.07; on its floors 39-300.
+/// population covariance) lie on a surface steeper than about 66 degrees.
+/// Along the horizontal direction u of their greatest spread, a plane's
+/// height varies independently of u (a wall) or with it (a line rising
+/// along u, e.g. one scan line across a ramp); the height's variance left
+/// once u explains what it can must be at least (voxel_m / 10)^2, and the
+/// variance across u at most a fifth of it. A plane of slope theta has the
+/// ratio cot^2(theta). On the building's walls, with 1 cm of range noise and
+/// 0.15 m voxels, it was 0.003-0.07; on its floors 39-300.
 bool is_vertical_surface(std::uint32_t count, const Mat3& covariance, double voxel_m);
+/// Whether the points spread less than voxel_m / 10 (standard deviation)
+/// across some horizontal direction (1.5 cm for 0.15 m voxels; a floor's
+/// voxels spread about 4 cm).
+bool is_thin(std::uint32_t count, const Mat3& covariance, double voxel_m);
 
 /// What an insertion did with its points.
 struct InsertCounts {
