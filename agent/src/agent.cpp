@@ -212,6 +212,7 @@ struct Agent::Impl {
   std::optional<core::FrontierKey> goal_frontier;  // when it is a frontier's
   std::optional<std::vector<core::Vec3>> pending_path;
   std::vector<core::Vec3> active_path;  // the last path handed over (path_ahead_lost())
+  std::vector<std::uint8_t> on_ground;  // per point of it: on a traversable cell when handed over
   double last_plan_s = -1e9;
   double last_failure_s = -1e9;
   double last_dump_s = -1e9;                     // SL_AGENT_DEBUG_FRONTIERS
@@ -240,10 +241,8 @@ struct Agent::Impl {
   static constexpr std::size_t kMaxBlocksPerGoal = 3;
   /// ... within this distance of each other, metres.
   static constexpr double kBlockPlaceM = 2.0;
-  /// path_ahead_lost(): how far ahead of the base a path is checked, and how
-  /// near a traversable cell each of its points must stay, metres.
+  /// path_ahead_lost(): how far ahead of the base a path is checked, metres.
   static constexpr double kCheckAheadM = 4.0;
-  static constexpr double kOnPathM = 0.1;
   /// Legs of a topometric route longer than this are not refined, metres.
   static constexpr double kMaxRefinedLegM = 12.0;
   /// Revisit edges (detect_revisit_edges): to own nodes within this radius,
@@ -456,14 +455,21 @@ struct Agent::Impl {
     path_active = pending_path->size() >= 2;
     last_plan_s = now;
     active_path = *pending_path;
+    // Only points on traversable cells now can be lost later (a route's
+    // topometric nodes and a back-off's bases need not be on one).
+    on_ground.assign(active_path.size(), 0);
+    if (options.kind == VehicleKind::kUgv) {
+      for (std::size_t i = 0; i < active_path.size(); ++i) {
+        on_ground[i] = ground.traversable_at(active_path[i]) ? 1 : 0;
+      }
+    }
   }
 
-  // UGV: whether the map, since the path was planned, has lost a place on it
-  // within kCheckAheadM of the base (a wall seen at last beside a stair's
-  // foot, a door jamb): the vehicle would drive the old path into it and
-  // be blocked. (Building, run seed 1: blocked at the same stair foot by
-  // the spine wall, three times per goal, five goals; the path was planned
-  // before that wall's face was seen.)
+  // UGV: whether the map, since the path was handed over, has lost a cell
+  // of it (one traversable then) within kCheckAheadM of the base (a wall seen at last beside a
+  // stair's foot, a door jamb): the vehicle would drive the old path into it and be blocked.
+  // (Building, run seed 1: blocked at the same stair foot by the spine wall, three times per goal,
+  // five goals; the path was planned before that wall's face was seen.)
   bool path_ahead_lost() const {
     if (options.kind != VehicleKind::kUgv || !path_active || backing_off ||
         active_path.size() < 2) {
@@ -476,9 +482,10 @@ struct Agent::Impl {
       }
     }
     double ahead = 0.0;
-    for (std::size_t i = nearest + 1; i < active_path.size() && ahead < kCheckAheadM; ++i) {
+    for (std::size_t i = nearest + 1; i < active_path.size(); ++i) {
       ahead += (active_path[i] - active_path[i - 1]).norm();
-      if (!ground.nearest_traversable(active_path[i], kOnPathM)) return true;
+      if (ahead > kCheckAheadM) break;
+      if (on_ground[i] != 0 && !ground.traversable_at(active_path[i])) return true;
     }
     return false;
   }
@@ -1004,12 +1011,13 @@ struct Agent::Impl {
 
   void update_ground() {
     std::vector<core::Vec3> voxels;
-    std::vector<std::uint8_t> from_above;
+    std::vector<std::uint8_t> flags;
     ground_cache.collect_means_in_range(base, options.pipeline.point_set.max_range_m + 2.0, voxels,
-                                        from_above);
-    // Only surfaces seen from above are ground: the underside of a flight
-    // seen from beneath it is not a ramp.
-    ground.update(voxels, base, options.pipeline.point_set.max_range_m, from_above);
+                                        flags);
+    // Only surfaces seen from above and not walls are ground: the underside
+    // of a flight seen from beneath it is not a ramp, nor a wall's face
+    // below the sensor a ledge (core::voxel_flags).
+    ground.update(voxels, base, options.pipeline.point_set.max_range_m, flags);
   }
 
   // The OctoMap baseline's update: frontier voxels regrown around the sensor;

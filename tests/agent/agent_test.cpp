@@ -403,6 +403,11 @@ TEST(Agent, APathTheMapLosesAheadIsPlannedAgain) {
     });
   };
   ASSERT_TRUE(through_box(*first));  // straight along y = 3
+  // With nothing new on the way, the path is kept.
+  (void)drive_along_x(a, open_room, open_room.sample(0.04), o.sensor_height_m, t, 1.5, 10);
+  ASSERT_TRUE(a.goal().has_value());
+  ASSERT_LT((*a.goal() - *goal).norm(), 0.5);
+  EXPECT_FALSE(a.take_path().has_value());
   (void)drive_along_x(a, with_box, with_box.sample(0.04), o.sensor_height_m, t, 2.6, 10);
   ASSERT_TRUE(a.goal().has_value());
   ASSERT_LT((*a.goal() - *goal).norm(), 0.5);  // the same goal: only the path changed
