@@ -688,7 +688,7 @@ struct Agent::Impl {
       target_best_s = now;
     }
     if (now - target_best_s > kTargetGiveUpS) return false;
-    if (path_active || now - last_plan_s < kTargetReplanS) return true;
+    if (!path_ahead_lost() && (path_active || now - last_plan_s < kTargetReplanS)) return true;
     set_path(plan_towards(*target));
     if (std::getenv("SL_AGENT_DEBUG")) {
       const core::Vec3 end = pending_path->empty() ? base : pending_path->back();

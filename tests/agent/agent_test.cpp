@@ -416,5 +416,36 @@ TEST(Agent, APathTheMapLosesAheadIsPlannedAgain) {
   EXPECT_FALSE(through_box(*second));
 }
 
+// The same for a goto: its path, kept while the vehicle follows it, is
+// planned again once the map loses a cell of it ahead.
+TEST(Agent, AGotoPathTheMapLosesAheadIsPlannedAgain) {
+  const Scene open_room = room();
+  Scene with_box = room();
+  const Box box{Vec3(4.0, 2.6, 0.15), Vec3(4.6, 3.4, 1.2)};
+  with_box.add_box(box);
+  AgentOptions o;
+  Agent a(1, o, Vec3(1.5, 3, 0.15));
+  double t = 0.0;
+  (void)drive_along_x(a, open_room, open_room.sample(0.04), o.sensor_height_m, t, 1.5, 5);
+  a.go_to(Vec3(5.5, 3, 0.15));
+  ASSERT_EQ(a.mode(), Mode::kGoto);
+  const auto first = a.take_path();
+  ASSERT_TRUE(first && first->size() >= 2);
+  auto through_box = [&](const std::vector<Vec3>& path) {
+    return std::any_of(path.begin(), path.end(), [&](const Vec3& q) {
+      return q.x() > box.lo.x() - 0.1 && q.x() < box.hi.x() + 0.1 && q.y() > box.lo.y() - 0.1 &&
+             q.y() < box.hi.y() + 0.1;
+    });
+  };
+  ASSERT_TRUE(through_box(*first));
+  (void)drive_along_x(a, open_room, open_room.sample(0.04), o.sensor_height_m, t, 1.6, 5);
+  EXPECT_FALSE(a.take_path().has_value());  // nothing new: the path is kept
+  (void)drive_along_x(a, with_box, with_box.sample(0.04), o.sensor_height_m, t, 2.2, 10);
+  ASSERT_EQ(a.mode(), Mode::kGoto);
+  const auto second = a.take_path();
+  ASSERT_TRUE(second && second->size() >= 2);
+  EXPECT_FALSE(through_box(*second));
+}
+
 }  // namespace
 }  // namespace sightline::agent

@@ -84,8 +84,12 @@ struct AgentOptions {
   double sync_dwell_s = 5.0;
   /// Voxels farther than this from the agent are dropped, metres.
   double cache_radius_m = 30.0;
-  /// A path is replanned at most this often while the goal stays, seconds.
-  double replan_period_s = 5.0;
+  /// A path is replanned at most this often while the goal stays, seconds:
+  /// with 0.5 s (T_min), at every update (every d_min = 1 m travelled), on
+  /// what the map has learnt since. With 5 s a UGV kept paths planned before
+  /// it saw a stair's walls (building, run seeds 1-2, 10 minutes: 33.3 /
+  /// 33.5 % explored with 5 s, 58.1 / 67.4 % with 0.5 s; docs/benchmarks.md).
+  double replan_period_s = 0.5;
   /// When only failed frontiers are left, they are tried again this long
   /// after the last failure, seconds.
   double retry_failed_s = 20.0;
