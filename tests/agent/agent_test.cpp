@@ -376,14 +376,31 @@ TEST(Agent, AFrontierGoalFailsOnTheThirdBlockAtOnePlace) {
   EXPECT_EQ(a.stats().goals_failed, failed);
 }
 
+// Whether a path passes over a box's outline grown by 0.1 m. (Its far faces
+// are not seen from the side the robot comes from: only the outline is
+// kept clear of.)
+bool crosses(const std::vector<Vec3>& path, const Box& box) {
+  return std::any_of(path.begin(), path.end(), [&](const Vec3& q) {
+    return q.x() > box.lo.x() - 0.1 && q.x() < box.hi.x() + 0.1 && q.y() > box.lo.y() - 0.1 &&
+           q.y() < box.hi.y() + 0.1;
+  });
+}
+
+// A box on the way from the room's middle to its doorway, and the room with it.
+Box in_the_way() { return Box{Vec3(4.0, 2.6, 0.15), Vec3(4.6, 3.4, 1.2)}; }
+Scene room_with(const Box& box) {
+  Scene s = room();
+  s.add_box(box);
+  return s;
+}
+
 // A path the map loses ahead of the base (a box seen only once the robot is
 // on its way) is planned again at the next update, not when the replan
 // period runs out, and the new one goes round the box.
 TEST(Agent, APathTheMapLosesAheadIsPlannedAgain) {
   const Scene open_room = room();
-  Scene with_box = room();
-  const Box box{Vec3(4.0, 2.6, 0.15), Vec3(4.6, 3.4, 1.2)};
-  with_box.add_box(box);
+  const Box box = in_the_way();
+  const Scene with_box = room_with(box);
   AgentOptions o;
   o.replan_period_s = 600.0;  // only a lost path makes it plan again
   Agent a(1, o, Vec3(1.5, 3, 0.15));
@@ -394,14 +411,7 @@ TEST(Agent, APathTheMapLosesAheadIsPlannedAgain) {
   ASSERT_TRUE(goal.has_value());  // the doorway's frontier
   auto first = a.take_path();
   ASSERT_TRUE(first && first->size() >= 2);
-  // (The box's far faces are not seen from this side: only its outline,
-  // grown by 0.1 m, is kept clear of.)
-  auto through_box = [&](const std::vector<Vec3>& path) {
-    return std::any_of(path.begin(), path.end(), [&](const Vec3& q) {
-      return q.x() > box.lo.x() - 0.1 && q.x() < box.hi.x() + 0.1 && q.y() > box.lo.y() - 0.1 &&
-             q.y() < box.hi.y() + 0.1;
-    });
-  };
+  auto through_box = [&](const std::vector<Vec3>& path) { return crosses(path, box); };
   ASSERT_TRUE(through_box(*first));  // straight along y = 3
   // With nothing new on the way, the path is kept.
   (void)drive_along_x(a, open_room, open_room.sample(0.04), o.sensor_height_m, t, 1.5, 10);
@@ -420,9 +430,8 @@ TEST(Agent, APathTheMapLosesAheadIsPlannedAgain) {
 // planned again once the map loses a cell of it ahead.
 TEST(Agent, AGotoPathTheMapLosesAheadIsPlannedAgain) {
   const Scene open_room = room();
-  Scene with_box = room();
-  const Box box{Vec3(4.0, 2.6, 0.15), Vec3(4.6, 3.4, 1.2)};
-  with_box.add_box(box);
+  const Box box = in_the_way();
+  const Scene with_box = room_with(box);
   AgentOptions o;
   Agent a(1, o, Vec3(1.5, 3, 0.15));
   double t = 0.0;
@@ -431,12 +440,8 @@ TEST(Agent, AGotoPathTheMapLosesAheadIsPlannedAgain) {
   ASSERT_EQ(a.mode(), Mode::kGoto);
   const auto first = a.take_path();
   ASSERT_TRUE(first && first->size() >= 2);
-  auto through_box = [&](const std::vector<Vec3>& path) {
-    return std::any_of(path.begin(), path.end(), [&](const Vec3& q) {
-      return q.x() > box.lo.x() - 0.1 && q.x() < box.hi.x() + 0.1 && q.y() > box.lo.y() - 0.1 &&
-             q.y() < box.hi.y() + 0.1;
-    });
-  };
+  auto through_box = [&](const std::vector<Vec3>& path) { return crosses(path, box); };
+
   ASSERT_TRUE(through_box(*first));
   (void)drive_along_x(a, open_room, open_room.sample(0.04), o.sensor_height_m, t, 1.6, 5);
   EXPECT_FALSE(a.take_path().has_value());  // nothing new: the path is kept
