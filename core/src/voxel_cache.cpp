@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <unordered_map>
@@ -117,9 +118,11 @@ Horizontal horizontal_spread(const Mat3& c) {
 
 }  // namespace
 
-bool is_vertical_surface(std::uint32_t count, const Mat3& covariance, double voxel_m) {
-  if (count < kMinShapePoints || !covariance.allFinite()) return false;
-  const Horizontal h = horizontal_spread(covariance);
+namespace {
+
+// is_vertical_surface() and is_thin() from the horizontal spread, computed
+// once per voxel for both.
+bool vertical_given(const Horizontal& h, const Mat3& covariance, double voxel_m) {
   double vz = covariance(2, 2);
   if (h.greatest > 0.0) {
     const double cuz = h.ux * covariance(0, 2) + h.uy * covariance(1, 2);
@@ -130,10 +133,21 @@ bool is_vertical_surface(std::uint32_t count, const Mat3& covariance, double vox
   return h.least <= 0.2 * vz;
 }
 
+bool thin_given(const Horizontal& h, double voxel_m) {
+  const double w = 0.1 * voxel_m;
+  return h.least < w * w;
+}
+
+}  // namespace
+
+bool is_vertical_surface(std::uint32_t count, const Mat3& covariance, double voxel_m) {
+  if (count < kMinShapePoints || !covariance.allFinite()) return false;
+  return vertical_given(horizontal_spread(covariance), covariance, voxel_m);
+}
+
 bool is_thin(std::uint32_t count, const Mat3& covariance, double voxel_m) {
   if (count < kMinShapePoints || !covariance.allFinite()) return false;
-  const double w = 0.1 * voxel_m;
-  return horizontal_spread(covariance).least < w * w;
+  return thin_given(horizontal_spread(covariance), voxel_m);
 }
 
 struct VoxelCache::Impl {
@@ -318,28 +332,32 @@ namespace {
 // of `center`: scanning every block or probing the blocks of the query's
 // bounding box, whichever touches fewer.
 template <typename Impl, typename Emit>
-void for_each_in_range(const Impl& impl, const Vec3& center, double radius_m, Emit&& emit) {
-  if (!center.allFinite() || !(radius_m >= 0.0)) return;
+void for_each_in_range(const Impl& impl, const Vec3& center, double radius_m, Emit&& emit,
+                       double horizontal_m = std::numeric_limits<double>::infinity()) {
+  if (!center.allFinite() || !(radius_m >= 0.0) || !(horizontal_m >= 0.0)) return;
   const double r2 = radius_m * radius_m;
+  const double h = std::min(radius_m, horizontal_m);
+  const double h2 = h * h;
+  const bool cylinder = h < radius_m;
   const double bs = impl.block_size();
   auto visit = [&](const Block& b) {
     if (impl.block_distance_sq(b, center) > r2) return;
-    const bool all_inside = impl.block_far_distance_sq(b, center) <= r2;
+    const bool all_inside = !cylinder && impl.block_far_distance_sq(b, center) <= r2;
     for (const Voxel& v : b.voxels) {
       if (!all_inside) {
         const double dx = v.mean[0] - center.x();
         const double dy = v.mean[1] - center.y();
         const double dz = v.mean[2] - center.z();
-        if (dx * dx + dy * dy + dz * dz > r2) continue;
+        if (dx * dx + dy * dy + dz * dz > r2 || dx * dx + dy * dy > h2) continue;
       }
       emit(b, v);
     }
   };
   const auto lo = [&](int i) {
-    return static_cast<std::int64_t>(std::floor((center[i] - radius_m) / bs));
+    return static_cast<std::int64_t>(std::floor((center[i] - (i < 2 ? h : radius_m)) / bs));
   };
   const auto hi = [&](int i) {
-    return static_cast<std::int64_t>(std::floor((center[i] + radius_m) / bs));
+    return static_cast<std::int64_t>(std::floor((center[i] + (i < 2 ? h : radius_m)) / bs));
   };
   const double span_blocks = static_cast<double>(hi(0) - lo(0) + 1) *
                              static_cast<double>(hi(1) - lo(1) + 1) *
@@ -374,22 +392,34 @@ void VoxelCache::collect_means_in_range(const Vec3& center, double radius_m,
 
 void VoxelCache::collect_means_in_range(const Vec3& center, double radius_m, std::vector<Vec3>& out,
                                         std::vector<std::uint8_t>& flags) const {
+  collect_means_near(center, radius_m, std::numeric_limits<double>::infinity(), out, flags);
+}
+
+void VoxelCache::collect_means_near(const Vec3& center, double radius_m, double horizontal_m,
+                                    std::vector<Vec3>& out,
+                                    std::vector<std::uint8_t>& flags) const {
   const double voxel_m = impl_->options.voxel_size_m;
-  for_each_in_range(*impl_, center, radius_m, [&](const Block&, const Voxel& v) {
-    out.emplace_back(v.mean[0], v.mean[1], v.mean[2]);
-    std::uint8_t f = v.above != 0 ? voxel_flags::kSeenFromAbove : 0;
-    if (v.count < kMinShapePoints) {
-      f |= voxel_flags::kSparse;
-    } else {
-      const double inv = 1.0 / static_cast<double>(v.count);
-      Mat3 c;
-      c << v.m2[0], v.m2[1], v.m2[2], v.m2[1], v.m2[3], v.m2[4], v.m2[2], v.m2[4], v.m2[5];
-      c *= inv;
-      if (is_vertical_surface(v.count, c, voxel_m)) f |= voxel_flags::kVertical;
-      if (is_thin(v.count, c, voxel_m)) f |= voxel_flags::kThin;
-    }
-    flags.push_back(f);
-  });
+  for_each_in_range(
+      *impl_, center, radius_m,
+      [&](const Block&, const Voxel& v) {
+        out.emplace_back(v.mean[0], v.mean[1], v.mean[2]);
+        std::uint8_t f = v.above != 0 ? voxel_flags::kSeenFromAbove : 0;
+        if (v.count < kMinShapePoints) {
+          f |= voxel_flags::kSparse;
+        } else {
+          const double inv = 1.0 / static_cast<double>(v.count);
+          Mat3 c;
+          c << v.m2[0], v.m2[1], v.m2[2], v.m2[1], v.m2[3], v.m2[4], v.m2[2], v.m2[4], v.m2[5];
+          c *= inv;
+          if (c.allFinite()) {
+            const Horizontal h = horizontal_spread(c);
+            if (vertical_given(h, c, voxel_m)) f |= voxel_flags::kVertical;
+            if (thin_given(h, voxel_m)) f |= voxel_flags::kThin;
+          }
+        }
+        flags.push_back(f);
+      },
+      horizontal_m);
 }
 
 VoxelKey VoxelCache::key_of(const Vec3& point) const {

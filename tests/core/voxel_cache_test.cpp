@@ -3,10 +3,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
 #include <set>
+#include <tuple>
 
 namespace sightline::core {
 namespace {
@@ -108,6 +110,47 @@ TEST(VoxelCache, RangeQueryMatchesBruteForce) {
       EXPECT_EQ(keys.size(), got.size());
     }
   }
+}
+
+// collect_means_near(): the voxels of the sphere query that lie within the
+// horizontal radius of the centre's vertical, with the same flags.
+TEST(VoxelCache, ANearQueryIsTheSpheresCylinder) {
+  VoxelCache cache;
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<float> u(-12, 12);
+  std::vector<Vec3f> pts(30000);
+  for (auto& p : pts) p = Vec3f(u(rng), u(rng), 0.3f * u(rng));
+  (void)cache.insert(pts, Vec3f(0, 0, 2));
+  for (const Vec3& centre : {Vec3(0, 0, 0), Vec3(3.3, -2.1, 1.0)}) {
+    for (const double horizontal : {0.0, 0.7, 2.5, 20.0}) {
+      std::vector<Vec3> all, near;
+      std::vector<std::uint8_t> all_flags, near_flags;
+      cache.collect_means_in_range(centre, 9.0, all, all_flags);
+      cache.collect_means_near(centre, 9.0, horizontal, near, near_flags);
+      std::vector<Vec3> expected;
+      std::vector<std::uint8_t> expected_flags;
+      for (std::size_t i = 0; i < all.size(); ++i) {
+        if ((all[i] - centre).head<2>().norm() <= horizontal) {
+          expected.push_back(all[i]);
+          expected_flags.push_back(all_flags[i]);
+        }
+      }
+      ASSERT_EQ(near.size(), expected.size()) << "horizontal " << horizontal;
+      EXPECT_TRUE(horizontal < 0.5 || !near.empty());
+      std::vector<std::tuple<double, double, double, int>> a, b;
+      for (std::size_t i = 0; i < near.size(); ++i) {
+        a.emplace_back(near[i].x(), near[i].y(), near[i].z(), near_flags[i]);
+        b.emplace_back(expected[i].x(), expected[i].y(), expected[i].z(), expected_flags[i]);
+      }
+      std::sort(a.begin(), a.end());
+      std::sort(b.begin(), b.end());
+      EXPECT_EQ(a, b);
+    }
+  }
+  std::vector<Vec3> out;
+  std::vector<std::uint8_t> flags;
+  cache.collect_means_near(Vec3::Zero(), 9.0, -1.0, out, flags);  // a bad radius: nothing
+  EXPECT_TRUE(out.empty());
 }
 
 TEST(VoxelCache, EvictionDropsOnlyFarBlocks) {

@@ -123,6 +123,11 @@ class VoxelCache {
   /// (parallel to `out`).
   void collect_means_in_range(const Vec3& center, double radius_m, std::vector<Vec3>& out,
                               std::vector<std::uint8_t>& flags) const;
+  /// The same, for the voxels also within `horizontal_m` of the vertical
+  /// line through `center` (a cylinder cut from the sphere: the columns near
+  /// `center` with what a query of the whole sphere gives them).
+  void collect_means_near(const Vec3& center, double radius_m, double horizontal_m,
+                          std::vector<Vec3>& out, std::vector<std::uint8_t>& flags) const;
 
   /// Key of the voxel containing `point`, or nullopt-like kNoVoxel when the
   /// point is not finite or outside the grid.
