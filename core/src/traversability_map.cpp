@@ -28,6 +28,10 @@ Status validate(const TraversabilityOptions& o) {
   if (!(o.body_slope_deg >= 0.0 && o.body_slope_deg <= 80.0)) {
     return bad("body_slope_deg must be in [0, 80]");
   }
+  if (!(o.inflation_m >= 0.0 && o.inflation_m <= 3.0)) return bad("inflation_m must be in [0, 3]");
+  if (!(o.inflation_cost >= 0.0 && o.inflation_cost <= 100.0)) {
+    return bad("inflation_cost must be in [0, 100]");
+  }
   if (o.max_expansions < 1 || o.max_expansions > 100'000'000) {
     return bad("max_expansions must be in [1, 1e8]");
   }
@@ -261,6 +265,7 @@ void TraversabilityMap::update(std::span<const Vec3> voxel_means, const Vec3& ce
               l.y = ol.y;
               l.traversable = ol.traversable;
               l.fresh = ol.fresh;
+              l.clearance = ol.clearance;
               kept = true;
               break;
             }
@@ -497,6 +502,7 @@ std::size_t TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std:
         if (l.center) {
           // The base stood here: it fits, whatever the sensed obstacles say.
           l.traversable = !is_forbidden(key(ix, iy), l.z);
+          l.clearance = kNoObstacle;
           continue;
         }
         // Ground under the body only (l.footprint) proves the floor, not room
@@ -555,6 +561,7 @@ std::size_t TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std:
             l.y = static_cast<float>(py[p]);
           }
         }
+        l.clearance = best >= 1e17 ? kNoObstacle : static_cast<float>(std::sqrt(best));
         l.traversable = best >= r * r && !is_forbidden(key(ix, iy), l.z);
       }
     }
@@ -624,6 +631,18 @@ bool TraversabilityMap::traversable_at(const Vec3& p) const {
   });
 }
 
+std::optional<Vec3> TraversabilityMap::clear_position_at(const Vec3& p) const {
+  if (!p.allFinite() || p.head<2>().cwiseAbs().maxCoeff() > kMaxCoordinateM) return std::nullopt;
+  const auto it = ground_.find(key(column_index(p.x()), column_index(p.y())));
+  if (it == ground_.end()) return std::nullopt;
+  for (const Level& l : it->second) {
+    if (l.traversable && std::abs(static_cast<double>(l.z) - p.z()) <= options_.max_step_m) {
+      return Vec3(l.x, l.y, l.z);
+    }
+  }
+  return std::nullopt;
+}
+
 std::optional<Vec3> TraversabilityMap::nearest_traversable(const Vec3& p, double max_distance_m,
                                                            double z_weight) const {
   if (!(z_weight >= 1.0) || !std::isfinite(z_weight)) return std::nullopt;
@@ -686,16 +705,27 @@ std::optional<std::vector<Vec3>> TraversabilityMap::path(const Vec3& from, const
   };
   auto id = [](const CellRef& r) { return cell_id(r.column, r.level); };
   const Vec3 goal = decode(*b);
+  // g is the cost (length, inflated near obstacles), len the length.
   struct Node {
     double f;
     double g;
+    double len;
     CellRef cell;
     bool operator>(const Node& o) const { return f > o.f; }
+  };
+  const double r = options_.footprint_radius_m;
+  const double band = options_.inflation_m;
+  const double weight = band > 0.0 ? options_.inflation_cost : 0.0;
+  auto cost_factor = [&](const CellRef& c) {
+    if (weight == 0.0) return 1.0;
+    const Level& l = ground_.at(c.column)[c.level];
+    const double short_by = r + band - static_cast<double>(l.clearance);
+    return short_by <= 0.0 ? 1.0 : 1.0 + weight * std::min(1.0, short_by / band);
   };
   std::priority_queue<Node, std::vector<Node>, std::greater<>> open;
   std::unordered_map<std::uint64_t, double> best_g;
   std::unordered_map<std::uint64_t, CellRef> parent;
-  open.push({(decode(*a) - goal).norm(), 0.0, *a});
+  open.push({(decode(*a) - goal).norm(), 0.0, 0.0, *a});
   best_g[id(*a)] = 0.0;
   std::size_t expansions = 0;
   while (!open.empty()) {
@@ -716,15 +746,16 @@ std::optional<std::vector<Vec3>> TraversabilityMap::path(const Vec3& from, const
     }
     if (++expansions > options_.max_expansions) return std::nullopt;
     for_each_step(n.cell, [&](const CellRef& next, const Vec3& q, double step) {
+      const double len = n.len + step;
+      const double to_goal = (q - goal).norm();
+      if (len + to_goal > max_length_m + 1e-9) return;
       const std::uint64_t mid = id(next);
-      const double g = n.g + step;
+      const double g = n.g + step * cost_factor(next);
       auto [bit, fresh] = best_g.try_emplace(mid, g);
       if (!fresh && g >= bit->second) return;
       bit->second = g;
       parent[mid] = n.cell;
-      const double f = g + (q - goal).norm();
-      if (f > max_length_m + 1e-9) return;
-      open.push({f, g, next});
+      open.push({g + to_goal, g, len, next});
     });
   }
   return std::nullopt;

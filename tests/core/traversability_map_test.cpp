@@ -650,6 +650,86 @@ TEST(TraversabilityMap, ASurfaceSeenOnlyFromBelowIsNotGround) {
   EXPECT_FALSE(mismatched.nearest_traversable(Vec3(8.5, 3.0, 0.0), 1.0).has_value());
 }
 
+// A cell whose clear position an obstacle seen since crowds stays
+// traversable at another position in it: a path through the old position
+// (clear_position_at() tells) would take the body into the obstacle.
+TEST(TraversabilityMap, AClearPositionMovesOffAnObstacleSeenSince) {
+  const TraversabilityOptions o;  // 0.15 m cells, 0.3 m footprint
+  const double c = o.cell_m;
+  std::vector<Vec3> voxels;
+  for (int i = 0; i < 30; ++i) {
+    for (int j = 0; j < 30; ++j) voxels.emplace_back((i + 0.5) * c, (j + 0.5) * c, 0.0);
+  }
+  std::vector<std::uint8_t> flags(voxels.size(), voxel_flags::kSeenFromAbove);
+  const Vec3 centre(15.5 * c, 15.5 * c, 0.0);
+  const Vec3 eye = centre + Vec3(0, 0, 0.7);
+  TraversabilityMap map(o);
+  map.update(voxels, eye, 3.0, flags);
+  ASSERT_TRUE(map.traversable_at(centre));
+  auto before = map.clear_position_at(centre);
+  ASSERT_TRUE(before.has_value());
+  EXPECT_LT((before->head<2>() - centre.head<2>()).norm(), 1e-6);  // the centre, first tried
+  // A post 0.27 m from the centre: the centre is too near it, positions a
+  // third of a cell away from it are not.
+  const double post_x = centre.x() + 0.27;
+  for (const double z : {0.3, 0.45, 0.6}) {
+    voxels.emplace_back(post_x, centre.y(), z);
+    flags.push_back(voxel_flags::kSeenFromAbove | voxel_flags::kVertical);
+  }
+  map.update(voxels, eye, 3.0, flags);
+  EXPECT_TRUE(map.traversable_at(centre));
+  const auto after = map.clear_position_at(centre);
+  ASSERT_TRUE(after.has_value());
+  EXPECT_GT((after->head<2>() - centre.head<2>()).norm(), 0.04);
+  EXPECT_GE(std::hypot(after->x() - post_x, after->y() - centre.y()), o.footprint_radius_m);
+  // Its path goes through the new position.
+  const auto p = map.path(centre + Vec3(-1.0, 0, 0), centre + Vec3(0.05, 0, 0));
+  ASSERT_TRUE(p.has_value());
+  EXPECT_LT((p->back().head<2>() - after->head<2>()).norm(), 1e-6);
+  EXPECT_FALSE(map.clear_position_at(centre + Vec3(0, 0, 1.0)).has_value());  // no such level
+  EXPECT_FALSE(map.clear_position_at(Vec3(-50, 0, 0)).has_value());           // never sensed
+}
+
+// Inflation: a path round a wall's end keeps off its corners where the room
+// allows (with none, it shaves them at the footprint radius), and costs no
+// length to speak of.
+TEST(TraversabilityMap, PathsKeepOffCornersWhereThereIsRoom) {
+  Scene s = room(0.0, false);
+  const Box stub{Vec3(4.5, 0.0, 0.0), Vec3(5.5, 3.5, 2.5)};  // a wall from the south side
+  s.add_box(stub);
+  auto clearance_and_length = [&](const TraversabilityOptions& o) {
+    const TraversabilityMap map = map_of(s, Vec3(5, 4.8, 2.0), 30.0, o);
+    const auto p = map.path(Vec3(2, 1, 0), Vec3(8, 1, 0));
+    EXPECT_TRUE(p.has_value());
+    if (!p) return std::make_pair(0.0, 0.0);
+    double nearest = 1e9, length = 0.0;
+    for (std::size_t i = 0; i < p->size(); ++i) {
+      const Vec3& q = (*p)[i];
+      const double dx = std::max({stub.lo.x() - q.x(), 0.0, q.x() - stub.hi.x()});
+      const double dy = std::max({stub.lo.y() - q.y(), 0.0, q.y() - stub.hi.y()});
+      nearest = std::min(nearest, std::hypot(dx, dy));
+      if (i > 0) length += ((*p)[i] - (*p)[i - 1]).norm();
+    }
+    return std::make_pair(nearest, length);
+  };
+  TraversabilityOptions none;
+  none.inflation_m = 0.0;
+  const TraversabilityOptions inflated;
+  const auto [near_none, length_none] = clearance_and_length(none);
+  const auto [near_inflated, length_inflated] = clearance_and_length(inflated);
+  const double r = inflated.footprint_radius_m;
+  EXPECT_GE(near_none, r - 0.03);  // (a corner voxel's mean lies inside the corner)
+  EXPECT_LT(near_none, r + 0.06);
+  EXPECT_GT(near_inflated, r + 0.1);
+  EXPECT_LT(length_inflated, length_none + 0.5);
+  TraversabilityOptions bad;
+  bad.inflation_m = -0.1;
+  EXPECT_NE(validate(bad).error().message.find("inflation_m"), std::string::npos);
+  bad = {};
+  bad.inflation_cost = 101.0;
+  EXPECT_NE(validate(bad).error().message.find("inflation_cost"), std::string::npos);
+}
+
 TEST(TraversabilityMap, InvalidOptionsThrow) {
   TraversabilityOptions o;
   o.cell_m = 0;

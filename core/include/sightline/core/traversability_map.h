@@ -60,6 +60,15 @@ struct TraversabilityOptions {
   /// at the footprint's edge (0.38 m ahead, 0.24 m up) sealed most treads.
   /// Range [0, 80].
   double body_slope_deg = 38.0;
+  /// Inflation (path cost near obstacles): a step onto a cell whose clear
+  /// position has less than footprint_radius_m + inflation_m of clearance
+  /// costs up to (1 + inflation_cost) times its length, rising linearly
+  /// towards the footprint radius; lengths and bounds stay geometric. Paths
+  /// keep off walls and cut no corners where there is room, and still pass
+  /// a door that leaves the footprint little more than its radius. Metres,
+  /// range [0, 3] (0: no inflation); factor, range [0, 100].
+  double inflation_m = 0.15;
+  double inflation_cost = 2.0;
   /// Largest number of cells A* expands per query. Range [1, 1e8].
   std::size_t max_expansions = 2'000'000;
   /// update() classifies again only the levels whose clearance test can have
@@ -127,6 +136,10 @@ class TraversabilityMap {
   /// of p.z(): a path's point (a level's clear position lies in its cell)
   /// is still on traversable ground. False for a point not finite.
   bool traversable_at(const Vec3& p) const;
+  /// The clear position (as path() gives it) of the traversable level of
+  /// the cell holding `p` within max_step_m of p.z(), or nullopt. It moves
+  /// when an obstacle seen since leaves the old one too little room.
+  std::optional<Vec3> clear_position_at(const Vec3& p) const;
 
   /// Appends the ground point of every traversable cell whose column lies
   /// within `radius_m` (horizontally) of `p` and whose height is within
@@ -191,12 +204,14 @@ class TraversabilityMap {
  private:
   struct Level {
     float z = 0.0f;
-    float x = 0.0f, y = 0.0f;  // the clear position inside the cell (classify())
-    bool footprint = false;    // under the robot's body: the ground is there
-    bool center = false;       // the robot's base stood in this cell: it fits here
-    bool traversable = false;  // computed by classify()
-    bool fresh = true;         // not classified since it appeared or changed
+    float x = 0.0f, y = 0.0f;       // the clear position inside the cell (classify())
+    bool footprint = false;         // under the robot's body: the ground is there
+    bool center = false;            // the robot's base stood in this cell: it fits here
+    bool traversable = false;       // computed by classify()
+    bool fresh = true;              // not classified since it appeared or changed
+    float clearance = kNoObstacle;  // from (x, y) to the nearest obstacle (classify())
   };
+  static constexpr float kNoObstacle = 1e9f;
   using ColumnKey = std::uint64_t;
   ColumnKey key(std::int64_t ix, std::int64_t iy) const;
   std::int64_t column_index(double v) const;
