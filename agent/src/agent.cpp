@@ -243,6 +243,16 @@ struct Agent::Impl {
   static constexpr double kBlockPlaceM = 2.0;
   /// path_ahead_lost(): how far ahead of the base a path is checked, metres.
   static constexpr double kCheckAheadM = 4.0;
+  /// still_clear(): a path's point and a clear position this close are one, metres.
+  static constexpr double kSamePointM = 1e-3;
+  /// Between updates, the ground map is rebuilt within this radius of the
+  /// base at every scan, and the path checked against it, metres.
+  static constexpr double kNearGroundM = 2.0;
+  /// keep_active_path(): a new path replaces the active one to the same goal
+  /// when shorter than what is left of it by this, metres ...
+  static constexpr double kSwitchPathM = 1.0;
+  /// ... plus this fraction of the new path's length.
+  static constexpr double kSwitchPathFraction = 0.1;
   /// Legs of a topometric route longer than this are not refined, metres.
   static constexpr double kMaxRefinedLegM = 12.0;
   /// Revisit edges (detect_revisit_edges): to own nodes within this radius,
@@ -460,7 +470,7 @@ struct Agent::Impl {
     on_ground.assign(active_path.size(), 0);
     if (options.kind == VehicleKind::kUgv) {
       for (std::size_t i = 0; i < active_path.size(); ++i) {
-        on_ground[i] = ground.traversable_at(active_path[i]) ? 1 : 0;
+        on_ground[i] = still_clear(active_path[i]) ? 1 : 0;
       }
     }
   }
@@ -470,24 +480,62 @@ struct Agent::Impl {
   // stair's foot, a door jamb): the vehicle would drive the old path into it and be blocked.
   // (Building, run seed 1: blocked at the same stair foot by the spine wall, three times per goal,
   // five goals; the path was planned before that wall's face was seen.)
-  bool path_ahead_lost() const {
+  bool path_ahead_lost(double ahead_m = kCheckAheadM) const {
     if (options.kind != VehicleKind::kUgv || !path_active || backing_off ||
         active_path.size() < 2) {
       return false;
     }
+    const std::size_t nearest = nearest_active_point();
+    double ahead = 0.0;
+    for (std::size_t i = nearest + 1; i < active_path.size(); ++i) {
+      ahead += (active_path[i] - active_path[i - 1]).norm();
+      if (ahead > ahead_m) break;
+      if (on_ground[i] != 0 && !still_clear(active_path[i])) return true;
+    }
+    return false;
+  }
+
+  // Whether a path's point is still a traversable cell's clear position:
+  // the cell may stay traversable with its clear position moved off the
+  // path by an obstacle seen since (the back of a door jamb, seen once the
+  // robot is in the door).
+  bool still_clear(const core::Vec3& p) const {
+    const std::optional<core::Vec3> q = ground.clear_position_at(p);
+    return q && (q->head<2>() - p.head<2>()).norm() <= kSamePointM;
+  }
+
+  // The index of the active path's point nearest the base.
+  std::size_t nearest_active_point() const {
     std::size_t nearest = 0;
     for (std::size_t i = 1; i < active_path.size(); ++i) {
       if ((active_path[i] - base).squaredNorm() < (active_path[nearest] - base).squaredNorm()) {
         nearest = i;
       }
     }
-    double ahead = 0.0;
-    for (std::size_t i = nearest + 1; i < active_path.size(); ++i) {
-      ahead += (active_path[i] - active_path[i - 1]).norm();
-      if (ahead > kCheckAheadM) break;
-      if (on_ground[i] != 0 && !ground.traversable_at(active_path[i])) return true;
+    return nearest;
+  }
+
+  // UGV, a new path to the goal the active path leads to: whether to keep
+  // the active one. It is kept while the map has lost none of it and the new
+  // one is not shorter by kSwitchPathM plus kSwitchPathFraction of its length
+  // than what is left of it. Planned at every update, two routes of nearly the
+  // same length (round a loop of drifts, or from either of two topometric
+  // nodes) took turns: mine, four UGVs, run seed 1, one robot drove between
+  // two such routes for 40 s and came no nearer its goal.
+  bool keep_active_path(const std::vector<core::Vec3>& fresh) const {
+    if (options.kind != VehicleKind::kUgv || !path_active || backing_off ||
+        active_path.size() < 2 || fresh.size() < 2) {
+      return false;
     }
-    return false;
+    if (path_ahead_lost(std::numeric_limits<double>::infinity())) return false;
+    const std::size_t nearest = nearest_active_point();
+    double left = (active_path[nearest] - base).norm();
+    for (std::size_t i = nearest + 1; i < active_path.size(); ++i) {
+      left += (active_path[i] - active_path[i - 1]).norm();
+    }
+    double length = 0.0;
+    for (std::size_t i = 1; i < fresh.size(); ++i) length += (fresh[i] - fresh[i - 1]).norm();
+    return length * (1.0 + kSwitchPathFraction) + kSwitchPathM >= left;
   }
 
   void clear_goal() {
@@ -600,6 +648,10 @@ struct Agent::Impl {
                         (*selected_goal - sel.goal).norm() < 0.5;
       if (same && now - last_plan_s < options.replan_period_s && !path_ahead_lost()) return;
       auto path = plan(sel.goal, sel.frontier);
+      if (same && path && keep_active_path(*path)) {
+        last_plan_s = now;
+        return;
+      }
       if (std::getenv("SL_AGENT_DEBUG")) {
         std::fprintf(stderr,
                      "t=%.1f agent %u select uid %lu goal (%.1f %.1f %.1f) util %.2f dist %.1f "
@@ -764,7 +816,9 @@ struct Agent::Impl {
       select_and_plan();
       return;
     }
-    if (updated || !goal_point || (goal_point && reached(*goal_point))) select_and_plan();
+    if (updated || !goal_point || (goal_point && reached(*goal_point)) || path_ahead_lost()) {
+      select_and_plan();
+    }
     // At the chosen frontier's observer: look again from here once the
     // sensor has swept all round (look_again_s; an update even without d_min
     // of motion); if the same frontier is still chosen with its goal here
@@ -1009,6 +1063,21 @@ struct Agent::Impl {
   std::optional<core::TraversabilityMap::Component> reach;  // see reachable_place_near()
   core::Vec3 reach_from = core::Vec3::Zero();
 
+  // Between updates (UGV, following a path): the ground within
+  // kNearGroundM of the base from this scan's voxels, so that a wall corner
+  // seen on the way (a door jamb's back) is in the map before the vehicle
+  // drives the path into it. (Building, run seed 1: blocked three times at
+  // a jamb seen 0.8 s after the last update.)
+  void update_ground_near() {
+    std::vector<core::Vec3> voxels;
+    std::vector<std::uint8_t> flags;
+    // The same sphere as update_ground(): each column rebuilt gets the
+    // voxels a full update gives it.
+    ground_cache.collect_means_near(base, options.pipeline.point_set.max_range_m + 2.0,
+                                    kNearGroundM + 0.5, voxels, flags);
+    ground.update(voxels, base, kNearGroundM, flags);
+  }
+
   void update_ground() {
     std::vector<core::Vec3> voxels;
     std::vector<std::uint8_t> flags;
@@ -1223,6 +1292,7 @@ bool Agent::on_scan(double time_s, const std::vector<core::Vec3f>& points,
 
   const core::ScheduleDecision d = m.scheduler.offer(sensor_position, time_s);
   const bool process = d.process || m.force_update;
+  if (!process && m.options.kind == VehicleKind::kUgv && m.path_active) m.update_ground_near();
   m.timing_ms[0] = Impl::ms_since(t_scan);
   if (process) m.update_frontiers(pose, d.store_viewpoint || m.force_update);
   m.force_update = false;

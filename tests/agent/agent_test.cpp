@@ -426,6 +426,62 @@ TEST(Agent, APathTheMapLosesAheadIsPlannedAgain) {
   EXPECT_FALSE(through_box(*second));
 }
 
+// Between updates (the robot stands, so none runs), the ground near the
+// base is rebuilt at every scan: a box seen then makes the path planned
+// again round it at once.
+TEST(Agent, AnObstacleSeenBetweenUpdatesMakesThePathPlannedAgain) {
+  const Scene open_room = room();
+  const Box box = in_the_way();
+  const Scene with_box = room_with(box);
+  AgentOptions o;
+  Agent a(1, o, Vec3(1.5, 3, 0.15));
+  a.explore();
+  double t = 0.0;
+  const Vec3 base =
+      drive_along_x(a, open_room, open_room.sample(0.04), o.sensor_height_m, t, 1.5, 10);
+  ASSERT_TRUE(a.goal().has_value());
+  const auto first = a.take_path();
+  ASSERT_TRUE(first && first->size() >= 2);
+  ASSERT_TRUE(crosses(*first, box));
+  const std::size_t updates = a.stats().updates;
+  const Vec3 eye = base + Vec3(0, 0, o.sensor_height_m);
+  const std::vector<Vec3f> pts = with_box.visible_from(with_box.sample(0.04), eye);
+  std::optional<std::vector<Vec3>> second;
+  for (int i = 0; i < 3 && !second; ++i) {
+    (void)a.on_scan(t += 0.1, pts, std::vector<Vec3f>(pts.size(), eye.cast<float>()), eye, 0.0);
+    second = a.take_path();
+  }
+  EXPECT_EQ(a.stats().updates, updates);  // no update ran
+  ASSERT_TRUE(second && second->size() >= 2);
+  EXPECT_FALSE(crosses(*second, box));
+}
+
+// Planned again at every update (the default replan period), a path to the
+// same goal is handed over only when it beats what is left of the one
+// followed by 1 m and 10 %: nearly equal routes do not take turns.
+TEST(Agent, APathNoShorterThanWhatIsLeftOfItIsKept) {
+  const Scene open_room = room();
+  const std::vector<Vec3f> samples = open_room.sample(0.04);
+  AgentOptions o;
+  o.schedule.min_distance_m = 0.5;
+  Agent a(1, o, Vec3(1.5, 3, 0.15));
+  a.explore();
+  double t = 0.0;
+  (void)drive_along_x(a, open_room, samples, o.sensor_height_m, t, 1.5, 10);
+  const auto goal = a.goal();
+  ASSERT_TRUE(goal.has_value());  // the doorway's frontier
+  ASSERT_TRUE(a.take_path().has_value());
+  const std::size_t planned = a.stats().paths_planned;
+  const std::size_t updates = a.stats().updates;
+  // The same stretch again (updates every 0.5 m): nothing new.
+  (void)drive_along_x(a, open_room, samples, o.sensor_height_m, t, 1.5, 10);
+  ASSERT_GT(a.stats().updates, updates);
+  ASSERT_TRUE(a.goal().has_value());
+  ASSERT_LT((*a.goal() - *goal).norm(), 0.5);
+  EXPECT_GT(a.stats().paths_planned, planned);  // planned again ...
+  EXPECT_FALSE(a.take_path().has_value());      // ... and the path followed kept
+}
+
 // The same for a goto: its path, kept while the vehicle follows it, is
 // planned again once the map loses a cell of it ahead.
 TEST(Agent, AGotoPathTheMapLosesAheadIsPlannedAgain) {
