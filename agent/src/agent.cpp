@@ -212,7 +212,7 @@ struct Agent::Impl {
   std::optional<core::FrontierKey> goal_frontier;  // when it is a frontier's
   std::optional<std::vector<core::Vec3>> pending_path;
   std::vector<core::Vec3> active_path;  // the last path handed over (path_ahead_lost())
-  std::vector<std::uint8_t> on_ground;  // per point of it: on a traversable cell when handed over
+  std::vector<std::uint8_t> on_ground;  // per point of it: the body fitted there when handed over
   double last_plan_s = -1e9;
   double last_failure_s = -1e9;
   double last_dump_s = -1e9;                     // SL_AGENT_DEBUG_FRONTIERS
@@ -243,8 +243,6 @@ struct Agent::Impl {
   static constexpr double kBlockPlaceM = 2.0;
   /// path_ahead_lost(): how far ahead of the base a path is checked, metres.
   static constexpr double kCheckAheadM = 4.0;
-  /// still_clear(): a path's point and a clear position this close are one, metres.
-  static constexpr double kSamePointM = 1e-3;
   /// Between updates, the ground map is rebuilt within this radius of the
   /// base at every scan, and the path checked against it, metres.
   static constexpr double kNearGroundM = 2.0;
@@ -465,21 +463,24 @@ struct Agent::Impl {
     path_active = pending_path->size() >= 2;
     last_plan_s = now;
     active_path = *pending_path;
-    // Only points on traversable cells now can be lost later (a route's
-    // topometric nodes and a back-off's bases need not be on one).
+    // Only points where the body fits now can be lost later (a route's
+    // topometric nodes and a back-off's bases need not be such points).
     on_ground.assign(active_path.size(), 0);
     if (options.kind == VehicleKind::kUgv) {
       for (std::size_t i = 0; i < active_path.size(); ++i) {
-        on_ground[i] = still_clear(active_path[i]) ? 1 : 0;
+        on_ground[i] = ground.fits_at(active_path[i]) ? 1 : 0;
       }
     }
   }
 
-  // UGV: whether the map, since the path was handed over, has lost a cell
-  // of it (one traversable then) within kCheckAheadM of the base (a wall seen at last beside a
-  // stair's foot, a door jamb): the vehicle would drive the old path into it and be blocked.
-  // (Building, run seed 1: blocked at the same stair foot by the spine wall, three times per goal,
-  // five goals; the path was planned before that wall's face was seen.)
+  // UGV: whether the map, since the path was handed over, has lost a point
+  // of it within `ahead_m` of the base: one where the body fitted then and no
+  // longer does (TraversabilityMap::fits_at; a wall seen at last beside a
+  // stair's foot, the back of a door jamb). The vehicle would drive the old
+  // path into it and be blocked. (Building, run seed 1: blocked at the same
+  // stair foot by the spine wall, three times per goal, five goals; the path
+  // was planned before that wall's face was seen.) A point whose cell only
+  // moved its clear position is not lost.
   bool path_ahead_lost(double ahead_m = kCheckAheadM) const {
     if (options.kind != VehicleKind::kUgv || !path_active || backing_off ||
         active_path.size() < 2) {
@@ -490,18 +491,9 @@ struct Agent::Impl {
     for (std::size_t i = nearest + 1; i < active_path.size(); ++i) {
       ahead += (active_path[i] - active_path[i - 1]).norm();
       if (ahead > ahead_m) break;
-      if (on_ground[i] != 0 && !still_clear(active_path[i])) return true;
+      if (on_ground[i] != 0 && !ground.fits_at(active_path[i])) return true;
     }
     return false;
-  }
-
-  // Whether a path's point is still a traversable cell's clear position:
-  // the cell may stay traversable with its clear position moved off the
-  // path by an obstacle seen since (the back of a door jamb, seen once the
-  // robot is in the door).
-  bool still_clear(const core::Vec3& p) const {
-    const std::optional<core::Vec3> q = ground.clear_position_at(p);
-    return q && (q->head<2>() - p.head<2>()).norm() <= kSamePointM;
   }
 
   // The index of the active path's point nearest the base.
@@ -515,25 +507,34 @@ struct Agent::Impl {
     return nearest;
   }
 
-  // UGV, a new path to the goal the active path leads to: whether to keep
-  // the active one. It is kept while the map has lost none of it and the new
-  // one is not shorter by kSwitchPathM plus kSwitchPathFraction of its length
-  // than what is left of it. Planned at every update, two routes of nearly the
-  // same length (round a loop of drifts, or from either of two topometric
-  // nodes) took turns: mine, four UGVs, run seed 1, one robot drove between
-  // two such routes for 40 s and came no nearer its goal.
-  bool keep_active_path(const std::vector<core::Vec3>& fresh) const {
+  // UGV, a new path to `goal`, the goal the active path leads to: whether
+  // to keep the active one. It is kept while the map has lost none of it and
+  // the new one (each counted to the goal) is not shorter by kSwitchPathM
+  // plus kSwitchPathFraction of its length than what is left of it; but not
+  // when what is left has points the map cannot check (a topometric route's
+  // nodes off the ground map) and the new one has none. Planned at every
+  // update, two routes of nearly the same length (round a loop of drifts, or
+  // from either of two topometric nodes) took turns: mine, four UGVs, run
+  // seed 1, one robot drove between two such routes for 40 s and came no
+  // nearer its goal.
+  bool keep_active_path(const std::vector<core::Vec3>& fresh, const core::Vec3& goal) const {
     if (options.kind != VehicleKind::kUgv || !path_active || backing_off ||
         active_path.size() < 2 || fresh.size() < 2) {
       return false;
     }
     if (path_ahead_lost(std::numeric_limits<double>::infinity())) return false;
     const std::size_t nearest = nearest_active_point();
-    double left = (active_path[nearest] - base).norm();
+    bool unchecked = false;
+    double left = (active_path[nearest] - base).norm() + (active_path.back() - goal).norm();
     for (std::size_t i = nearest + 1; i < active_path.size(); ++i) {
       left += (active_path[i] - active_path[i - 1]).norm();
+      unchecked = unchecked || on_ground[i] == 0;
     }
-    double length = 0.0;
+    if (unchecked && std::all_of(fresh.begin() + 1, fresh.end(),
+                                 [&](const core::Vec3& p) { return ground.fits_at(p); })) {
+      return false;
+    }
+    double length = (fresh.back() - goal).norm();
     for (std::size_t i = 1; i < fresh.size(); ++i) length += (fresh[i] - fresh[i - 1]).norm();
     return length * (1.0 + kSwitchPathFraction) + kSwitchPathM >= left;
   }
@@ -648,7 +649,7 @@ struct Agent::Impl {
                         (*selected_goal - sel.goal).norm() < 0.5;
       if (same && now - last_plan_s < options.replan_period_s && !path_ahead_lost()) return;
       auto path = plan(sel.goal, sel.frontier);
-      if (same && path && keep_active_path(*path)) {
+      if (same && path && keep_active_path(*path, sel.goal)) {
         last_plan_s = now;
         return;
       }
@@ -1074,7 +1075,7 @@ struct Agent::Impl {
     // The same sphere as update_ground(): each column rebuilt gets the
     // voxels a full update gives it.
     ground_cache.collect_means_near(base, options.pipeline.point_set.max_range_m + 2.0,
-                                    kNearGroundM + 0.5, voxels, flags);
+                                    kNearGroundM + options.terrain.cell_m, voxels, flags);
     ground.update(voxels, base, kNearGroundM, flags);
   }
 

@@ -29,6 +29,18 @@ Status validate(const TraversabilityOptions& o) {
     return bad("body_slope_deg must be in [0, 80]");
   }
   if (!(o.inflation_m >= 0.0 && o.inflation_m <= 3.0)) return bad("inflation_m must be in [0, 3]");
+  {
+    // The clearance test sees the columns within ceil(r / cell) + 1 of a
+    // cell; an obstacle within r + inflation_m of any of its 3 x 3 positions
+    // (a third of a cell off the centre) must lie in one of them.
+    const double c = o.cell_m;
+    const double reach = std::ceil(o.footprint_radius_m / c) + 1.0;
+    const double seen_m = (reach + 0.5 - 1.0 / 3.0) * c - o.footprint_radius_m;
+    if (o.inflation_m > seen_m + 1e-9) {
+      return bad("inflation_m must be at most " + std::to_string(std::max(0.0, seen_m)) +
+                 " for this cell_m and footprint_radius_m (the clearance test's reach)");
+    }
+  }
   if (!(o.inflation_cost >= 0.0 && o.inflation_cost <= 100.0)) {
     return bad("inflation_cost must be in [0, 100]");
   }
@@ -430,6 +442,95 @@ void TraversabilityMap::forbid(const Vec3& p, const Vec3& base) {
   }
 }
 
+// Higher ground (dx, dy) cells from a cell at height z, rising from z to
+// `up`, lies on a ramp when the rise is within max_step_m plus body_slope_deg
+// over the distance and the cell halfway holds ground between the two, each
+// half within the same bound (a stair's middle tread; a box's top has the
+// floor or itself halfway).
+template <typename Obstacles, typename Levels>
+void TraversabilityMap::band_obstacles(std::int64_t ix, std::int64_t iy, float z,
+                                       Obstacles&& obstacles_at, Levels&& levels_at,
+                                       std::vector<Vec3f>& near) const {
+  const double c = options_.cell_m;
+  const auto reach = static_cast<std::int64_t>(std::ceil(options_.footprint_radius_m / c)) + 1;
+  const double rise_per_m = std::tan(options_.body_slope_deg * kRadPerDeg);
+  auto on_ramp = [&](std::int64_t dx, std::int64_t dy, float up) {
+    const double d = std::hypot(static_cast<double>(dx), static_cast<double>(dy)) * c;
+    if (up - z > options_.max_step_m + d * rise_per_m) return false;
+    const std::int64_t mx = dx / 2, my = dy / 2;
+    if (mx == 0 && my == 0) return false;
+    const std::vector<Level>* mid = levels_at(ix + mx, iy + my);
+    if (mid == nullptr) return false;
+    const double d1 = std::hypot(static_cast<double>(mx), static_cast<double>(my)) * c;
+    const double d2 = std::hypot(static_cast<double>(dx - mx), static_cast<double>(dy - my)) * c;
+    return std::any_of(mid->begin(), mid->end(), [&](const Level& m) {
+      return m.z > z && m.z < up && m.z - z <= options_.max_step_m + d1 * rise_per_m &&
+             up - m.z <= options_.max_step_m + d2 * rise_per_m;
+    });
+  };
+  const double lo = z + options_.max_step_m;
+  const double hi = z + options_.body_height_m;
+  for (std::int64_t dx = -reach; dx <= reach; ++dx) {
+    for (std::int64_t dy = -reach; dy <= reach; ++dy) {
+      if (const std::vector<Vec3f>* o = obstacles_at(ix + dx, iy + dy)) {
+        // Sorted by height: the band (lo, hi] only.
+        auto q = std::upper_bound(o->begin(), o->end(), lo, [](double h, const Vec3f& v) {
+          return h < static_cast<double>(v.z());
+        });
+        for (; q != o->end() && q->z() <= hi; ++q) near.push_back(*q);
+      }
+      if (const std::vector<Level>* g = levels_at(ix + dx, iy + dy)) {
+        const auto gx = static_cast<float>((static_cast<double>(ix + dx) + 0.5) * c);
+        const auto gy = static_cast<float>((static_cast<double>(iy + dy) + 0.5) * c);
+        for (const Level& other : *g) {
+          if (!(other.z > lo && other.z <= hi)) continue;
+          if (on_ramp(dx, dy, other.z)) continue;
+          near.emplace_back(gx, gy, other.z);
+        }
+      }
+    }
+  }
+}
+
+std::optional<double> TraversabilityMap::clearance_at(const Vec3& p) const {
+  if (!p.allFinite() || p.head<2>().cwiseAbs().maxCoeff() > kMaxCoordinateM) return std::nullopt;
+  const auto it = ground_.find(key(column_index(p.x()), column_index(p.y())));
+  if (it == ground_.end()) return std::nullopt;
+  for (const Level& l : it->second) {
+    if (l.traversable && std::abs(static_cast<double>(l.z) - p.z()) <= options_.max_step_m) {
+      return static_cast<double>(l.clearance);
+    }
+  }
+  return std::nullopt;
+}
+
+bool TraversabilityMap::fits_at(const Vec3& p) const {
+  if (!p.allFinite() || p.head<2>().cwiseAbs().maxCoeff() > kMaxCoordinateM) return false;
+  const std::int64_t ix = column_index(p.x()), iy = column_index(p.y());
+  const auto it = ground_.find(key(ix, iy));
+  if (it == ground_.end()) return false;
+  const auto l = std::find_if(it->second.begin(), it->second.end(), [&](const Level& v) {
+    return v.traversable && std::abs(static_cast<double>(v.z) - p.z()) <= options_.max_step_m;
+  });
+  if (l == it->second.end()) return false;
+  if (l->center) return true;  // the base stood here
+  auto obstacles_at = [&](std::int64_t x, std::int64_t y) -> const std::vector<Vec3f>* {
+    const auto o = obstacles_.find(key(x, y));
+    return o == obstacles_.end() ? nullptr : &o->second;
+  };
+  auto levels_at = [&](std::int64_t x, std::int64_t y) -> const std::vector<Level>* {
+    const auto g = ground_.find(key(x, y));
+    return g == ground_.end() ? nullptr : &g->second;
+  };
+  std::vector<Vec3f> near;
+  band_obstacles(ix, iy, l->z, obstacles_at, levels_at, near);
+  const double r2 = options_.footprint_radius_m * options_.footprint_radius_m;
+  return std::none_of(near.begin(), near.end(), [&](const Vec3f& q) {
+    const double dx = q.x() - p.x(), dy = q.y() - p.y();
+    return dx * dx + dy * dy < r2;
+  });
+}
+
 std::size_t TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std::int64_t ix1,
                                         std::int64_t iy1, const ChangedHeights* changed) {
   std::size_t tested = 0;
@@ -455,26 +556,9 @@ std::size_t TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std:
       if (auto g = ground_.find(k); g != ground_.end()) ground_grid[at(ix, iy)] = &g->second;
     }
   }
-  // Higher ground (dx, dy) cells from a cell at height z, rising from z to
-  // `up`, lies on a ramp when the rise is within max_step_m plus body_slope_deg
-  // over the distance and the cell halfway holds ground between the two,
-  // each half within the same bound (a stair's middle tread; a box's top has
-  // the floor or itself halfway).
-  const double rise_per_m = std::tan(options_.body_slope_deg * kRadPerDeg);
-  auto on_ramp = [&](std::int64_t ix, std::int64_t iy, std::int64_t dx, std::int64_t dy, float z,
-                     float up) {
-    const double d = std::hypot(static_cast<double>(dx), static_cast<double>(dy)) * c;
-    if (up - z > options_.max_step_m + d * rise_per_m) return false;
-    const std::int64_t mx = dx / 2, my = dy / 2;
-    if (mx == 0 && my == 0) return false;
-    const auto* mid = ground_grid[at(ix + mx, iy + my)];
-    if (mid == nullptr) return false;
-    const double d1 = std::hypot(static_cast<double>(mx), static_cast<double>(my)) * c;
-    const double d2 = std::hypot(static_cast<double>(dx - mx), static_cast<double>(dy - my)) * c;
-    return std::any_of(mid->begin(), mid->end(), [&](const Level& m) {
-      return m.z > z && m.z < up && m.z - z <= options_.max_step_m + d1 * rise_per_m &&
-             up - m.z <= options_.max_step_m + d2 * rise_per_m;
-    });
+  auto obstacles_at = [&](std::int64_t x, std::int64_t y) { return obstacle_grid[at(x, y)]; };
+  auto levels_at = [&](std::int64_t x, std::int64_t y) -> const std::vector<Level>* {
+    return ground_grid[at(x, y)];
   };
   std::vector<Vec3f> near;  // obstacles (and higher ground) around one cell
   for (std::int64_t ix = ix0; ix <= ix1; ++ix) {
@@ -508,29 +592,8 @@ std::size_t TraversabilityMap::classify(std::int64_t ix0, std::int64_t iy0, std:
         // Ground under the body only (l.footprint) proves the floor, not room
         // for the base: the clearance test below still applies.
 
-        const double lo = l.z + options_.max_step_m;
-        const double hi = l.z + options_.body_height_m;
         near.clear();
-        for (std::int64_t dx = -reach; dx <= reach; ++dx) {
-          for (std::int64_t dy = -reach; dy <= reach; ++dy) {
-            if (const auto* o = obstacle_grid[at(ix + dx, iy + dy)]) {
-              // Sorted by height: the band (lo, hi] only.
-              auto q = std::upper_bound(o->begin(), o->end(), lo, [](double z, const Vec3f& v) {
-                return z < static_cast<double>(v.z());
-              });
-              for (; q != o->end() && q->z() <= hi; ++q) near.push_back(*q);
-            }
-            if (const auto* g = ground_grid[at(ix + dx, iy + dy)]) {
-              const float gx = static_cast<float>((static_cast<double>(ix + dx) + 0.5) * c);
-              const float gy = static_cast<float>((static_cast<double>(iy + dy) + 0.5) * c);
-              for (const Level& other : *g) {
-                if (!(other.z > lo && other.z <= hi)) continue;
-                if (on_ramp(ix, iy, dx, dy, l.z, other.z)) continue;
-                near.emplace_back(gx, gy, other.z);
-              }
-            }
-          }
-        }
+        band_obstacles(ix, iy, l.z, obstacles_at, levels_at, near);
         // The clearest of 3 x 3 positions in the cell, centre first (the
         // squared clearance of all nine in one pass over the obstacles).
         l.traversable = false;
@@ -699,11 +762,28 @@ std::optional<std::vector<Vec3>> TraversabilityMap::path(const Vec3& from, const
   const auto a = snap(from, snap_m);
   const auto b = snap(to, snap_m);
   if (!a || !b || !(max_length_m >= 0.0)) return std::nullopt;
-  auto decode = [&](const CellRef& r) {
-    const Level& l = ground_.at(r.column)[r.level];
+  double weight = options_.inflation_m > 0.0 ? options_.inflation_cost : 0.0;
+  // Only the cheapest way to a cell is kept, and it may be longer than
+  // another: a bounded query that finds nothing with inflation tries again
+  // without, where cost and length are one.
+  if (weight > 0.0 && std::isfinite(max_length_m)) {
+    if (auto p = path_search(*a, *b, max_length_m, weight)) return p;
+    weight = 0.0;
+  }
+  return path_search(*a, *b, max_length_m, weight);
+}
+
+std::optional<std::vector<Vec3>> TraversabilityMap::path_search(const CellRef& a_cell,
+                                                                const CellRef& b_cell,
+                                                                double max_length_m,
+                                                                double weight) const {
+  const CellRef* a = &a_cell;
+  const CellRef* b = &b_cell;
+  auto decode = [&](const CellRef& c) {
+    const Level& l = ground_.at(c.column)[c.level];
     return Vec3(l.x, l.y, l.z);
   };
-  auto id = [](const CellRef& r) { return cell_id(r.column, r.level); };
+  auto id = [](const CellRef& c) { return cell_id(c.column, c.level); };
   const Vec3 goal = decode(*b);
   // g is the cost (length, inflated near obstacles), len the length.
   struct Node {
@@ -715,7 +795,6 @@ std::optional<std::vector<Vec3>> TraversabilityMap::path(const Vec3& from, const
   };
   const double r = options_.footprint_radius_m;
   const double band = options_.inflation_m;
-  const double weight = band > 0.0 ? options_.inflation_cost : 0.0;
   auto cost_factor = [&](const CellRef& c) {
     if (weight == 0.0) return 1.0;
     const Level& l = ground_.at(c.column)[c.level];

@@ -381,6 +381,8 @@ TEST(TraversabilityMap, IncrementalClassificationEqualsAFullOne) {
     std::sort(b.begin(), b.end(), order);
     EXPECT_EQ(a, b) << what;
     EXPECT_EQ(incremental.cell_count(), full.cell_count()) << what;
+    // The clearances path costs read agree too.
+    for (const Vec3& q : a) EXPECT_EQ(incremental.clearance_at(q), full.clearance_at(q)) << what;
     return a.size();
   };
   for (std::size_t leg = 0; leg + 1 < route.size(); ++leg) {
@@ -393,8 +395,17 @@ TEST(TraversabilityMap, IncrementalClassificationEqualsAFullOne) {
       std::vector<Vec3> voxels;
       std::vector<std::uint8_t> above;
       cache.collect_means_in_range(base, 8.0, voxels, above);
+      // On odd steps, as an agent does between updates, only the columns
+      // within 2 m of the base, from a cylinder of the sphere.
+      std::vector<Vec3> near_voxels;
+      std::vector<std::uint8_t> near_above;
+      cache.collect_means_near(base, 8.0, 2.5, near_voxels, near_above);
       for (TraversabilityMap* m : {&incremental, &full}) {
-        m->update(voxels, base, 6.0, above);
+        if (k % 2 == 1) {
+          m->update(near_voxels, base, 2.0, near_above);
+        } else {
+          m->update(voxels, base, 6.0, above);
+        }
         m->add_footprint(base);
         if (k == 3) m->forbid(base + Vec3(0.6, 0.0, 0.0), base);
       }
@@ -669,6 +680,7 @@ TEST(TraversabilityMap, AClearPositionMovesOffAnObstacleSeenSince) {
   auto before = map.clear_position_at(centre);
   ASSERT_TRUE(before.has_value());
   EXPECT_LT((before->head<2>() - centre.head<2>()).norm(), 1e-6);  // the centre, first tried
+  EXPECT_TRUE(map.fits_at(centre));
   // A post 0.27 m from the centre: the centre is too near it, positions a
   // third of a cell away from it are not.
   const double post_x = centre.x() + 0.27;
@@ -682,12 +694,21 @@ TEST(TraversabilityMap, AClearPositionMovesOffAnObstacleSeenSince) {
   ASSERT_TRUE(after.has_value());
   EXPECT_GT((after->head<2>() - centre.head<2>()).norm(), 0.04);
   EXPECT_GE(std::hypot(after->x() - post_x, after->y() - centre.y()), o.footprint_radius_m);
+  // The body no longer fits at the old position; it does at the new one,
+  // and a position that moved for no obstacle (away from the post) fits.
+  EXPECT_FALSE(map.fits_at(centre));
+  EXPECT_TRUE(map.fits_at(*after));
+  EXPECT_TRUE(map.fits_at(centre - Vec3(0.05, 0, 0)));
   // Its path goes through the new position.
   const auto p = map.path(centre + Vec3(-1.0, 0, 0), centre + Vec3(0.05, 0, 0));
   ASSERT_TRUE(p.has_value());
   EXPECT_LT((p->back().head<2>() - after->head<2>()).norm(), 1e-6);
   EXPECT_FALSE(map.clear_position_at(centre + Vec3(0, 0, 1.0)).has_value());  // no such level
   EXPECT_FALSE(map.clear_position_at(Vec3(-50, 0, 0)).has_value());           // never sensed
+  EXPECT_FALSE(map.fits_at(Vec3(-50, 0, 0)));
+  // Where the base stood, it fits whatever the sensed obstacles say.
+  map.add_footprint(centre);
+  EXPECT_TRUE(map.fits_at(centre));
 }
 
 // Inflation: a path round a wall's end keeps off its corners where the room

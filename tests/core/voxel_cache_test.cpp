@@ -123,24 +123,32 @@ TEST(VoxelCache, ANearQueryIsTheSpheresCylinder) {
   (void)cache.insert(pts, Vec3f(0, 0, 2));
   for (const Vec3& centre : {Vec3(0, 0, 0), Vec3(3.3, -2.1, 1.0)}) {
     for (const double horizontal : {0.0, 0.7, 2.5, 20.0}) {
-      std::vector<Vec3> all, near;
-      std::vector<std::uint8_t> all_flags, near_flags;
-      cache.collect_means_in_range(centre, 9.0, all, all_flags);
+      std::vector<Vec3> near;
+      std::vector<std::uint8_t> near_flags;
       cache.collect_means_near(centre, 9.0, horizontal, near, near_flags);
+      // The flags from each voxel's statistics, by the public shape tests.
+      std::vector<VoxelStats> all;
+      cache.collect_in_range(centre, 9.0, all);
       std::vector<Vec3> expected;
       std::vector<std::uint8_t> expected_flags;
-      for (std::size_t i = 0; i < all.size(); ++i) {
-        if ((all[i] - centre).head<2>().norm() <= horizontal) {
-          expected.push_back(all[i]);
-          expected_flags.push_back(all_flags[i]);
-        }
+      for (const VoxelStats& v : all) {
+        if ((v.mean - centre).head<2>().norm() > horizontal) continue;
+        std::uint8_t f = v.seen_from_above ? voxel_flags::kSeenFromAbove : 0;
+        if (v.count < kMinShapePoints) f |= voxel_flags::kSparse;
+        if (is_vertical_surface(v.count, v.covariance, 0.3)) f |= voxel_flags::kVertical;
+        if (is_thin(v.count, v.covariance, 0.3)) f |= voxel_flags::kThin;
+        expected.push_back(v.mean);
+        expected_flags.push_back(f);
       }
       ASSERT_EQ(near.size(), expected.size()) << "horizontal " << horizontal;
       EXPECT_TRUE(horizontal < 0.5 || !near.empty());
-      std::vector<std::tuple<double, double, double, int>> a, b;
+      std::vector<std::tuple<float, float, float, int>> a, b;
       for (std::size_t i = 0; i < near.size(); ++i) {
-        a.emplace_back(near[i].x(), near[i].y(), near[i].z(), near_flags[i]);
-        b.emplace_back(expected[i].x(), expected[i].y(), expected[i].z(), expected_flags[i]);
+        // (Means as the cache holds them, in single precision.)
+        a.emplace_back(static_cast<float>(near[i].x()), static_cast<float>(near[i].y()),
+                       static_cast<float>(near[i].z()), near_flags[i]);
+        b.emplace_back(static_cast<float>(expected[i].x()), static_cast<float>(expected[i].y()),
+                       static_cast<float>(expected[i].z()), expected_flags[i]);
       }
       std::sort(a.begin(), a.end());
       std::sort(b.begin(), b.end());

@@ -65,8 +65,11 @@ struct TraversabilityOptions {
   /// costs up to (1 + inflation_cost) times its length, rising linearly
   /// towards the footprint radius; lengths and bounds stay geometric. Paths
   /// keep off walls and cut no corners where there is room, and still pass
-  /// a door that leaves the footprint little more than its radius. Metres,
-  /// range [0, 3] (0: no inflation); factor, range [0, 100].
+  /// a door that leaves the footprint little more than its radius. A bounded
+  /// query that finds no path with it tries again without. Metres, range
+  /// [0, 3] (0: no inflation), and no more than the clearance test reaches
+  /// beyond the footprint radius (validate() says how far); factor, range
+  /// [0, 100].
   double inflation_m = 0.15;
   double inflation_cost = 2.0;
   /// Largest number of cells A* expands per query. Range [1, 1e8].
@@ -87,6 +90,10 @@ class TraversabilityMap {
  public:
   /// Throws std::invalid_argument on options that fail validate().
   explicit TraversabilityMap(const TraversabilityOptions& options = {});
+
+  /// A level's clearance when no obstacle lies within the clearance test's
+  /// reach, metres.
+  static constexpr float kNoObstacle = 1e9f;
 
   const TraversabilityOptions& options() const { return options_; }
 
@@ -140,6 +147,18 @@ class TraversabilityMap {
   /// the cell holding `p` within max_step_m of p.z(), or nullopt. It moves
   /// when an obstacle seen since leaves the old one too little room.
   std::optional<Vec3> clear_position_at(const Vec3& p) const;
+  /// Whether the body fits with its centre at `p` on the traversable level
+  /// of p's cell within max_step_m of p.z(): the base stood in that cell, or
+  /// nothing classify() counts (obstacles and higher ground off a ramp in the
+  /// body's band) lies within footprint_radius_m of p. A path's point
+  /// handed over that no longer fits is lost; one whose clear position only
+  /// moved is not. False for a point not finite or on no such level.
+  bool fits_at(const Vec3& p) const;
+  /// The clearance path() costs read for the traversable level of p's cell
+  /// within max_step_m of p.z() (from its clear position to the nearest
+  /// obstacle, kNoObstacle for none in reach or a cell the base stood in),
+  /// or nullopt.
+  std::optional<double> clearance_at(const Vec3& p) const;
 
   /// Appends the ground point of every traversable cell whose column lies
   /// within `radius_m` (horizontally) of `p` and whose height is within
@@ -152,11 +171,12 @@ class TraversabilityMap {
                           std::vector<Vec3>& out) const;
 
   /// A* from the traversable cell nearest `from` to the one nearest `to`
-  /// (both within `snap_m`); ground points, start first. Nullopt when there is
-  /// no path, none of at most `max_length_m` (cells whose cost plus the
-  /// straight line to the goal exceeds it are not expanded: a bounded query
-  /// stays cheap when the goal is unreachable), or the expansion limit is
-  /// reached.
+  /// (both within `snap_m`); ground points, start first, the cheapest by
+  /// length inflated near obstacles (inflation_m). Nullopt when there is no
+  /// path, none of at most `max_length_m` (cells whose length so far plus
+  /// the straight line to the goal exceeds it are not expanded: a bounded
+  /// query stays cheap when the goal is unreachable), or the expansion limit
+  /// is reached.
   std::optional<std::vector<Vec3>> path(
       const Vec3& from, const Vec3& to, double snap_m = 1.0,
       double max_length_m = std::numeric_limits<double>::infinity()) const;
@@ -204,14 +224,15 @@ class TraversabilityMap {
  private:
   struct Level {
     float z = 0.0f;
-    float x = 0.0f, y = 0.0f;       // the clear position inside the cell (classify())
-    bool footprint = false;         // under the robot's body: the ground is there
-    bool center = false;            // the robot's base stood in this cell: it fits here
-    bool traversable = false;       // computed by classify()
-    bool fresh = true;              // not classified since it appeared or changed
-    float clearance = kNoObstacle;  // from (x, y) to the nearest obstacle (classify())
+    float x = 0.0f, y = 0.0f;  // the clear position inside the cell (classify())
+    bool footprint = false;    // under the robot's body: the ground is there
+    bool center = false;       // the robot's base stood in this cell: it fits here
+    bool traversable = false;  // computed by classify()
+    bool fresh = true;         // not classified since it appeared or changed
+    // From (x, y) to the nearest obstacle classify() counts, kNoObstacle for
+    // none within its reach or for a cell the base stood in (it fits).
+    float clearance = kNoObstacle;
   };
-  static constexpr float kNoObstacle = 1e9f;
   using ColumnKey = std::uint64_t;
   ColumnKey key(std::int64_t ix, std::int64_t iy) const;
   std::int64_t column_index(double v) const;
@@ -223,6 +244,13 @@ class TraversabilityMap {
     void add(std::int64_t ix, std::int64_t iy, float z);
     void grow(std::int64_t reach);
   };
+  // The obstacles in the body's band over a level at height z of column
+  // (ix, iy), within the footprint's reach: sensed obstacles and higher
+  // ground not on a ramp, appended to `near`. obstacles_at(x, y) and
+  // levels_at(x, y) give a column's (nullptr for none).
+  template <typename Obstacles, typename Levels>
+  void band_obstacles(std::int64_t ix, std::int64_t iy, float z, Obstacles&& obstacles_at,
+                      Levels&& levels_at, std::vector<Vec3f>& near) const;
   // Returns how many levels it tested.
   std::size_t classify(std::int64_t ix0, std::int64_t iy0, std::int64_t ix1, std::int64_t iy1,
                        const ChangedHeights* changed = nullptr);
@@ -230,6 +258,10 @@ class TraversabilityMap {
     ColumnKey column;
     std::uint32_t level;
   };
+  // path()'s A* from a to b: step costs inflated by `weight` (0: none),
+  // lengths bounded by max_length_m.
+  std::optional<std::vector<Vec3>> path_search(const CellRef& a, const CellRef& b,
+                                               double max_length_m, double weight) const;
   std::optional<CellRef> snap(const Vec3& p, double max_distance_m, double z_weight = 1.0) const;
   /// Calls visit(next, its ground point, step length) for every cell one
   /// step from `cell` (the neighbours, or the one beyond an unsensed column).
