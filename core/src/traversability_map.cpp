@@ -493,27 +493,16 @@ void TraversabilityMap::band_obstacles(std::int64_t ix, std::int64_t iy, float z
 }
 
 std::optional<double> TraversabilityMap::clearance_at(const Vec3& p) const {
-  if (!p.allFinite() || p.head<2>().cwiseAbs().maxCoeff() > kMaxCoordinateM) return std::nullopt;
-  const auto it = ground_.find(key(column_index(p.x()), column_index(p.y())));
-  if (it == ground_.end()) return std::nullopt;
-  for (const Level& l : it->second) {
-    if (l.traversable && std::abs(static_cast<double>(l.z) - p.z()) <= options_.max_step_m) {
-      return static_cast<double>(l.clearance);
-    }
-  }
-  return std::nullopt;
+  const Level* l = traversable_level_at(p);
+  if (l == nullptr) return std::nullopt;
+  return static_cast<double>(l->clearance);
 }
 
 bool TraversabilityMap::fits_at(const Vec3& p) const {
-  if (!p.allFinite() || p.head<2>().cwiseAbs().maxCoeff() > kMaxCoordinateM) return false;
-  const std::int64_t ix = column_index(p.x()), iy = column_index(p.y());
-  const auto it = ground_.find(key(ix, iy));
-  if (it == ground_.end()) return false;
-  const auto l = std::find_if(it->second.begin(), it->second.end(), [&](const Level& v) {
-    return v.traversable && std::abs(static_cast<double>(v.z) - p.z()) <= options_.max_step_m;
-  });
-  if (l == it->second.end()) return false;
+  const Level* l = traversable_level_at(p);
+  if (l == nullptr) return false;
   if (l->center) return true;  // the base stood here
+  const std::int64_t ix = column_index(p.x()), iy = column_index(p.y());
   auto obstacles_at = [&](std::int64_t x, std::int64_t y) -> const std::vector<Vec3f>* {
     const auto o = obstacles_.find(key(x, y));
     return o == obstacles_.end() ? nullptr : &o->second;
@@ -685,25 +674,26 @@ void TraversabilityMap::traversable_within(const Vec3& p, double radius_m, doubl
   }
 }
 
-bool TraversabilityMap::traversable_at(const Vec3& p) const {
-  if (!p.allFinite() || p.head<2>().cwiseAbs().maxCoeff() > kMaxCoordinateM) return false;
+const TraversabilityMap::Level* TraversabilityMap::traversable_level_at(const Vec3& p) const {
+  if (!p.allFinite() || p.head<2>().cwiseAbs().maxCoeff() > kMaxCoordinateM) return nullptr;
   const auto it = ground_.find(key(column_index(p.x()), column_index(p.y())));
-  if (it == ground_.end()) return false;
-  return std::any_of(it->second.begin(), it->second.end(), [&](const Level& l) {
-    return l.traversable && std::abs(static_cast<double>(l.z) - p.z()) <= options_.max_step_m;
-  });
+  if (it == ground_.end()) return nullptr;
+  for (const Level& l : it->second) {
+    if (l.traversable && std::abs(static_cast<double>(l.z) - p.z()) <= options_.max_step_m) {
+      return &l;
+    }
+  }
+  return nullptr;
+}
+
+bool TraversabilityMap::traversable_at(const Vec3& p) const {
+  return traversable_level_at(p) != nullptr;
 }
 
 std::optional<Vec3> TraversabilityMap::clear_position_at(const Vec3& p) const {
-  if (!p.allFinite() || p.head<2>().cwiseAbs().maxCoeff() > kMaxCoordinateM) return std::nullopt;
-  const auto it = ground_.find(key(column_index(p.x()), column_index(p.y())));
-  if (it == ground_.end()) return std::nullopt;
-  for (const Level& l : it->second) {
-    if (l.traversable && std::abs(static_cast<double>(l.z) - p.z()) <= options_.max_step_m) {
-      return Vec3(l.x, l.y, l.z);
-    }
-  }
-  return std::nullopt;
+  const Level* l = traversable_level_at(p);
+  if (l == nullptr) return std::nullopt;
+  return Vec3(l->x, l->y, l->z);
 }
 
 std::optional<Vec3> TraversabilityMap::nearest_traversable(const Vec3& p, double max_distance_m,

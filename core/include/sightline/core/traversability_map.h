@@ -258,6 +258,8 @@ class TraversabilityMap {
     ColumnKey column;
     std::uint32_t level;
   };
+  // The traversable level of p's cell within max_step_m of p.z(), or nullptr.
+  const Level* traversable_level_at(const Vec3& p) const;
   // path()'s A* from a to b: step costs inflated by `weight` (0: none),
   // lengths bounded by max_length_m.
   std::optional<std::vector<Vec3>> path_search(const CellRef& a, const CellRef& b,
