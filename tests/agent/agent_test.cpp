@@ -482,6 +482,51 @@ TEST(Agent, APathNoShorterThanWhatIsLeftOfItIsKept) {
   EXPECT_FALSE(a.take_path().has_value());      // ... and the path followed kept
 }
 
+// ... but a path clearly shorter than what is left is handed over: floor
+// first hidden (not seen, so not traversable) makes the first path go round
+// it; once seen, the straight way beats the detour.
+TEST(Agent, AClearlyShorterPathReplacesTheOneFollowed) {
+  const Scene open_room = room();
+  const std::vector<Vec3f> samples = open_room.sample(0.04);
+  AgentOptions o;
+  Agent a(1, o, Vec3(1.5, 3, 0.15));
+  a.explore();
+  const Vec3 base(1.5, 3, 0.15);
+  const Vec3 eye = base + Vec3(0, 0, o.sensor_height_m);
+  std::vector<Vec3f> pts = open_room.visible_from(samples, eye);
+  std::erase_if(pts, [](const Vec3f& p) {  // a patch of floor across the way
+    return p.z() < 0.2f && p.x() > 2.5f && p.x() < 4.5f && p.y() > 1.2f && p.y() < 4.8f;
+  });
+  double t = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    (void)a.on_scan(t += 0.1, pts, std::vector<Vec3f>(pts.size(), eye.cast<float>()), eye, 0.0);
+  }
+  const auto goal = a.goal();
+  ASSERT_TRUE(goal.has_value());
+  const auto first = a.take_path();
+  ASSERT_TRUE(first && first->size() >= 2);
+  auto length = [](const std::vector<Vec3>& p, std::size_t from) {
+    double l = 0.0;
+    for (std::size_t i = from + 1; i < p.size(); ++i) l += (p[i] - p[i - 1]).norm();
+    return l;
+  };
+  ASSERT_GT(length(*first, 0), (*goal - base).norm() + 1.5);  // round the patch
+  // Along the first path for 1.2 m (an update runs), now seeing the patch.
+  std::size_t k = 0;
+  std::optional<std::vector<Vec3>> second;
+  while (k + 1 < first->size() && length(*first, 0) - length(*first, k) < 1.2 && !second) {
+    ++k;
+    const Vec3 e = (*first)[k] + Vec3(0, 0, o.sensor_height_m);
+    const std::vector<Vec3f> seen = open_room.visible_from(samples, e);
+    (void)a.on_scan(t += 0.1, seen, std::vector<Vec3f>(seen.size(), e.cast<float>()), e, 0.0);
+    second = a.take_path();
+  }
+  ASSERT_TRUE(a.goal().has_value());
+  ASSERT_LT((*a.goal() - *goal).norm(), 0.5);  // the same goal
+  ASSERT_TRUE(second && second->size() >= 2);
+  EXPECT_LT(length(*second, 0) + 1.0, length(*first, k));
+}
+
 // The same for a goto: its path, kept while the vehicle follows it, is
 // planned again once the map loses a cell of it ahead.
 TEST(Agent, AGotoPathTheMapLosesAheadIsPlannedAgain) {
