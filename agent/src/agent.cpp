@@ -246,6 +246,9 @@ struct Agent::Impl {
   /// Between updates, the ground map is rebuilt within this radius of the
   /// base at every scan, and the path checked against it, metres.
   static constexpr double kNearGroundM = 2.0;
+  /// A teammate's summary older than this, seconds, no longer says where it
+  /// is or goes (a link down for longer).
+  static constexpr double kFreshTeammateS = 30.0;
   /// keep_active_path(): a new path replaces the active one to the same goal
   /// when shorter than what is left of it by this, metres ...
   static constexpr double kSwitchPathM = 1.0;
@@ -342,6 +345,25 @@ struct Agent::Impl {
       });
     }
     return all;
+  }
+
+  // Where teammates heard from in the last kFreshTeammateS stand and go, with
+  // the route distance to each (the topometric map, never below the straight
+  // line): the selection's teammates on the way.
+  std::vector<core::TeammateMark> teammate_marks(
+      core::TopometricMap::FrontierDistances& topo_distance) const {
+    std::vector<core::TeammateMark> out;
+    auto mark = [&](const core::Vec3& p) {
+      if (!core::is_finite(p)) return;
+      const double straight = (p - base).norm();
+      out.push_back({p, std::max(topo_distance.to_position(p).value_or(straight), straight)});
+    };
+    for (const auto& [other, s] : teammates) {
+      if (!(now - s.time_s <= kFreshTeammateS)) continue;
+      mark(s.position);
+      if (s.goal) mark(*s.goal);
+    }
+    return out;
   }
 
   std::vector<core::FrontierKey> taken() const {
@@ -601,7 +623,10 @@ struct Agent::Impl {
       // One Dijkstra over the topometric map for all the frontiers scored
       // (an A* per frontier took most of a UGV's selection time on the garage).
       core::TopometricMap::FrontierDistances topo_distance(topo, base, id);
+      std::vector<core::TeammateMark> marks;
       if (options.kind == VehicleKind::kUgv) {
+        marks = teammate_marks(topo_distance);
+        ctx.teammates = marks;
         // The topometric distance (IV-C), never below the straight line; the
         // chosen goal alone gets a full path below (plan()), and a goal it
         // cannot reach fails and the next one is tried.
@@ -655,11 +680,11 @@ struct Agent::Impl {
       }
       if (std::getenv("SL_AGENT_DEBUG")) {
         std::fprintf(stderr,
-                     "t=%.1f agent %u select uid %lu goal (%.1f %.1f %.1f) util %.2f dist %.1f "
-                     "path %s (%zu pts)\n",
-                     now, id, static_cast<unsigned long>(sel.frontier->uid), sel.goal.x(),
-                     sel.goal.y(), sel.goal.z(), sel.utility, sel.distance_m, path ? "yes" : "no",
-                     path ? path->size() : 0);
+                     "t=%.1f agent %u select uid %lu of %u goal (%.1f %.1f %.1f) util %.2f dist "
+                     "%.1f path %s (%zu pts)\n",
+                     now, id, static_cast<unsigned long>(sel.frontier->uid), sel.frontier->owner,
+                     sel.goal.x(), sel.goal.y(), sel.goal.z(), sel.utility, sel.distance_m,
+                     path ? "yes" : "no", path ? path->size() : 0);
       }
       if (path) {
         if (!same) ++stats.goals_selected;

@@ -69,6 +69,12 @@ Status validate(const UgvSelectionOptions& o) {
   if (!(o.min_distance_m > 0.0 && o.min_distance_m <= 100.0)) {
     return range_error("min_distance_m", "(0, 100]", o.min_distance_m);
   }
+  if (!(o.ahead_rho >= 0.0 && o.ahead_rho <= 1.0)) {
+    return range_error("ahead_rho", "[0, 1]", o.ahead_rho);
+  }
+  if (!(o.ahead_slack_m >= 0.0 && o.ahead_slack_m <= 1000.0)) {
+    return range_error("ahead_slack_m", "[0, 1000]", o.ahead_slack_m);
+  }
   return prefixed(validate(o.progress), "progress.");
 }
 
@@ -396,15 +402,28 @@ double UgvSelector::effective_reward(const SelectionContext& ctx, const Frontier
   return r;
 }
 
+double UgvSelector::ahead_factor(const SelectionContext& ctx, const Vec3& goal,
+                                 double distance_m) const {
+  if (!(options_.ahead_slack_m > 0.0)) return 1.0;
+  double product = 1.0;
+  for (const TeammateMark& m : ctx.teammates) {
+    if (!is_finite(m.position) || !(m.distance_m < distance_m)) continue;
+    const double detour = m.distance_m + (m.position - goal).norm() - distance_m;
+    product *= discount_factor(options_.ahead_rho, options_.ahead_slack_m, detour);
+  }
+  return product;
+}
+
 Selection UgvSelector::choose(const SelectionContext& ctx) {
   Selection best;
   for (const FrontierSummary& f : ctx.frontiers) {
     const FrontierKey key = key_of(f);
     if (!f.observer || !is_finite(*f.observer) || is_taken(ctx, key)) continue;
-    const double r = effective_reward(ctx, f);
+    double r = effective_reward(ctx, f);
     if (!(r > 0.0)) continue;
     const std::optional<double> d = distance(ctx, f, *f.observer);
     if (!d) continue;
+    r *= ahead_factor(ctx, *f.observer, *d);
     const double u = r / std::max(*d, options_.min_distance_m);
     if (better(u, key, best)) {
       best.frontier = key;

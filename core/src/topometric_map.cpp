@@ -499,15 +499,28 @@ TopometricMap::FrontierDistances::FrontierDistances(const TopometricMap& map, co
                                                     std::optional<AgentId> start_agent)
     : map_(&map), from_(from), start_agent_(start_agent) {}
 
-std::optional<double> TopometricMap::FrontierDistances::operator()(const FrontierKey& key) {
-  if (!searched_) {
-    searched_ = true;
-    start_ = map_->nearest_node(from_, start_agent_);
-    if (start_) {
-      metres_ = map_->distances_from(*start_);
-      leg_m_ = (map_->nodes_[*start_].position - from_).norm();
-    }
+void TopometricMap::FrontierDistances::search() {
+  if (searched_) return;
+  searched_ = true;
+  start_ = map_->nearest_node(from_, start_agent_);
+  if (start_) {
+    metres_ = map_->distances_from(*start_);
+    leg_m_ = (map_->nodes_[*start_].position - from_).norm();
   }
+}
+
+std::optional<double> TopometricMap::FrontierDistances::to_position(const Vec3& p) {
+  search();
+  if (!start_ || !is_finite(p)) return std::nullopt;
+  const auto target = map_->nearest_node(p);
+  if (!target || *target >= metres_.size() || !std::isfinite(metres_[*target])) {
+    return std::nullopt;
+  }
+  return metres_[*target] + leg_m_ + (map_->nodes_[*target].position - p).norm();
+}
+
+std::optional<double> TopometricMap::FrontierDistances::operator()(const FrontierKey& key) {
+  search();
   if (!start_) return std::nullopt;
   const auto target = map_->frontier_node(key);
   if (!target || *target >= metres_.size() || !std::isfinite(metres_[*target])) {

@@ -242,6 +242,46 @@ TEST(Agent, ATeammatesFrontierOutsideTheMissionAreaIsNeverChosen) {
   }
 }
 
+// The room's doorway is the agent's best goal; a teammate heard from lately
+// that stands in the doorway sees what lies beyond it first, so the agent
+// takes a frontier of the teammate's on the other side instead. A summary
+// older than 30 s says nothing of where the teammate is now.
+TEST(Agent, ATeammateStandingOnTheWayTurnsTheAgentTheOtherWay) {
+  enum class Mate { kNone, kStale, kFresh };
+  for (const Mate case_ : {Mate::kNone, Mate::kStale, Mate::kFresh}) {
+    AgentOptions o;
+    Agent a(1, o, Vec3(3, 3, 0.15));
+    feed(a, room(), Vec3(3, 3, 0.15 + o.sensor_height_m), 3, 100.0);
+    AgentSummary mate;
+    mate.id = 2;
+    mate.time_s = case_ == Mate::kStale ? 60.0 : 100.2;
+    mate.position = Vec3(5.6, 3.15, 0.15);
+    core::FrontierSummary f;
+    f.owner = 2;
+    f.uid = 1;
+    f.version = 1;
+    f.gaussian.mean = Vec3(0.5, 3.15, 1.0);
+    f.gaussian.covariance = core::Mat3::Identity() * 0.1;
+    f.area_m2 = 2.0;
+    f.observer = Vec3(1.0, 3.15, 0.15);
+    // Worth 4.8 per metre after the agent's own trajectory's discount (0.4
+    // at 2 m), against the doorway's 17.3 alone and 3.5 with the teammate in
+    // it (x 0.2).
+    f.reward = 24.0;
+    mate.frontiers = {f};
+    if (case_ != Mate::kNone) a.receive(mate);
+    a.explore();
+    feed(a, room(), Vec3(3, 3, 0.15 + o.sensor_height_m), 3, 100.3);
+    const AgentSummary mine = a.summary(101.0);
+    ASSERT_TRUE(mine.goal_frontier) << static_cast<int>(case_);
+    const bool chose_mates = mine.goal_frontier->owner == 2;
+    EXPECT_EQ(chose_mates, case_ == Mate::kFresh) << static_cast<int>(case_);
+    if (!chose_mates) {
+      EXPECT_GT(mine.goal->x(), 4.0) << static_cast<int>(case_);
+    }
+  }
+}
+
 // Commands change the mode; stop hands the vehicle an empty path; bad
 // targets are ignored; out-of-order scans change nothing.
 TEST(Agent, CommandsAndBadSamples) {

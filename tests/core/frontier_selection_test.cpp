@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <map>
+#include <span>
 #include <vector>
 
 namespace sightline::core {
@@ -100,6 +101,12 @@ TEST(FrontierSelection, OptionsValidate) {
   u = {};
   u.progress.window_s = 0;
   EXPECT_NE(validate(u).error().message.find("progress.window_s"), std::string::npos);
+  u = {};
+  u.ahead_rho = 1.5;
+  EXPECT_NE(validate(u).error().message.find("ahead_rho"), std::string::npos);
+  u = {};
+  u.ahead_slack_m = -1;
+  EXPECT_NE(validate(u).error().message.find("ahead_slack_m"), std::string::npos);
   UavSelectionOptions a;
   a.direction_weight = 0.5;
   EXPECT_NE(validate(a).error().message.find("direction_weight"), std::string::npos);
@@ -172,6 +179,60 @@ TEST(FrontierSelection, FrontiersHeldByOthersAreExcluded) {
   const std::vector<FrontierKey> taken_c = {kC};
   c.taken = taken_c;
   EXPECT_EQ(*largest.select(c).frontier, kB);
+}
+
+// Two equal frontiers either side of the agent at the origin: E 10 m east,
+// W 12 m west; alone, the agent takes the nearer E.
+struct EastAndWest {
+  std::vector<FrontierSummary> f = {
+      frontier(1, 1, Vec3(10, 0, 0), 60.0, 5.0),
+      frontier(1, 2, Vec3(-12, 0, 0), 60.0, 5.0),
+  };
+  SelectionContext context(std::span<const TeammateMark> marks) const {
+    SelectionContext c;
+    c.agent = Vec3::Zero();
+    c.self = 1;
+    c.frontiers = f;
+    c.teammates = marks;
+    return c;
+  }
+};
+
+TEST(FrontierSelection, ATeammateOnTheWayDiscountsWhatLiesBeyondIt) {
+  const EastAndWest s;
+  const FrontierKey east{1, 1};
+  const FrontierKey west{1, 2};
+  EXPECT_EQ(*UgvSelector{}.select(s.context({})).frontier, east);
+  // A teammate 4 m east, on the way to E: E's detour is 0, so E is worth
+  // rho = 0.2 of its reward (1.2 per metre against W's 5).
+  const std::vector<TeammateMark> ahead = {{Vec3(4, 0, 0), 4.0}};
+  UgvSelector with_ahead;
+  const Selection a = with_ahead.select(s.context(ahead));
+  ASSERT_TRUE(a.has_goal());
+  EXPECT_EQ(*a.frontier, west);
+  EXPECT_NEAR(with_ahead.ahead_factor(s.context(ahead), Vec3(10, 0, 0), 10.0), 0.2, 1e-12);
+  EXPECT_DOUBLE_EQ(with_ahead.ahead_factor(s.context(ahead), Vec3(-12, 0, 0), 12.0), 1.0);
+  // The kernel over the detour: 3 m of it, half the slack, gives
+  // 0.2 + 0.8 sin^2(pi / 4) = 0.6; a detour of the slack's width gives 1,
+  // and so does a teammate no nearer than the goal.
+  const std::vector<TeammateMark> off = {{Vec3(4, 0, 0), 7.0}};
+  EXPECT_NEAR(with_ahead.ahead_factor(s.context(off), Vec3(10, 0, 0), 10.0), 0.6, 1e-12);
+  const std::vector<TeammateMark> slack = {{Vec3(4, 0, 0), 10.0}};
+  EXPECT_DOUBLE_EQ(with_ahead.ahead_factor(s.context(slack), Vec3(10, 0, 0), 10.0 + 1e-9), 1.0);
+  EXPECT_DOUBLE_EQ(with_ahead.ahead_factor(s.context(slack), Vec3(10, 0, 0), 10.0), 1.0);
+  // A teammate beside the agent, 8 m north, is on neither way (detours of
+  // 10.8 and 10.4 m), and one behind E's observer, 14 m east, is farther
+  // than E itself: E stays the choice in both cases.
+  const std::vector<TeammateMark> aside = {{Vec3(0, 8, 0), 8.0}, {Vec3(14, 0, 0), 14.0}};
+  EXPECT_EQ(*UgvSelector{}.select(s.context(aside)).frontier, east);
+  // Route distances count, not straight lines: the same teammate 4 m east
+  // but 20 m away along the map is no shortcut to E.
+  const std::vector<TeammateMark> round = {{Vec3(4, 0, 0), 20.0}};
+  EXPECT_EQ(*UgvSelector{}.select(s.context(round)).frontier, east);
+  // ahead_slack_m = 0 turns the discount off.
+  UgvSelectionOptions off_options;
+  off_options.ahead_slack_m = 0.0;
+  EXPECT_EQ(*UgvSelector{off_options}.select(s.context(ahead)).frontier, east);
 }
 
 TEST(FrontierSelection, DiscountSteersAwayFromVisitedPlaces) {
@@ -326,7 +387,7 @@ TEST(FrontierSelection, ThePursuedGoalIsKeptUnlessAnotherIsWorthMore) {
   paper_only.progress.confirm_s = 0.0;
   UgvSelector plain(paper_only);
   (void)plain.select(
-      SelectionContext{0.0, Vec3::Zero(), 1, std::span(f).first(1), {}, nullptr, {}});
+      SelectionContext{0.0, Vec3::Zero(), 1, std::span(f).first(1), {}, nullptr, {}, {}});
   EXPECT_EQ(plain.select(c).frontier->uid, 2u);
   // ... the tracker replaces frontier 1 by 7 at nearly the same place: kept,
   // and the window started at t = 0 still runs out at t = 15.

@@ -312,6 +312,7 @@ TEST(TopometricMap, OneSearchGivesEveryFrontiersDistanceAsAStarDoes) {
   std::mt19937 rng(77);
   int compared = 0;
   int absent = 0;
+  int positions = 0;
   for (int g = 0; g < 200; ++g) {
     TopometricOptions o;
     o.link_radius_m = std::uniform_real_distribution<double>(0.0, 3.0)(rng);
@@ -347,10 +348,29 @@ TEST(TopometricMap, OneSearchGivesEveryFrontiersDistanceAsAStarDoes) {
           ++absent;
         }
       }
+      // A position's distance: A* between the two nearest nodes, plus the
+      // straight legs at both ends.
+      const Vec3 to(u(rng), u(rng), 0.0);
+      const std::optional<TopoNodeId> a = map.nearest_node(from, who);
+      const std::optional<TopoNodeId> b = map.nearest_node(to);
+      ASSERT_TRUE(a && b);
+      const std::optional<TopoPath> path = map.shortest_path(*a, *b);
+      const std::optional<double> got = many.to_position(to);
+      ASSERT_EQ(path.has_value(), got.has_value()) << "graph " << g;
+      if (path) {
+        EXPECT_NEAR(*got,
+                    (map.node(*a).position - from).norm() + path->length_m +
+                        (map.node(*b).position - to).norm(),
+                    1e-9)
+            << "graph " << g;
+        ++positions;
+      }
+      EXPECT_FALSE(many.to_position(Vec3(std::nan(""), 0, 0)));
     }
   }
   EXPECT_GT(compared, 4000);
   EXPECT_GT(absent, 1000);
+  EXPECT_GT(positions, 400);
 }
 
 TEST(TopometricMap, NearestNodeMatchesBruteForce) {

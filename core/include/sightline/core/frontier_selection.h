@@ -113,6 +113,13 @@ class ProgressMonitor {
 using PathDistanceFn =
     std::function<std::optional<double>(const FrontierSummary& frontier, const Vec3& goal)>;
 
+/// A teammate's position or current goal, with the deciding agent's route
+/// distance to it (the measure of SelectionContext::path_distance).
+struct TeammateMark {
+  Vec3 position = Vec3::Zero();
+  double distance_m = 0.0;
+};
+
 /// What a selector sees at one decision.
 struct SelectionContext {
   double time_s = 0.0;
@@ -125,6 +132,8 @@ struct SelectionContext {
   /// L (eq. 14); null means no discount.
   const DiscountSet* discount = nullptr;
   PathDistanceFn path_distance;
+  /// Teammates' positions and current goals (UgvSelectionOptions::ahead_rho).
+  std::span<const TeammateMark> teammates;
 };
 
 struct Selection {
@@ -233,6 +242,19 @@ struct UgvSelectionOptions {
   /// whose observer the agent stands on does not win by division by ~0.
   /// Range (0, 100].
   double min_distance_m = 1.0;
+  /// Teammates on the way (beyond the paper). A frontier whose route passes a
+  /// teammate's position or current goal X, with the detour
+  /// e = D(a, X) + |X - o_f| - d(o_f, a) below `ahead_slack_m`, has its reward
+  /// scaled by d_{ahead_rho, ahead_slack_m}(e) (eq. 14's kernel over the
+  /// detour): the teammate sees it first. Eq. 14 discounts other agents'
+  /// current goals only within eta_d of them, so a robot behind another in a
+  /// drift chose the frontiers just behind the leader's goal (mine, four
+  /// UGVs, run seed 1: three robots down one drift from 125 s to 185 s).
+  /// Range [0, 1].
+  double ahead_rho = 0.2;
+  /// Metres of detour below which a teammate counts as on the way; 0 turns
+  /// the discount off. Range [0, 1000].
+  double ahead_slack_m = 6.0;
   ProgressOptions progress;
 };
 
@@ -247,6 +269,9 @@ class UgvSelector : public FrontierSelector {
   std::string_view name() const override { return "paper-ugv"; }
   /// The reward after discount and penalty (before dividing by distance).
   double effective_reward(const SelectionContext& ctx, const FrontierSummary& f) const;
+  /// The factor for teammates on the way to `goal`, `distance_m` from the
+  /// agent (ahead_rho); 1 with no teammate on the way.
+  double ahead_factor(const SelectionContext& ctx, const Vec3& goal, double distance_m) const;
 
  protected:
   Selection choose(const SelectionContext& ctx) override;

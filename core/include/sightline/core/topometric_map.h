@@ -183,8 +183,13 @@ class TopometricMap {
     /// The same value as map.distance_to_frontier(from, key, start_agent),
     /// to rounding where routes of equal length exist.
     std::optional<double> operator()(const FrontierKey& key);
+    /// Metres along the map to `p`: to the trajectory node nearest `p` (of
+    /// any agent), then straight on; nullopt when that node is unreachable or
+    /// the map has no node.
+    std::optional<double> to_position(const Vec3& p);
 
    private:
+    void search();
     const TopometricMap* map_;
     Vec3 from_;
     std::optional<AgentId> start_agent_;
