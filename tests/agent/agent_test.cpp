@@ -212,6 +212,21 @@ TEST_P(BothSources, TheMissionAreaBoundsTheFrontiers) {
   EXPECT_NE(validate(region).error().message.find("frontier_region"), std::string::npos);
 }
 
+// Frontier 1 of agent 2, with its observer and reward as a summary carries.
+core::FrontierSummary mates_frontier(const Vec3& mean, const Vec3& observer, double area_m2,
+                                     double reward) {
+  core::FrontierSummary f;
+  f.owner = 2;
+  f.uid = 1;
+  f.version = 1;
+  f.gaussian.mean = mean;
+  f.gaussian.covariance = core::Mat3::Identity() * 0.1;
+  f.area_m2 = area_m2;
+  f.observer = observer;
+  f.reward = reward;
+  return f;
+}
+
 // A teammate's frontier whose mean lies outside the area is never chosen,
 // though it is by far the best on offer; without an area it is chosen.
 TEST(Agent, ATeammatesFrontierOutsideTheMissionAreaIsNeverChosen) {
@@ -223,16 +238,7 @@ TEST(Agent, ATeammatesFrontierOutsideTheMissionAreaIsNeverChosen) {
     mate.id = 2;
     mate.time_s = 0.05;
     mate.position = Vec3(3.5, 3, 0.15);
-    core::FrontierSummary f;
-    f.owner = 2;
-    f.uid = 1;
-    f.version = 1;
-    f.gaussian.mean = Vec3(5.6, 3.15, 1.0);
-    f.gaussian.covariance = core::Mat3::Identity() * 0.1;
-    f.area_m2 = 50.0;
-    f.observer = Vec3(4.5, 3.15, 0.15);
-    f.reward = 1000.0;
-    mate.frontiers = {f};
+    mate.frontiers = {mates_frontier(Vec3(5.6, 3.15, 1.0), Vec3(4.5, 3.15, 0.15), 50.0, 1000.0)};
     a.receive(mate);
     a.explore();
     feed(a, room(), Vec3(3, 3, 0.15 + o.sensor_height_m), 3);
@@ -256,19 +262,10 @@ TEST(Agent, ATeammateStandingOnTheWayTurnsTheAgentTheOtherWay) {
     mate.id = 2;
     mate.time_s = case_ == Mate::kStale ? 60.0 : 100.2;
     mate.position = Vec3(5.6, 3.15, 0.15);
-    core::FrontierSummary f;
-    f.owner = 2;
-    f.uid = 1;
-    f.version = 1;
-    f.gaussian.mean = Vec3(0.5, 3.15, 1.0);
-    f.gaussian.covariance = core::Mat3::Identity() * 0.1;
-    f.area_m2 = 2.0;
-    f.observer = Vec3(1.0, 3.15, 0.15);
     // Worth 4.8 per metre after the agent's own trajectory's discount (0.4
     // at 2 m), against the doorway's 17.3 alone and 3.5 with the teammate in
     // it (x 0.2).
-    f.reward = 24.0;
-    mate.frontiers = {f};
+    mate.frontiers = {mates_frontier(Vec3(0.5, 3.15, 1.0), Vec3(1.0, 3.15, 0.15), 2.0, 24.0)};
     if (case_ != Mate::kNone) a.receive(mate);
     a.explore();
     feed(a, room(), Vec3(3, 3, 0.15 + o.sensor_height_m), 3, 100.3);
