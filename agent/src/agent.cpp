@@ -347,9 +347,13 @@ struct Agent::Impl {
     return all;
   }
 
-  // Where teammates heard from in the last kFreshTeammateS stand and go, with
-  // the route distance to each (the topometric map, never below the straight
-  // line): the selection's teammates on the way.
+  // The selection's teammates on the way: UGV teammates exploring towards a
+  // frontier whose summary is within kFreshTeammateS of now, marked at their
+  // position and their goal, with the route distance to each (the
+  // topometric map, never below the straight line; the straight line when
+  // the map does not reach the mark). A UAV's goal and position are in the
+  // air, off any ground route; a teammate stopped, going home or to a
+  // rendezvous will not see the frontiers past it.
   std::vector<core::TeammateMark> teammate_marks(
       core::TopometricMap::FrontierDistances& topo_distance) const {
     std::vector<core::TeammateMark> out;
@@ -359,9 +363,11 @@ struct Agent::Impl {
       out.push_back({p, std::max(topo_distance.to_position(p).value_or(straight), straight)});
     };
     for (const auto& [other, s] : teammates) {
-      if (!(now - s.time_s <= kFreshTeammateS)) continue;
+      if (s.kind != VehicleKind::kUgv || !(std::abs(now - s.time_s) <= kFreshTeammateS)) continue;
+      if (s.mode != Mode::kExplore && s.mode != Mode::kExploreSync) continue;
+      if (!s.goal_frontier || !s.goal) continue;
       mark(s.position);
-      if (s.goal) mark(*s.goal);
+      mark(*s.goal);
     }
     return out;
   }

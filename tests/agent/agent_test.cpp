@@ -262,6 +262,9 @@ TEST(Agent, ATeammateStandingOnTheWayTurnsTheAgentTheOtherWay) {
     mate.id = 2;
     mate.time_s = case_ == Mate::kStale ? 60.0 : 100.2;
     mate.position = Vec3(5.6, 3.15, 0.15);
+    mate.mode = Mode::kExplore;
+    mate.goal = Vec3(12.5, 3.15, 0.15);  // beyond eq. 14's 6 m from the doorway
+    mate.goal_frontier = core::FrontierKey{2, 5};
     // Worth 4.8 per metre after the agent's own trajectory's discount (0.4
     // at 2 m), against the doorway's 17.3 alone and 3.5 with the teammate in
     // it (x 0.2).

@@ -213,21 +213,24 @@ TEST(FrontierSelection, ATeammateOnTheWayDiscountsWhatLiesBeyondIt) {
   EXPECT_NEAR(with_ahead.ahead_factor(s.context(ahead), Vec3(10, 0, 0), 10.0), 0.2, 1e-12);
   EXPECT_DOUBLE_EQ(with_ahead.ahead_factor(s.context(ahead), Vec3(-12, 0, 0), 12.0), 1.0);
   // The kernel over the detour: 3 m of it, half the slack, gives
-  // 0.2 + 0.8 sin^2(pi / 4) = 0.6; a detour of the slack's width gives 1,
-  // and so does a teammate no nearer than the goal.
+  // 0.2 + 0.8 sin^2(pi / 4) = 0.6; a detour of the slack's width (9 + 7 -
+  // 10 m) gives 1, and so does a teammate no nearer than the goal.
   const std::vector<TeammateMark> off = {{Vec3(4, 0, 0), 7.0}};
   EXPECT_NEAR(with_ahead.ahead_factor(s.context(off), Vec3(10, 0, 0), 10.0), 0.6, 1e-12);
-  const std::vector<TeammateMark> slack = {{Vec3(4, 0, 0), 10.0}};
-  EXPECT_DOUBLE_EQ(with_ahead.ahead_factor(s.context(slack), Vec3(10, 0, 0), 10.0 + 1e-9), 1.0);
+  const std::vector<TeammateMark> slack = {{Vec3(3, 0, 0), 9.0}};
   EXPECT_DOUBLE_EQ(with_ahead.ahead_factor(s.context(slack), Vec3(10, 0, 0), 10.0), 1.0);
+  const std::vector<TeammateMark> level = {{Vec3(4, 0, 0), 10.0}};
+  EXPECT_DOUBLE_EQ(with_ahead.ahead_factor(s.context(level), Vec3(10, 0, 0), 10.0), 1.0);
   // A teammate beside the agent, 8 m north, is on neither way (detours of
   // 10.8 and 10.4 m), and one behind E's observer, 14 m east, is farther
   // than E itself: E stays the choice in both cases.
   const std::vector<TeammateMark> aside = {{Vec3(0, 8, 0), 8.0}, {Vec3(14, 0, 0), 14.0}};
   EXPECT_EQ(*UgvSelector{}.select(s.context(aside)).frontier, east);
   // Route distances count, not straight lines: the same teammate 4 m east
-  // but 20 m away along the map is no shortcut to E.
-  const std::vector<TeammateMark> round = {{Vec3(4, 0, 0), 20.0}};
+  // but 9 m away along the map is a 5 m detour (x 0.95), and E stays the
+  // choice (5.7 per metre against W's 5).
+  const std::vector<TeammateMark> round = {{Vec3(4, 0, 0), 9.0}};
+  EXPECT_GT(with_ahead.ahead_factor(s.context(round), Vec3(10, 0, 0), 10.0), 0.94);
   EXPECT_EQ(*UgvSelector{}.select(s.context(round)).frontier, east);
   // ahead_slack_m = 0 turns the discount off.
   UgvSelectionOptions off_options;
