@@ -41,6 +41,10 @@ Status validate(const DiscountOptions& o) {
                       "trajectory_interval_s must be in (0, 3600], got " +
                           std::to_string(o.trajectory_interval_s));
   }
+  if (!(o.vertical_weight >= 1.0 && o.vertical_weight <= 10.0)) {
+    return make_error(ErrorCode::kInvalidArgument, "vertical_weight must be in [1, 10], got " +
+                                                       std::to_string(o.vertical_weight));
+  }
   return Ok{};
 }
 
@@ -159,7 +163,9 @@ double DiscountSet::factor_where(const Vec3& observer, std::optional<AgentId> se
           if (self && pt.kind == DiscountPointKind::kCurrentGoal && pt.agent == *self) continue;
           if (owner && pt.kind == DiscountPointKind::kTrajectory && pt.agent == *owner) continue;
           if (only && pt.kind != *only) continue;
-          const double r = (pt.p - observer).norm();
+          Vec3 d = pt.p - observer;
+          d.z() *= options_.vertical_weight;
+          const double r = d.norm();
           if (r < s) product *= discount_factor(options_.rho, s, r);
         }
       }

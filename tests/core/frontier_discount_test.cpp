@@ -56,15 +56,16 @@ TEST(FrontierDiscount, SetFactorIsTheProductOverPointsWithinEta) {
   const Vec3 o(1, 2, 0);
   EXPECT_DOUBLE_EQ(set.factor(o), 1.0);
   set.add(DiscountPointKind::kTrajectory, 1, o + Vec3(3, 0, 0));
-  set.add(DiscountPointKind::kTrajectory, 1, o + Vec3(0, 0, 1));
-  set.add(DiscountPointKind::kTrajectory, 2, o + Vec3(0, 7, 0));  // beyond eta_d
+  set.add(DiscountPointKind::kTrajectory, 1, o + Vec3(0, 0, 1));    // 1 m up counts as 3 m
+  set.add(DiscountPointKind::kTrajectory, 2, o + Vec3(0, 7, 0));    // beyond eta_d
+  set.add(DiscountPointKind::kTrajectory, 2, o + Vec3(0, 0, 2.1));  // 6.3 m: beyond eta_d
   set.add_failed_goal(1, o);
   const double expected =
-      discount_factor(0.2, 6, 3) * discount_factor(0.2, 6, 1) * discount_factor(0.2, 6, 0);
+      discount_factor(0.2, 6, 3) * discount_factor(0.2, 6, 3) * discount_factor(0.2, 6, 0);
   EXPECT_NEAR(set.factor(o), expected, 1e-12);
   EXPECT_NEAR(set.discounted(10.0, o), 10.0 * expected, 1e-12);
-  EXPECT_EQ(set.size(), 4u);
-  EXPECT_EQ(set.count(DiscountPointKind::kTrajectory), 3u);
+  EXPECT_EQ(set.size(), 5u);
+  EXPECT_EQ(set.count(DiscountPointKind::kTrajectory), 4u);
   EXPECT_EQ(set.count(DiscountPointKind::kFailedGoal), 1u);
 }
 
@@ -74,16 +75,53 @@ TEST(FrontierDiscount, SetMatchesBruteForceOnRandomPoints) {
   DiscountSet set;
   std::vector<Vec3> pts;
   for (int i = 0; i < 2000; ++i) {
-    const Vec3 p(u(rng), u(rng), 0.1 * u(rng));
+    const Vec3 p(u(rng), u(rng), 0.2 * u(rng));
     pts.push_back(p);
     set.add(DiscountPointKind::kTrajectory, static_cast<AgentId>(i % 3), p);
   }
   for (int q = 0; q < 300; ++q) {
-    const Vec3 o(u(rng), u(rng), 0.1 * u(rng));
+    const Vec3 o(u(rng), u(rng), 0.2 * u(rng));
     double brute = 1.0;
-    for (const Vec3& p : pts) brute *= discount_factor(0.2, 6.0, (p - o).norm());
+    for (const Vec3& p : pts) {
+      const Vec3 d = p - o;
+      brute *= discount_factor(0.2, 6.0, Vec3(d.x(), d.y(), 3.0 * d.z()).norm());
+    }
     const double fast = set.factor(o);
     EXPECT_NEAR(fast, brute, 1e-12 + 1e-9 * brute) << o.transpose();
+  }
+}
+
+// A trajectory one storey below an observer (a slab between) did not explore
+// where it stands: vertical distance counts vertical_weight times over.
+TEST(FrontierDiscount, AStoreyBelowCountsForNothing) {
+  const Vec3 o(0, 0, 3.5);
+  DiscountSet set;
+  set.add(DiscountPointKind::kTrajectory, 1, Vec3(0, 0, 0));    // right below: 10.5 m
+  set.add(DiscountPointKind::kTrajectory, 1, Vec3(2, 0, 2.5));  // a stair below: |(2, 3)|
+  set.add(DiscountPointKind::kTrajectory, 2, Vec3(0, 1, 3.5));  // the same floor: 1 m
+  set.add_failed_goal(2, Vec3(0, 0, 6.3));                      // the storey above: 8.4 m
+  const double stair = discount_factor(0.2, 6, std::sqrt(13.0));
+  const double same = discount_factor(0.2, 6, 1.0);
+  EXPECT_NEAR(set.factor(o), stair * same, 1e-12);
+  // The paper's plain distance: the storeys below and above discount too.
+  DiscountOptions plain;
+  plain.vertical_weight = 1.0;
+  DiscountSet paper(plain);
+  paper.add(DiscountPointKind::kTrajectory, 1, Vec3(0, 0, 0));
+  paper.add(DiscountPointKind::kTrajectory, 1, Vec3(2, 0, 2.5));
+  paper.add(DiscountPointKind::kTrajectory, 2, Vec3(0, 1, 3.5));
+  paper.add_failed_goal(2, Vec3(0, 0, 6.3));
+  EXPECT_NEAR(paper.factor(o),
+              discount_factor(0.2, 6, 3.5) * discount_factor(0.2, 6, std::sqrt(5.0)) * same *
+                  discount_factor(0.2, 6, 2.8),
+              1e-12);
+  EXPECT_LT(paper.factor(o), 0.5 * set.factor(o));
+  // Out of range: below 1 (vertical cheaper than across) or above 10.
+  for (const double w : {0.5, 10.5, std::nan("")}) {
+    DiscountOptions bad;
+    bad.vertical_weight = w;
+    ASSERT_FALSE(validate(bad).ok()) << w;
+    EXPECT_NE(validate(bad).error().message.find("vertical_weight"), std::string::npos);
   }
 }
 
@@ -120,7 +158,7 @@ TEST(FrontierDiscount, TheOwnersTrajectoryLeavesItsFrontiersAlone) {
     DiscountSet set(opts);
     set.add(DiscountPointKind::kTrajectory, 1, Vec3(1, 0, 0));
     set.add(DiscountPointKind::kTrajectory, 2, Vec3(0, 2, 0));
-    set.add_failed_goal(1, Vec3(0, 0, 3));
+    set.add_failed_goal(1, Vec3(0, -3, 0));
     EXPECT_NEAR(set.factor(o), d1 * d2 * d3, 1e-12);
     EXPECT_NEAR(set.factor(o, AgentId{1}, AgentId{1}), (counted ? d1 : 1.0) * d2 * d3, 1e-12);
     EXPECT_NEAR(set.factor(o, AgentId{1}, AgentId{2}), d1 * (counted ? d2 : 1.0) * d3, 1e-12);

@@ -38,6 +38,17 @@ struct DiscountOptions {
   /// doors across a corridor (run seed 1: 12.9 % against 70.0 %; 4 seeds'
   /// mean 42.1 % against 72.6 %). So on.
   bool owner_trajectory = true;
+  /// Vertical distances count this many times over: r = |(dx, dy, w dz)|.
+  /// Not the paper's (its eq. 14 takes the plain distance, w = 1). A robot's
+  /// trajectory one storey below an observer did not explore where that
+  /// observer stands (a slab lies between), yet with w = 1 every point within
+  /// 4.8 m across, under 3.5 m storeys, discounts it: after a robot had
+  /// driven the ground floor, eq. 14's product gave every frontier of the
+  /// storeys above a factor below 0.001 (docs/benchmarks.md, twentieth
+  /// session). With w = 3 a point one storey (2.8 m or more) away counts for
+  /// nothing, and along a stair the points a few metres behind still do.
+  /// Range [1, 10].
+  double vertical_weight = 3.0;
 };
 
 Status validate(const DiscountOptions& options);
