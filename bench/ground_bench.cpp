@@ -1,9 +1,10 @@
 // Cost of the UGV's traversability map update (TraversabilityMap::update, the
 // agent's "ground" stage) along a route through the generated building's
 // three storeys, with the incremental classification and with the full one
-// (every level of the region tested again) side by side, on the very same
-// scans and voxels. Both maps must hold the same traversable cells after
-// every update; a difference is an error (exit 1). Prints a Markdown report.
+// (every column of the disc rebuilt, every level of the region tested
+// again) side by side, on the very same scans and voxels. Both maps must
+// hold the same traversable cells after every update; a difference is an
+// error (exit 1). Prints a Markdown report.
 //
 //   sightline-bench-ground [--seed S] [--max-scans N]
 //
@@ -121,6 +122,7 @@ int main(int argc, char** argv) {
 
   std::vector<double> t_inc, t_full;
   std::size_t tested_inc = 0, tested_full = 0;
+  std::size_t rebuilt_inc = 0, rebuilt_full = 0;  // columns
   std::vector<std::vector<double>> part_inc(4), part_full(4);
   std::vector<Vec3> voxels;
   std::vector<std::uint8_t> above;
@@ -148,6 +150,8 @@ int main(int argc, char** argv) {
     auto t2 = Clock::now();
     tested_inc += incremental.tested_last_update();
     tested_full += full.tested_last_update();
+    rebuilt_inc += incremental.rebuilt_last_update();
+    rebuilt_full += full.rebuilt_last_update();
     t_inc.push_back(ms(t0, t1));
     t_full.push_back(ms(t1, t2));
     part_inc[static_cast<std::size_t>(parts[i])].push_back(t_inc.back());
@@ -191,5 +195,7 @@ int main(int argc, char** argv) {
   if (si.median > 0.0) std::printf("\nMedian speed-up: %.2fx\n", sf.median / si.median);
   std::printf("Levels tested: %zu incremental, %zu full (%.0f %%)\n", tested_inc, tested_full,
               tested_full > 0 ? 100.0 * static_cast<double>(tested_inc) / tested_full : 0.0);
+  std::printf("Columns rebuilt: %zu incremental, %zu full (%.0f %%)\n", rebuilt_inc, rebuilt_full,
+              rebuilt_full > 0 ? 100.0 * static_cast<double>(rebuilt_inc) / rebuilt_full : 0.0);
   return 0;
 }

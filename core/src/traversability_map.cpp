@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <iterator>
 #include <limits>
 #include <queue>
@@ -65,6 +66,25 @@ constexpr int kShift = 27;
 constexpr std::uint64_t kLowMask = (std::uint64_t{1} << kShift) - 1;
 constexpr std::size_t kMaxLevels = 64;
 constexpr double kRadPerDeg = 3.14159265358979 / 180.0;
+
+std::uint64_t mix64(std::uint64_t x) {  // splitmix64's finaliser
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+// A column's input, whatever order the cache lists its voxels in: the sum of
+// each sample's hash (bits of its mean and flags), and their count.
+std::uint64_t column_input_hash(std::span<const Eigen::Vector4f> samples) {
+  std::uint64_t h = mix64(samples.size());
+  for (const Eigen::Vector4f& q : samples) {
+    std::uint32_t b[4];
+    std::memcpy(b, q.data(), sizeof b);
+    h += mix64((std::uint64_t{b[0]} << 32 | b[1]) ^ mix64(std::uint64_t{b[2]} << 32 | b[3]));
+  }
+  return h;
+}
 }  // namespace
 
 TraversabilityMap::TraversabilityMap(const TraversabilityOptions& options) : options_(options) {
@@ -153,6 +173,7 @@ void TraversabilityMap::update(std::span<const Vec3> voxel_means, const Vec3& ce
   auto by_height = [](const Vec3f& a, const Vec3f& b) {
     return std::tie(a.z(), a.x(), a.y()) < std::tie(b.z(), b.x(), b.y());
   };
+  rebuilt_last_update_ = 0;
   std::vector<Level> old_levels;
   std::vector<Vec3f> old_obstacles;
   std::vector<Vec3f> new_obstacles;
@@ -163,10 +184,21 @@ void TraversabilityMap::update(std::span<const Vec3> voxel_means, const Vec3& ce
       const std::size_t col = local(ix, iy);
       if (in_disc[col] == 0) continue;
       const ColumnKey k = key(ix, iy);
-      auto git = ground_.find(k);
-      auto oit = obstacles_.find(k);
       const auto first = samples.begin() + offset[col];
       const auto last_sample = samples.begin() + offset[col + 1];
+      if (incremental) {
+        // The same voxels as at this column's last rebuild, and no footprint
+        // laid since (add_footprint() forgets the hash): rebuilding it would
+        // give the very levels and obstacles it holds.
+        const std::uint64_t input =
+            column_input_hash(std::span<const Eigen::Vector4f>(first, last_sample));
+        auto [hit, inserted] = input_hash_.try_emplace(k, input);
+        if (!inserted && hit->second == input) continue;
+        hit->second = input;
+      }
+      ++rebuilt_last_update_;
+      auto git = ground_.find(k);
+      auto oit = obstacles_.find(k);
       old_levels.clear();
       old_obstacles.clear();
       if (git != ground_.end()) old_levels = git->second;
@@ -365,6 +397,7 @@ void TraversabilityMap::add_footprint(const Vec3& base) {
       const double cy = (static_cast<double>(iy) + 0.5) * c;
       if (std::hypot(cx - base.x(), cy - base.y()) > r + 0.5 * c) continue;
       const ColumnKey k = key(ix, iy);
+      input_hash_.erase(k);  // update() rebuilds it next time (a footprint merges)
       auto& levels = ground_[k];
       bool found = false;
       const bool own = ix == column_index(base.x()) && iy == column_index(base.y());

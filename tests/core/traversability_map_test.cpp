@@ -339,7 +339,8 @@ TEST(TraversabilityMap, ForbiddenCellsStayUntraversableAcrossUpdates) {
 }
 
 // The incremental classification (TraversabilityOptions::
-// incremental_classify) gives exactly what classifying every level gives. A
+// incremental_classify) gives exactly what rebuilding every column and
+// classifying every level gives. A
 // robot drives through two storeys joined by a stair, with a split room and
 // boxes below and a room above: each scan adds noisy points (voxel means
 // move where it looks, stay where it does not), footprints are laid, and now
@@ -370,6 +371,7 @@ TEST(TraversabilityMap, IncrementalClassificationEqualsAFullOne) {
                                    Vec3(3, 2, 3.2)};
   std::size_t compared = 0;
   std::size_t tested_incremental = 0, tested_full = 0;
+  std::size_t rebuilt_incremental = 0, rebuilt_full = 0;  // columns
   auto same = [&](const Vec3& around, const char* what) {
     std::vector<Vec3> a, b;
     incremental.traversable_within(around, 12.0, -1.0, 10.0, a);
@@ -411,6 +413,8 @@ TEST(TraversabilityMap, IncrementalClassificationEqualsAFullOne) {
       }
       tested_incremental += incremental.tested_last_update();
       tested_full += full.tested_last_update();
+      rebuilt_incremental += incremental.rebuilt_last_update();
+      rebuilt_full += full.rebuilt_last_update();
       const std::string what = "leg " + std::to_string(leg) + " step " + std::to_string(k);
       compared += same(base, what.c_str());
       ASSERT_FALSE(HasFailure()) << what;
@@ -419,6 +423,9 @@ TEST(TraversabilityMap, IncrementalClassificationEqualsAFullOne) {
   EXPECT_GT(compared, 10'000u);
   // It skipped levels: what is out of view keeps its result.
   EXPECT_LT(tested_incremental, tested_full * 9 / 10);
+  // And columns: those whose voxels did not change were not rebuilt.
+  EXPECT_LT(rebuilt_incremental, rebuilt_full * 9 / 10);
+  EXPECT_GT(rebuilt_incremental, 0u);
   // A footprint laid outside an update's box, at a height in the band of
   // the floor next to the box: the floor there is tested again.
   {

@@ -80,7 +80,10 @@ struct TraversabilityOptions {
   /// result is the same as classifying every level of the region (a test
   /// checks it); on the building a late update spent most of its time
   /// classifying the other storeys' unchanged levels again. False classifies
-  /// them all.
+  /// them all. True also skips the columns whose voxels are the same as at
+  /// their last rebuild (the same means and flags, no footprint laid since):
+  /// the other storeys and the rooms out of view, most of a late update on
+  /// the building. False rebuilds every column of the disc.
   bool incremental_classify = true;
 };
 
@@ -220,6 +223,9 @@ class TraversabilityMap {
   /// Levels whose clearance the last update() tested (incremental_classify
   /// skips the others).
   std::size_t tested_last_update() const { return tested_last_update_; }
+  /// Columns the last update() rebuilt from its voxels (incremental_classify
+  /// skips those whose voxels had not changed).
+  std::size_t rebuilt_last_update() const { return rebuilt_last_update_; }
 
  private:
   struct Level {
@@ -278,6 +284,9 @@ class TraversabilityMap {
   std::unordered_map<ColumnKey, std::vector<float>> forbidden_;  // heights, by forbid()
   std::deque<std::pair<ColumnKey, float>> forbidden_order_;
   std::size_t tested_last_update_ = 0;
+  std::size_t rebuilt_last_update_ = 0;
+  // Per column, a hash of the voxels it was last rebuilt from (update()).
+  std::unordered_map<ColumnKey, std::uint64_t> input_hash_;
   bool is_forbidden(ColumnKey k, float z) const;
 };
 
