@@ -55,6 +55,12 @@ double discount_factor(double rho, double eta_m, double r_m) {
   return rho + (1.0 - rho) * s * s;
 }
 
+double discount_distance(const DiscountOptions& options, const Vec3& a, const Vec3& b) {
+  Vec3 d = a - b;
+  d.z() *= options.vertical_weight;
+  return d.norm();
+}
+
 bool TrajectorySampler::offer(double time_s) {
   if (!std::isfinite(time_s)) return false;
   // A relative tolerance keeps 0, 5, 10, ... when samples come at 0.1 s steps.
@@ -163,9 +169,7 @@ double DiscountSet::factor_where(const Vec3& observer, std::optional<AgentId> se
           if (self && pt.kind == DiscountPointKind::kCurrentGoal && pt.agent == *self) continue;
           if (owner && pt.kind == DiscountPointKind::kTrajectory && pt.agent == *owner) continue;
           if (only && pt.kind != *only) continue;
-          Vec3 d = pt.p - observer;
-          d.z() *= options_.vertical_weight;
-          const double r = d.norm();
+          const double r = discount_distance(options_, pt.p, observer);
           if (r < s) product *= discount_factor(options_.rho, s, r);
         }
       }

@@ -101,6 +101,7 @@ std::int64_t TraversabilityMap::column_index(double v) const {
 
 void TraversabilityMap::update(std::span<const Vec3> voxel_means, const Vec3& center,
                                double radius_m, std::span<const std::uint8_t> flags) {
+  rebuilt_last_update_ = 0;
   if (!center.allFinite() || !(radius_m >= 0.0 && radius_m <= kMaxQueryRadiusM) ||
       center.head<2>().cwiseAbs().maxCoeff() > kMaxCoordinateM) {
     return;
@@ -173,7 +174,9 @@ void TraversabilityMap::update(std::span<const Vec3> voxel_means, const Vec3& ce
   auto by_height = [](const Vec3f& a, const Vec3f& b) {
     return std::tie(a.z(), a.x(), a.y()) < std::tie(b.z(), b.x(), b.y());
   };
-  rebuilt_last_update_ = 0;
+  // A rebuild is idempotent (so skipping one is exact) when a footprint
+  // cannot merge two sensed levels: they lie more than body_height_m apart.
+  const bool skip_unchanged = incremental && options_.max_step_m < options_.body_height_m;
   std::vector<Level> old_levels;
   std::vector<Vec3f> old_obstacles;
   std::vector<Vec3f> new_obstacles;
@@ -186,7 +189,7 @@ void TraversabilityMap::update(std::span<const Vec3> voxel_means, const Vec3& ce
       const ColumnKey k = key(ix, iy);
       const auto first = samples.begin() + offset[col];
       const auto last_sample = samples.begin() + offset[col + 1];
-      if (incremental) {
+      if (skip_unchanged && first != last_sample) {
         // The same voxels as at this column's last rebuild, and no footprint
         // laid since (add_footprint() forgets the hash): rebuilding it would
         // give the very levels and obstacles it holds.
@@ -196,7 +199,7 @@ void TraversabilityMap::update(std::span<const Vec3> voxel_means, const Vec3& ce
         if (!inserted && hit->second == input) continue;
         hit->second = input;
       }
-      ++rebuilt_last_update_;
+      if (first != last_sample) ++rebuilt_last_update_;
       auto git = ground_.find(k);
       auto oit = obstacles_.find(k);
       old_levels.clear();

@@ -631,7 +631,7 @@ core::Result<AssignmentResult> TeamPlanner::assign(std::span<const core::AgentId
     double d = cols[j]->trajectory_discount;
     for (const core::Vec3& g : other_goals) {
       d *= core::discount_factor(options_.discount.rho, options_.discount.radius_m,
-                                 (cols[j]->goal - g).norm());
+                                 core::discount_distance(options_.discount, cols[j]->goal, g));
     }
     discount[j] = d;
   }

@@ -299,7 +299,9 @@ TEST(FrontierSelection, ASummaryCanSayWhereItIsDiscounted) {
   up.discount_at = up.gaussian.mean;
   const double at_mean = 30.0 * L.factor(up.gaussian.mean, 1);
   EXPECT_NEAR(paper.effective_reward(c, up), at_mean, 1e-9);
-  EXPECT_GT(at_mean, 30.0 * 0.1);  // 4 points 3 m away: 0.6^4
+  // 4 points 3 m below the mean: a storey away, they do not count
+  // (DiscountOptions::vertical_weight).
+  EXPECT_DOUBLE_EQ(at_mean, 30.0);
   // A failed climb from the foot: discounted at the observer by that point.
   L.add_failed_goal(1, Vec3(2, 0, 0));
   EXPECT_NEAR(paper.effective_reward(c, up), 30.0 * L.factor(up.gaussian.mean, 1) * 0.2, 1e-9);

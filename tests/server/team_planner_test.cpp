@@ -358,6 +358,20 @@ TEST(TeamPlanner, TrajectoriesAndOtherAgentsGoalsDiscount) {
     ASSERT_EQ(b->tasks.size(), 1u);
     EXPECT_NEAR(b->tasks[0].discount, 1.0, 1e-12);
   }
+  // Agent 2's goal one storey over the observer (3.5 m up counts as 10.5 m,
+  // DiscountOptions::vertical_weight): a slab between, it does not count;
+  // with the paper's plain distance it does.
+  st.goal = Vec3(15, 10, 3.5);
+  for (const double w : {3.0, 1.0}) {
+    o.discount.vertical_weight = w;
+    const TeamPlanner p = must_build(s, o);
+    const std::vector<core::AgentId> one{1};
+    auto a = p.assign(one);
+    ASSERT_TRUE(a.ok());
+    ASSERT_EQ(a->tasks.size(), 1u);
+    EXPECT_NEAR(a->tasks[0].discount, w > 1.0 ? 1.0 : core::discount_factor(0.2, 6.0, 3.5), 1e-9)
+        << w;
+  }
 }
 
 TEST(TeamPlanner, AFrontierATeammateHasSeenIsNotAssigned) {

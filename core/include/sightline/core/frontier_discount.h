@@ -57,6 +57,10 @@ Status validate(const DiscountOptions& options);
 /// Negative r counts as 0.
 double discount_factor(double rho, double eta_m, double r_m);
 
+/// Eq. 14's r between a point of L and an observer: |(dx, dy, w dz)| with
+/// w = options.vertical_weight.
+double discount_distance(const DiscountOptions& options, const Vec3& a, const Vec3& b);
+
 /// Keeps one sample per interval: a time is kept when it is the first or at
 /// least `interval_s` after the last kept one. Earlier times are not kept.
 class TrajectorySampler {

@@ -83,7 +83,9 @@ struct TraversabilityOptions {
   /// them all. True also skips the columns whose voxels are the same as at
   /// their last rebuild (the same means and flags, no footprint laid since):
   /// the other storeys and the rooms out of view, most of a late update on
-  /// the building. False rebuilds every column of the disc.
+  /// the building; only when max_step_m < body_height_m, which makes a
+  /// rebuild idempotent (a footprint then merges into one sensed level at
+  /// most). False rebuilds every column of the disc.
   bool incremental_classify = true;
 };
 
