@@ -43,9 +43,9 @@ struct DiscountOptions {
   /// trajectory one storey below an observer did not explore where that
   /// observer stands (a slab lies between), yet with w = 1 every point within
   /// 4.8 m across, under 3.5 m storeys, discounts it: after a robot had
-  /// driven the ground floor, eq. 14's product gave every frontier of the
-  /// storeys above a factor below 0.001 (docs/benchmarks.md, twentieth
-  /// session). With w = 3 a point one storey (2.8 m or more) away counts for
+  /// driven the ground floor, eq. 14's product gave nearly every frontier
+  /// of the storeys above a factor below 0.001 (docs/benchmarks.md,
+  /// twentieth session). With w = 3 a point one storey (2.8 m or more) away counts for
   /// nothing, and along a stair the points a few metres behind still do.
   /// Range [1, 10].
   double vertical_weight = 3.0;
