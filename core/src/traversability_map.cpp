@@ -198,6 +198,10 @@ void TraversabilityMap::update(std::span<const Vec3> voxel_means, const Vec3& ce
         auto [hit, inserted] = input_hash_.try_emplace(k, input);
         if (!inserted && hit->second == input) continue;
         hit->second = input;
+      } else if (skip_unchanged) {
+        // Rebuilt from nothing: what it was last rebuilt from is gone, and
+        // the same voxels coming back must rebuild it.
+        input_hash_.erase(k);
       }
       if (first != last_sample) ++rebuilt_last_update_;
       auto git = ground_.find(k);

@@ -58,6 +58,37 @@ Scene room(double door_width, double split = true) {
   return s;
 }
 
+// A column skipped because its voxels are those of its last rebuild
+// (incremental_classify) must be rebuilt when they come back after an
+// update that had none for it: the update in between cleared it.
+TEST(TraversabilityMap, VoxelsThatComeBackRebuildTheirColumns) {
+  std::vector<Vec3> floor;
+  for (int i = 0; i < 30; ++i) {
+    for (int j = 0; j < 30; ++j) floor.emplace_back(0.075 + 0.15 * i, 0.075 + 0.15 * j, 0.0);
+  }
+  const Vec3 center(2.25, 2.25, 0.0);
+  TraversabilityOptions full_options;
+  full_options.incremental_classify = false;
+  TraversabilityMap incremental;
+  TraversabilityMap full(full_options);
+  for (TraversabilityMap* m : {&incremental, &full}) m->update(floor, center, 3.0);
+  const std::size_t cells = full.cell_count();
+  ASSERT_GT(cells, 500u);
+  EXPECT_EQ(incremental.cell_count(), cells);
+  EXPECT_EQ(incremental.traversable_count(), full.traversable_count());
+  for (TraversabilityMap* m : {&incremental, &full}) m->update({}, center, 3.0);
+  EXPECT_EQ(full.cell_count(), 0u);
+  EXPECT_EQ(incremental.cell_count(), 0u);
+  for (TraversabilityMap* m : {&incremental, &full}) m->update(floor, center, 3.0);
+  EXPECT_EQ(full.cell_count(), cells);
+  EXPECT_EQ(incremental.cell_count(), cells);
+  EXPECT_EQ(incremental.traversable_count(), full.traversable_count());
+  // The same voxels once more: nothing to rebuild.
+  incremental.update(floor, center, 3.0);
+  EXPECT_EQ(incremental.rebuilt_last_update(), 0u);
+  EXPECT_EQ(incremental.cell_count(), cells);
+}
+
 TEST(TraversabilityMap, OpenRoomIsTraversableAwayFromTheWalls) {
   const TraversabilityMap map = map_of(room(0, false), Vec3(5, 3, 2.0));
   EXPECT_GT(map.traversable_count(), 400u);
