@@ -1,4 +1,5 @@
 #include "sightline/core/traversability_map.h"
+#include "sightline/core/hash.h"
 
 #include <algorithm>
 #include <cmath>
@@ -67,21 +68,15 @@ constexpr std::uint64_t kLowMask = (std::uint64_t{1} << kShift) - 1;
 constexpr std::size_t kMaxLevels = 64;
 constexpr double kRadPerDeg = 3.14159265358979 / 180.0;
 
-std::uint64_t mix64(std::uint64_t x) {  // splitmix64's finaliser
-  x += 0x9e3779b97f4a7c15ULL;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
-}
-
 // A column's input, whatever order the cache lists its voxels in: the sum of
 // each sample's hash (bits of its mean and flags), and their count.
 std::uint64_t column_input_hash(std::span<const Eigen::Vector4f> samples) {
-  std::uint64_t h = mix64(samples.size());
+  std::uint64_t h = splitmix64(samples.size());
   for (const Eigen::Vector4f& q : samples) {
     std::uint32_t b[4];
     std::memcpy(b, q.data(), sizeof b);
-    h += mix64((std::uint64_t{b[0]} << 32 | b[1]) ^ mix64(std::uint64_t{b[2]} << 32 | b[3]));
+    h += splitmix64((std::uint64_t{b[0]} << 32 | b[1]) ^
+                    splitmix64(std::uint64_t{b[2]} << 32 | b[3]));
   }
   return h;
 }

@@ -1,5 +1,6 @@
 #include "sightline/sim/mine.h"
 #include "generator_common.h"
+#include "sightline/core/hash.h"
 
 #include <algorithm>
 #include <array>
@@ -23,6 +24,7 @@ using detail::sample_room_widths;
 
 namespace {
 
+using core::splitmix64;
 using core::Vec3;
 
 constexpr double kChamberMarginM = 0.5;    // a chamber's radius beyond its widest tunnel
@@ -117,13 +119,6 @@ double solid_sdf(const Solid& s, const Vec3& p, double& v) {
 // ---------------------------------------------------------------------------
 // Seeded value noise (two octaves), |noise| <= 1.
 // ---------------------------------------------------------------------------
-
-std::uint64_t splitmix64(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ull;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
-  return x ^ (x >> 31);
-}
 
 double lattice(std::int64_t x, std::int64_t y, std::int64_t z, std::uint64_t seed) {
   std::uint64_t h = seed;
