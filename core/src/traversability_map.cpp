@@ -84,6 +84,18 @@ std::uint64_t column_input_hash(std::span<const Eigen::Vector4f> samples) {
 
 TraversabilityMap::TraversabilityMap(const TraversabilityOptions& options) : options_(options) {
   if (auto st = validate(options); !st) throw std::invalid_argument(st.error().message);
+  const double c = options_.cell_m;
+  ramp_reach_ = static_cast<std::int64_t>(std::ceil(options_.footprint_radius_m / c)) + 1;
+  const double rise_per_m = std::tan(options_.body_slope_deg * kRadPerDeg);
+  const std::int64_t side = 2 * ramp_reach_ + 1;
+  ramp_bound_.resize(static_cast<std::size_t>(side * side));
+  for (std::int64_t dx = -ramp_reach_; dx <= ramp_reach_; ++dx) {
+    for (std::int64_t dy = -ramp_reach_; dy <= ramp_reach_; ++dy) {
+      const double d = std::hypot(static_cast<double>(dx), static_cast<double>(dy)) * c;
+      ramp_bound_[static_cast<std::size_t>((dx + ramp_reach_) * side + dy + ramp_reach_)] =
+          options_.max_step_m + d * rise_per_m;
+    }
+  }
 }
 
 TraversabilityMap::ColumnKey TraversabilityMap::key(std::int64_t ix, std::int64_t iy) const {
@@ -487,20 +499,21 @@ void TraversabilityMap::band_obstacles(std::int64_t ix, std::int64_t iy, float z
                                        Obstacles&& obstacles_at, Levels&& levels_at,
                                        std::vector<Vec3f>& near) const {
   const double c = options_.cell_m;
-  const auto reach = static_cast<std::int64_t>(std::ceil(options_.footprint_radius_m / c)) + 1;
-  const double rise_per_m = std::tan(options_.body_slope_deg * kRadPerDeg);
+  const std::int64_t reach = ramp_reach_;
+  const std::int64_t side = 2 * reach + 1;
+  auto bound = [&](std::int64_t dx, std::int64_t dy) {
+    return ramp_bound_[static_cast<std::size_t>((dx + reach) * side + dy + reach)];
+  };
   auto on_ramp = [&](std::int64_t dx, std::int64_t dy, float up) {
-    const double d = std::hypot(static_cast<double>(dx), static_cast<double>(dy)) * c;
-    if (up - z > options_.max_step_m + d * rise_per_m) return false;
+    if (up - z > bound(dx, dy)) return false;
     const std::int64_t mx = dx / 2, my = dy / 2;
     if (mx == 0 && my == 0) return false;
     const std::vector<Level>* mid = levels_at(ix + mx, iy + my);
     if (mid == nullptr) return false;
-    const double d1 = std::hypot(static_cast<double>(mx), static_cast<double>(my)) * c;
-    const double d2 = std::hypot(static_cast<double>(dx - mx), static_cast<double>(dy - my)) * c;
+    const double first_half = bound(mx, my);
+    const double second_half = bound(dx - mx, dy - my);
     return std::any_of(mid->begin(), mid->end(), [&](const Level& m) {
-      return m.z > z && m.z < up && m.z - z <= options_.max_step_m + d1 * rise_per_m &&
-             up - m.z <= options_.max_step_m + d2 * rise_per_m;
+      return m.z > z && m.z < up && m.z - z <= first_half && up - m.z <= second_half;
     });
   };
   const double lo = z + options_.max_step_m;

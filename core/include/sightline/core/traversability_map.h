@@ -279,6 +279,11 @@ class TraversabilityMap {
   void for_each_step(const CellRef& cell, F&& visit) const;
 
   TraversabilityOptions options_;
+  // band_obstacles()'s ramp bound per cell offset (dx, dy) within the
+  // footprint's reach: max_step_m + |(dx, dy)| cell_m tan(body_slope_deg)
+  // (std::hypot per neighbouring level was a twentieth of classify()).
+  std::int64_t ramp_reach_ = 0;
+  std::vector<double> ramp_bound_;
   std::uint64_t revision_ = 0;
   // Ground levels per column and the obstacle heights per column (voxel means).
   std::unordered_map<ColumnKey, std::vector<Level>> ground_;
