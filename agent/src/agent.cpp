@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <deque>
+#include <future>
 #include <limits>
 #include <map>
 #include <stdexcept>
@@ -1173,13 +1174,28 @@ struct Agent::Impl {
       update_octomap_frontiers(anchor);
       return;
     }
+    // The ground stage reads only the ground cache and writes only the
+    // traversability map, which nothing below reads before ground.get().
+    const bool ugv = options.kind == VehicleKind::kUgv;
+    std::future<double> ground_ms;
+    if (ugv) {
+      ground_ms = std::async(options.concurrent_ground ? std::launch::async : std::launch::deferred,
+                             [this] {
+                               const auto start = std::chrono::steady_clock::now();
+                               update_ground();
+                               return ms_since(start);
+                             });
+    }
     auto t0 = std::chrono::steady_clock::now();
     auto vf = core::compute_viewpoint_frontiers(frontier_cache, sensor, options.pipeline, yaw);
     timing_ms[1] = ms_since(t0);
-    if (!vf) return;  // too few points so far (e.g. the first scans)
-    t0 = std::chrono::steady_clock::now();
-    auto report = tracker.update(*vf, anchor, now, store);
-    timing_ms[2] = ms_since(t0);
+    std::optional<core::UpdateReport> report;
+    if (vf) {  // (none with too few points so far, e.g. the first scans)
+      t0 = std::chrono::steady_clock::now();
+      if (auto r = tracker.update(*vf, anchor, now, store)) report = std::move(*r);
+      timing_ms[2] = ms_since(t0);
+    }
+    timing_ms[3] = ground_ms.valid() ? ground_ms.get() : 0.0;
     if (!report) return;
     if (std::getenv("SL_AGENT_DEBUG_TRACKER")) {
       std::fprintf(stderr,
@@ -1213,9 +1229,6 @@ struct Agent::Impl {
     }
     std::vector<std::uint64_t> changed = report->added;
     for (const auto& u : report->updated) changed.push_back(u.uid);
-    t0 = std::chrono::steady_clock::now();
-    if (options.kind == VehicleKind::kUgv) update_ground();
-    timing_ms[3] = ms_since(t0);
     t0 = std::chrono::steady_clock::now();
     core::TraversableGraph graph;
     if (options.kind == VehicleKind::kUgv && !changed.empty()) {

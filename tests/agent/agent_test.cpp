@@ -466,6 +466,59 @@ TEST(Agent, APathTheMapLosesAheadIsPlannedAgain) {
   EXPECT_FALSE(through_box(*second));
 }
 
+// The ground stage on its own thread (AgentOptions::concurrent_ground) gives
+// what it gives on the caller's: the same frontiers, observers, goals and
+// paths update after update; and the observers and the path see the map that
+// update built (a box seen at an update makes that update's path go round it).
+TEST(Agent, TheGroundStageOnASecondThreadChangesNothing) {
+  const Scene open_room = room();
+  const Box box = in_the_way();
+  const Scene with_box = room_with(box);
+  AgentOptions serial;
+  serial.concurrent_ground = false;
+  AgentOptions concurrent;
+  concurrent.concurrent_ground = true;
+  Agent a(1, serial, Vec3(1.5, 3, 0.15));
+  Agent b(1, concurrent, Vec3(1.5, 3, 0.15));
+  a.explore();
+  b.explore();
+  double ta = 0.0, tb = 0.0;
+  // Compares the two and returns the concurrent agent's new path.
+  auto same = [&](const char* what) {
+    SCOPED_TRACE(what);
+    const AgentStats sa = a.stats(), sb = b.stats();
+    EXPECT_GE(sb.updates, 1u);
+    EXPECT_EQ(sa.updates, sb.updates);
+    EXPECT_EQ(sa.frontiers, sb.frontiers);
+    EXPECT_EQ(sa.paths_planned, sb.paths_planned);
+    EXPECT_EQ(a.goal(), b.goal());
+    const auto fa = a.frontiers(), fb = b.frontiers();
+    EXPECT_EQ(fa.size(), fb.size());
+    for (std::size_t i = 0; i < std::min(fa.size(), fb.size()); ++i) {
+      EXPECT_EQ(fa[i].uid, fb[i].uid);
+      EXPECT_EQ(fa[i].gaussian.mean, fb[i].gaussian.mean);
+      EXPECT_EQ(fa[i].observer, fb[i].observer);
+      EXPECT_EQ(fa[i].reward, fb[i].reward);
+    }
+    const auto pa = a.take_path();
+    const auto pb = b.take_path();
+    EXPECT_EQ(pa, pb);
+    return pb;
+  };
+  const auto open_samples = open_room.sample(0.04);
+  (void)drive_along_x(a, open_room, open_samples, serial.sensor_height_m, ta, 1.5, 10);
+  (void)drive_along_x(b, open_room, open_samples, concurrent.sensor_height_m, tb, 1.5, 10);
+  const auto first = same("the open room");
+  ASSERT_TRUE(first && first->size() >= 2);
+  ASSERT_TRUE(crosses(*first, box));  // straight along y = 3
+  const auto box_samples = with_box.sample(0.04);
+  (void)drive_along_x(a, with_box, box_samples, serial.sensor_height_m, ta, 2.6, 10);
+  (void)drive_along_x(b, with_box, box_samples, concurrent.sensor_height_m, tb, 2.6, 10);
+  const auto second = same("with the box");
+  ASSERT_TRUE(second && second->size() >= 2);
+  EXPECT_FALSE(crosses(*second, box));
+}
+
 // Between updates (the robot stands, so none runs), the ground near the
 // base is rebuilt at every scan: a box seen then makes the path planned
 // again round it at once.

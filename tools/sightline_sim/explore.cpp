@@ -294,6 +294,8 @@ int run_explore(const ExploreArgs& a) {
   sim::CommsModel comms(*caster, base_station, comms_options);
 
   // The team.
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  const std::size_t pipeline_threads = a.threads > 0 ? a.threads : cores;
   std::vector<Member> members;
   auto add = [&](agent::VehicleKind kind, const sim::Pose& start) -> core::Status {
     agent::AgentOptions o;
@@ -302,6 +304,9 @@ int run_explore(const ExploreArgs& a) {
     o.frontier_source = a.frontiers;
     o.explore_sync_s = a.sync_s;
     o.sensor_height_m = ugv_limits.sensor_height_m;
+    // A second thread for an agent's ground stage only while the team
+    // leaves a core idle (more agents than threads keep them all busy).
+    o.concurrent_ground = static_cast<std::size_t>(team->ugvs + team->uavs) < pipeline_threads;
     // The map knows walls to within a fine voxel, and the simulator tests the
     // footprint at its own 0.1 m cells: keep 8 cm more clearance than the
     // vehicle's half width (a 0.8 m door still passes). Office seeds 1-4,
@@ -401,7 +406,6 @@ int run_explore(const ExploreArgs& a) {
   std::vector<char> updated(members.size(), 0);
   std::vector<double> scan_ms(members.size(), 0.0);
   std::vector<std::size_t> order;  // the agents in the order the threads take them
-  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
   WorkerPool pool(static_cast<unsigned>(std::min<std::size_t>(
       a.threads > 0 ? a.threads : cores, std::max<std::size_t>(1, members.size()))));
   const bool tty = a.progress && ::isatty(STDERR_FILENO) != 0;

@@ -84,6 +84,12 @@ struct AgentOptions {
   double sync_dwell_s = 5.0;
   /// Voxels farther than this from the agent are dropped, metres.
   double cache_radius_m = 30.0;
+  /// UGV: a frontier update rebuilds the traversability map on a second
+  /// thread while the viewpoint pipeline and the tracker run on the
+  /// caller's (they share nothing; the observers wait for both). It cuts an
+  /// update's latency by the ground stage, not its CPU time: a host that
+  /// already keeps every core busy with other agents turns it off.
+  bool concurrent_ground = true;
   /// A path is replanned at most this often while the goal stays, seconds:
   /// with 0.5 s (T_min), at every update (every d_min = 1 m travelled), on
   /// what the map has learnt since. With 5 s a UGV kept paths planned before
