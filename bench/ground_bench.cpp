@@ -120,7 +120,7 @@ int main(int argc, char** argv) {
   core::VoxelCache cache(co);
   const double d_max = core::PointSetOptions{}.max_range_m;
 
-  std::vector<double> t_inc, t_full;
+  std::vector<double> t_inc, t_full, t_query, n_query;
   std::size_t tested_inc = 0, tested_full = 0;
   std::size_t rebuilt_inc = 0, rebuilt_full = 0;  // columns
   std::vector<std::vector<double>> part_inc(4), part_full(4);
@@ -142,8 +142,11 @@ int main(int argc, char** argv) {
     if (i % 10 != 0) continue;
     voxels.clear();
     above.clear();
+    const auto tq = Clock::now();
     cache.collect_means_in_range(bases[i], d_max + 2.0, voxels, above);
     auto t0 = Clock::now();
+    t_query.push_back(ms(tq, t0));
+    n_query.push_back(static_cast<double>(voxels.size()));
     incremental.update(voxels, bases[i], d_max, above);
     auto t1 = Clock::now();
     full.update(voxels, bases[i], d_max, above);
@@ -191,6 +194,11 @@ int main(int argc, char** argv) {
     row("incremental", names[p], part_inc[p]);
     row("full", names[p], part_full[p]);
   }
+  const Stats sq = stats(t_query), nq = stats(n_query);
+  std::printf(
+      "\nThe voxel query before each update (collect_means_in_range with flags, d_max + 2 m): "
+      "median %.2f ms, p95 %.2f ms, max %.2f ms; median %.0f voxels, max %.0f\n",
+      sq.median, sq.p95, sq.max, nq.median, nq.max);
   const Stats si = stats(t_inc), sf = stats(t_full);
   if (si.median > 0.0) std::printf("\nMedian speed-up: %.2fx\n", sf.median / si.median);
   std::printf("Levels tested: %zu incremental, %zu full (%.0f %%)\n", tested_inc, tested_full,

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -45,7 +46,15 @@ struct Voxel {
   std::uint32_t count;
   std::uint16_t local;
   std::uint8_t above;  // some ray pointed down (VoxelStats::seen_from_above)
+  // collect_means_near()'s kVertical and kThin bits with kShapeKnown, or 0
+  // when a point has come since (in the padding: the struct stays 96 bytes).
+  std::uint8_t shape;
 };
+
+static_assert(sizeof(Voxel) == 96, "Voxel grew past its padding");
+
+// Marks Voxel::shape as computed (not a voxel_flags bit).
+constexpr std::uint8_t kShapeKnown = 0x80;
 
 struct Block {
   std::array<std::int32_t, 3> coord{};
@@ -285,6 +294,7 @@ struct VoxelCache::Impl {
     v.ray[1] = static_cast<float>(ray.y());
     v.ray[2] = static_cast<float>(ray.z());
     if (ray.z() < 0.0) v.above = 1;
+    v.shape = 0;
     if (v.count < UINT32_MAX) ++v.count;
     ++counts.inserted;
   }
@@ -407,15 +417,27 @@ void VoxelCache::collect_means_near(const Vec3& center, double radius_m, double 
         if (v.count < kMinShapePoints) {
           f |= voxel_flags::kSparse;
         } else {
-          const double inv = 1.0 / static_cast<double>(v.count);
-          Mat3 c;
-          c << v.m2[0], v.m2[1], v.m2[2], v.m2[1], v.m2[3], v.m2[4], v.m2[2], v.m2[4], v.m2[5];
-          c *= inv;
-          if (c.allFinite()) {
-            const Horizontal h = horizontal_spread(c);
-            if (vertical_given(h, c, voxel_m)) f |= voxel_flags::kVertical;
-            if (thin_given(h, voxel_m)) f |= voxel_flags::kThin;
+          // The shape bits are kept until the next point (most voxels in
+          // range get none between two updates; computing them for every
+          // voxel was most of this query's time late on the building).
+          // atomic_ref: a const query may run beside another on this cache;
+          // both would store the same bits. (The voxel itself is not const.)
+          std::atomic_ref<std::uint8_t> cached(const_cast<std::uint8_t&>(v.shape));
+          std::uint8_t shape = cached.load(std::memory_order_relaxed);
+          if (shape == 0) {
+            shape = kShapeKnown;
+            const double inv = 1.0 / static_cast<double>(v.count);
+            Mat3 c;
+            c << v.m2[0], v.m2[1], v.m2[2], v.m2[1], v.m2[3], v.m2[4], v.m2[2], v.m2[4], v.m2[5];
+            c *= inv;
+            if (c.allFinite()) {
+              const Horizontal h = horizontal_spread(c);
+              if (vertical_given(h, c, voxel_m)) shape |= voxel_flags::kVertical;
+              if (thin_given(h, voxel_m)) shape |= voxel_flags::kThin;
+            }
+            cached.store(shape, std::memory_order_relaxed);
           }
+          f |= static_cast<std::uint8_t>(shape & ~kShapeKnown);
         }
         flags.push_back(f);
       },

@@ -161,6 +161,64 @@ TEST(VoxelCache, ANearQueryIsTheSpheresCylinder) {
   EXPECT_TRUE(out.empty());
 }
 
+// The flags a query works out are kept in the voxel until a point comes
+// (collect_means_near): after more points, from other directions and with
+// other shapes, every query still gives the flags of the voxels' current
+// statistics, the first query as the ones after it.
+TEST(VoxelCache, FlagsKeptBetweenQueriesFollowNewPoints) {
+  VoxelCache cache;
+  std::mt19937 rng(29);
+  std::uniform_real_distribution<float> u(-4, 4);
+  auto flags_now = [&]() {
+    std::vector<Vec3> means;
+    std::vector<std::uint8_t> flags;
+    cache.collect_means_in_range(Vec3::Zero(), 9.0, means, flags);
+    std::vector<std::tuple<float, float, float, int>> got;
+    for (std::size_t i = 0; i < means.size(); ++i) {
+      got.emplace_back(static_cast<float>(means[i].x()), static_cast<float>(means[i].y()),
+                       static_cast<float>(means[i].z()), flags[i]);
+    }
+    std::vector<VoxelStats> all;
+    cache.collect_in_range(Vec3::Zero(), 9.0, all);
+    std::vector<std::tuple<float, float, float, int>> expected;
+    for (const VoxelStats& v : all) {
+      std::uint8_t f = v.seen_from_above ? voxel_flags::kSeenFromAbove : 0;
+      if (v.count < kMinShapePoints) f |= voxel_flags::kSparse;
+      if (is_vertical_surface(v.count, v.covariance, 0.3)) f |= voxel_flags::kVertical;
+      if (is_thin(v.count, v.covariance, 0.3)) f |= voxel_flags::kThin;
+      expected.emplace_back(static_cast<float>(v.mean.x()), static_cast<float>(v.mean.y()),
+                            static_cast<float>(v.mean.z()), f);
+    }
+    std::sort(got.begin(), got.end());
+    std::sort(expected.begin(), expected.end());
+    EXPECT_EQ(got, expected);
+    std::size_t vertical = 0;
+    for (const auto& g : got) vertical += (std::get<3>(g) & voxel_flags::kVertical) != 0 ? 1 : 0;
+    return vertical;
+  };
+  // Posts: a vertical line of points in each voxel of one layer, few
+  // points per voxel at first, then more; their voxels are walls.
+  std::vector<Vec3f> posts(20000);
+  for (auto& p : posts) {
+    const float x = 0.3f * std::floor(u(rng) / 0.3f) + 0.15f;
+    const float y = 0.3f * std::floor(u(rng) / 0.3f) + 0.15f;
+    p = Vec3f(x + 0.001f * u(rng), y + 0.001f * u(rng), 0.15f + 0.03f * u(rng));
+  }
+  (void)cache.insert(std::span<const Vec3f>(posts.data(), 3000), Vec3f(0, 0, 2));
+  (void)flags_now();
+  (void)flags_now();  // the kept flags
+  (void)cache.insert(posts, Vec3f(0, 0, 2));
+  const std::size_t walls = flags_now();
+  EXPECT_GT(walls, 100u);
+  // Then a floor through the same voxels, seen from below: spread across,
+  // they are no longer walls.
+  std::vector<Vec3f> floor(60000);
+  for (auto& p : floor) p = Vec3f(u(rng), u(rng), 0.15f + 0.001f * u(rng));
+  (void)cache.insert(floor, Vec3f(0, 0, -2));
+  EXPECT_LT(flags_now(), walls / 2);  // the new points changed the kept flags
+  (void)flags_now();
+}
+
 TEST(VoxelCache, EvictionDropsOnlyFarBlocks) {
   VoxelCache cache;
   for (int i = 0; i < 100; ++i) (void)cache.insert(Vec3(0.3 * i + 0.05, 0.05, 0.05), Vec3(0, 5, 0));
