@@ -107,6 +107,7 @@ core::Status validate(const AgentOptions& o) {
     return bad("retry_failed_s must be in (0, 3600]");
   if (!(o.look_again_s >= 0.0 && o.look_again_s <= 60.0))
     return bad("look_again_s must be in [0, 60]");
+  if (o.shared_viewpoints > 1000) return bad("shared_viewpoints must be in [0, 1000]");
   return core::Ok{};
 }
 
@@ -121,6 +122,10 @@ struct ObserverInfo {
   /// UGV: the observer is up a stair towards a frontier on the storey above
   /// (climb_towards()): discounted at the frontier's mean.
   bool climb = false;
+  /// The frontier's area and mean when the observer was chosen (a
+  /// teammate's viewpoint that trims the frontier scales the reward).
+  double area_m2 = 0.0;
+  core::Vec3 mean = core::Vec3::Zero();
 };
 
 // The paper's d_w (IV-B): height differences count twice.
@@ -190,6 +195,10 @@ struct Agent::Impl {
   std::unique_ptr<OctomapFrontierMap> octo;         // the dense baseline, when chosen
   std::map<std::uint64_t, ObserverInfo> observers;  // own frontiers by uid
   std::map<core::AgentId, AgentSummary> teammates;
+  // Own stored viewpoints as shared (the latest shared_viewpoints), and per
+  // teammate the highest viewpoint id applied to the own frontiers.
+  std::deque<std::shared_ptr<const SharedViewpoint>> shared_views;
+  std::map<core::AgentId, std::uint64_t> teammate_view_applied;
   std::vector<core::Vec3> failed_goals;
 
   core::PoseId next_pose = 1;
@@ -1162,6 +1171,85 @@ struct Agent::Impl {
       (void)ground_cache.evict_outside(sensor, options.cache_radius_m);
   }
 
+  // The viewpoint the tracker stored last, for teammates' summaries.
+  void share_latest_viewpoint() {
+    if (options.shared_viewpoints == 0) return;
+    const std::vector<core::StoredViewpointInfo> stored = tracker.viewpoints();
+    if (stored.empty()) return;
+    const core::StoredViewpointInfo& v = stored.back();
+    auto mesh = tracker.viewpoint_mesh(v.id);
+    if (!mesh) return;
+    auto shared = std::make_shared<SharedViewpoint>();
+    shared->id = v.id;
+    shared->time_s = v.time_s;
+    shared->origin = v.origin;
+    shared->mesh = std::move(*mesh);
+    shared_views.push_back(std::move(shared));
+    while (shared_views.size() > options.shared_viewpoints) shared_views.pop_front();
+  }
+
+  // A teammate's viewpoint: what it observed of the own frontiers goes
+  // (FrontierTracker::observe_from). A trimmed frontier keeps its observer,
+  // its reward scaled by the area left; a remnant split off one takes the
+  // observer of the nearest frontier the viewpoint changed, scaled likewise.
+  void apply_teammate_view(const SharedViewpoint& v) {
+    if (octo || !have_pose) return;
+    const auto latest = trajectory.latest();
+    if (!latest) return;
+    auto report = tracker.observe_from(v.origin, v.mesh, latest->id, now);
+    if (!report) return;
+    ++stats.teammate_viewpoints;
+    std::vector<ObserverInfo> parents;
+    for (const std::uint64_t uid : report->removed) {
+      if (auto it = observers.find(uid); it != observers.end()) parents.push_back(it->second);
+    }
+    for (const auto& u : report->updated) {
+      if (auto it = observers.find(u.uid); it != observers.end()) parents.push_back(it->second);
+    }
+    for (const std::uint64_t uid : report->removed) {
+      observers.erase(uid);
+      topo.remove_frontier(core::FrontierKey{id, uid});
+    }
+    stats.frontiers_removed_by_teammates += report->removed.size();
+    auto rescale = [&](ObserverInfo& info, const core::TrackedFrontier& f) {
+      if (info.area_m2 > 0.0) info.reward *= std::min(1.0, f.area_m2 / info.area_m2);
+      info.area_m2 = f.area_m2;
+      info.mean = f.gaussian.mean;
+      if (options.kind == VehicleKind::kUav) {
+        info.observer = f.gaussian.mean;  // as update_frontiers() (IV-B)
+        info.reward = f.area_m2;
+      }
+    };
+    auto place = [&](std::uint64_t uid, ObserverInfo info) {
+      observers[uid] = info;
+      if (info.observer) {
+        (void)topo.set_frontier(core::FrontierKey{id, uid}, *info.observer, now);
+      } else {
+        topo.remove_frontier(core::FrontierKey{id, uid});
+      }
+    };
+    for (const auto& u : report->updated) {
+      const auto f = tracker.frontier(u.uid);
+      auto it = observers.find(u.uid);
+      if (!f || it == observers.end()) continue;
+      ObserverInfo info = it->second;
+      rescale(info, *f);
+      place(u.uid, info);
+    }
+    for (const std::uint64_t uid : report->added) {
+      const auto f = tracker.frontier(uid);
+      if (!f || parents.empty()) continue;
+      const auto nearest = std::min_element(parents.begin(), parents.end(),
+                                            [&](const ObserverInfo& a, const ObserverInfo& b) {
+                                              return (a.mean - f->gaussian.mean).squaredNorm() <
+                                                     (b.mean - f->gaussian.mean).squaredNorm();
+                                            });
+      ObserverInfo info = *nearest;
+      rescale(info, *f);
+      place(uid, info);
+    }
+  }
+
   // The frontier update (Algorithm 2 and III-C) for the current pose.
   // SL_AGENT_DEBUG_TIMING: milliseconds of an update's stages, one line each.
   static double ms_since(std::chrono::steady_clock::time_point t0) {
@@ -1265,11 +1353,14 @@ struct Agent::Impl {
         info.observer = f->gaussian.mean;  // the UAV goes to the frontier's mean (IV-B)
         info.reward = f->area_m2;
       }
+      info.area_m2 = f->area_m2;
+      info.mean = f->gaussian.mean;
       observers[uid] = info;
       if (info.observer) {
         (void)topo.set_frontier(core::FrontierKey{id, uid}, *info.observer, now);
       }
     }
+    if (report->viewpoint_stored) share_latest_viewpoint();
     (void)frontier_cache.evict_outside(sensor, options.cache_radius_m);
     if (options.kind == VehicleKind::kUgv)
       (void)ground_cache.evict_outside(sensor, options.cache_radius_m);
@@ -1465,6 +1556,7 @@ AgentSummary Agent::summary(double time_s) const {
     }
   }
   s.failed_goals = m.failed_goals;
+  s.viewpoints.assign(m.shared_views.begin(), m.shared_views.end());
   return s;
 }
 
@@ -1483,6 +1575,15 @@ void Agent::receive(const AgentSummary& other) {
     m.discount.add_failed_goal(other.id, other.failed_goals[i]);
   }
   m.discount.set_current_goal(other.id, other.goal);
+  if (m.options.shared_viewpoints > 0) {
+    auto [applied, fresh] = m.teammate_view_applied.try_emplace(other.id, 0);
+    for (const auto& v : other.viewpoints) {
+      if (!v || (!fresh && v->id <= applied->second)) continue;
+      m.apply_teammate_view(*v);
+      applied->second = v->id;
+      fresh = false;
+    }
+  }
   for (const core::FrontierSummary& f : other.frontiers) {
     if (f.observer) (void)m.topo.set_frontier(core::key_of(f), *f.observer, f.updated_s);
   }

@@ -465,8 +465,26 @@ void FrontierTracker::sync() {
   cache_revision_ = trajectory_->revision();
 }
 
+Result<UpdateReport> FrontierTracker::observe_from(const Vec3& origin, const TriangleMesh& mesh,
+                                                   PoseId anchor, double time_s) {
+  ViewpointFrontiers vf;  // no candidates: (a) and (f) do nothing
+  vf.viewpoint = origin;
+  vf.mesh.vertices = mesh.vertices;
+  vf.mesh.triangles = mesh.triangles;
+  // The supersede distance is for the tracker's own re-detections (its newer
+  // candidate carries the point); a teammate's copy is the teammate's, so
+  // only what its viewpoint observed (eq. 9) goes.
+  return update_with(vf, anchor, time_s, false, 0.0);
+}
+
 Result<UpdateReport> FrontierTracker::update(const ViewpointFrontiers& vf, PoseId anchor,
                                              double time_s, bool store_viewpoint) {
+  return update_with(vf, anchor, time_s, store_viewpoint, options_.supersede_distance_m);
+}
+
+Result<UpdateReport> FrontierTracker::update_with(const ViewpointFrontiers& vf, PoseId anchor,
+                                                  double time_s, bool store_viewpoint,
+                                                  double supersede_m) {
   // ---- Input checks: nothing changes on an error.
   if (!trajectory_->contains(anchor)) {
     return make_error(ErrorCode::kInvalidArgument,
@@ -585,7 +603,7 @@ Result<UpdateReport> FrontierTracker::update(const ViewpointFrontiers& vf, PoseI
   std::vector<std::uint64_t> updated_uids;
   std::vector<Gaussian3> updated_gaussians;  // as they were before this update
   for (const auto& [uid, f] : frontiers_) {
-    if ((f.center - vf.viewpoint).norm() - f.radius > o.max_range_m + o.supersede_distance_m) {
+    if ((f.center - vf.viewpoint).norm() - f.radius > o.max_range_m + supersede_m) {
       continue;
     }
     ++report.old_frontiers_in_range;
@@ -593,9 +611,8 @@ Result<UpdateReport> FrontierTracker::update(const ViewpointFrontiers& vf, PoseI
     is_fp.assign(w.size(), 0);
     for (const std::int32_t i : f.frontier_points) is_fp[i] = 1;
     removed.assign(f.triangles.size(), 0);
-    const NotVisCounts c =
-        not_vis_masks(w, f.triangles, is_fp, removed, view, world_to_anchor, o.visibility_margin_m,
-                      o.max_range_m, o.supersede_distance_m, state);
+    const NotVisCounts c = not_vis_masks(w, f.triangles, is_fp, removed, view, world_to_anchor,
+                                         o.visibility_margin_m, o.max_range_m, supersede_m, state);
     report.notvis_tests += c.tests;
     if (c.triangles_removed == 0) continue;
     ++report.old_frontiers_updated;

@@ -101,6 +101,54 @@ TEST_P(BothSources, FindTheDoorwayFrontier) {
   EXPECT_TRUE(towards_door);
 }
 
+// A teammate outside the doorway saw through it what the agent inside could
+// not: its shared viewpoint removes the agent's doorway frontiers (they
+// stay the teammate's own). Applied once per viewpoint; an agent with
+// shared_viewpoints = 0 neither sends nor applies them.
+TEST(Agent, ATeammatesViewpointRemovesTheFrontiersItSaw) {
+  AgentOptions o;
+  EXPECT_EQ(o.shared_viewpoints, 0u);  // the paper's sharing by default
+  o.shared_viewpoints = 32;
+  const Scene scene = room();
+  const Vec3 inside(3, 3, 0.15), outside(8.5, 3.15, 0.15);
+  auto towards_door = [&](const Agent& agent) {
+    std::size_t n = 0;
+    for (const auto& f : agent.frontiers()) n += f.gaussian.mean.x() > inside.x() + 1.0 ? 1 : 0;
+    return n;
+  };
+  AgentOptions none = o;
+  none.shared_viewpoints = 0;
+  Agent a(1, o, inside);
+  Agent c(3, none, inside);
+  Agent b(2, o, outside);
+  Agent quiet(4, none, outside);
+  const Vec3 up(0, 0, o.sensor_height_m);
+  feed(a, scene, inside + up, 3);
+  feed(c, scene, inside + up, 3);
+  feed(b, scene, outside + up, 3);
+  feed(quiet, scene, outside + up, 3);
+  ASSERT_GE(towards_door(a), 1u);
+  ASSERT_EQ(towards_door(c), towards_door(a));
+  const AgentSummary sb = b.summary(1.0);
+  ASSERT_FALSE(sb.viewpoints.empty());
+  EXPECT_EQ(sb.viewpoints.size(), b.viewpoints().size());
+  EXPECT_TRUE(quiet.summary(1.0).viewpoints.empty());
+
+  const std::size_t before = a.frontiers().size();
+  a.receive(sb);
+  EXPECT_EQ(towards_door(a), 0u);
+  EXPECT_EQ(a.stats().teammate_viewpoints, sb.viewpoints.size());
+  EXPECT_GE(a.stats().frontiers_removed_by_teammates, 1u);
+  EXPECT_LT(a.frontiers().size(), before);
+  for (const auto& f : a.frontiers()) EXPECT_EQ(f.owner, 1u);
+  a.receive(sb);  // nothing new
+  EXPECT_EQ(a.stats().teammate_viewpoints, sb.viewpoints.size());
+
+  c.receive(sb);
+  EXPECT_GE(towards_door(c), 1u);
+  EXPECT_EQ(c.stats().teammate_viewpoints, 0u);
+}
+
 // A loop closure that moves every pose by d moves what is anchored to them
 // by d: the frontiers' means, the viewpoints' origins and meshes, and the
 // trajectory nodes shared with teammates. A closure naming an unknown pose

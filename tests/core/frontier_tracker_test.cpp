@@ -5,11 +5,14 @@
 
 #include <gtest/gtest.h>
 
+#include <map>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <map>
 #include <random>
 #include <set>
 #include <stdexcept>
@@ -296,6 +299,64 @@ TEST(FrontierTracker, OldFrontiersObservedByTheNewViewpointAreRemoved) {
   EXPECT_EQ(r2.removed, r1.added);
   EXPECT_EQ(rig.tracker.frontier_count(), 0u);
   EXPECT_FALSE(rig.tracker.frontier(r1.added[0]).has_value());
+}
+
+// A teammate's viewpoint (observe_from) removes what it observed of the
+// frontiers as the tracker's own new viewpoint would, trims a frontier it
+// saw part of (its uid kept), leaves those it did not see or that lie out of
+// range, stores nothing and adds no candidate; bad input changes nothing.
+TEST(FrontierTracker, ATeammatesViewpointRemovesWhatItObserved) {
+  Rig rig;
+  const Vec3 a(0, -20, 0);
+  // For a teammate at the origin in the box kLo..kHi: a frontier inside the
+  // box (seen); a strip in the plane y = 2 from x = 3 to 5, across the box's
+  // wall at x = 4, whose first quad lies inside (partly seen); one outside
+  // the wall (behind it); one 40 m away (out of range).
+  const Frontier seen = square(Vec3(1, 0, 0), Vec3(0, 0.5, 0), Vec3(0, 0, 0.5));
+  std::vector<Vec3> strip_vertices;
+  for (const double x : {3.0, 3.5, 4.5, 5.0}) {
+    strip_vertices.emplace_back(x, 2, -0.5);
+    strip_vertices.emplace_back(x, 2, 0.5);
+  }
+  const Frontier strip = make_frontier(
+      strip_vertices, {{0, 2, 3}, {0, 3, 1}, {2, 4, 5}, {2, 5, 3}, {4, 6, 7}, {4, 7, 5}},
+      {0, 1, 2, 3, 4, 5, 6, 7});
+  const Frontier behind = square(Vec3(6, 0, 0), Vec3(0, 0.5, 0), Vec3(0, 0, 0.5));
+  const Frontier far = square(Vec3(0, 40, 0), Vec3(0.5, 0, 0), Vec3(0, 0, 0.5));
+  const UpdateReport r1 =
+      rig.feed(make_view(a, box_mesh(a + kLo, a + kHi), {seen, strip, behind, far}), true);
+  ASSERT_EQ(r1.added.size(), 4u);
+  const std::size_t viewpoints = rig.tracker.viewpoint_count();
+  std::map<double, std::uint64_t> by_x;  // the three near y = 0, by their mean's x
+  for (const TrackedFrontier& f : rig.tracker.frontiers()) {
+    if (f.gaussian.mean.y() < 20.0) by_x[std::round(f.gaussian.mean.x())] = f.uid;
+  }
+  ASSERT_EQ(by_x.size(), 3u);
+  ASSERT_EQ(by_x.count(4.0), 1u);
+  const double strip_area = rig.tracker.frontier(by_x.at(4.0))->area_m2;
+
+  EXPECT_FALSE(rig.tracker.observe_from(Vec3::Zero(), box_mesh(kLo, kHi), 999, rig.time_s).ok());
+  TriangleMesh nan = box_mesh(kLo, kHi);
+  nan.vertices[0].x() = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(rig.tracker.observe_from(Vec3::Zero(), nan, rig.last_id, rig.time_s).ok());
+  EXPECT_EQ(rig.tracker.frontier_count(), 4u);
+
+  auto r = rig.tracker.observe_from(Vec3::Zero(), box_mesh(kLo, kHi), rig.last_id, rig.time_s);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(r->candidates, 0u);
+  EXPECT_TRUE(r->added.empty());
+  EXPECT_FALSE(r->viewpoint_stored);
+  EXPECT_EQ(r->old_frontiers_in_range, 3u);  // not the far one
+  EXPECT_EQ(r->removed, std::vector<std::uint64_t>{by_x.at(1.0)});
+  ASSERT_EQ(r->updated.size(), 1u);
+  EXPECT_EQ(r->updated[0].uid, by_x.at(4.0));
+  const auto trimmed = rig.tracker.frontier(by_x.at(4.0));
+  ASSERT_TRUE(trimmed.has_value());
+  EXPECT_NEAR(trimmed->area_m2, 0.75 * strip_area, 1e-9);  // the quad inside went
+  EXPECT_GT(trimmed->gaussian.mean.x(), 4.0);
+  EXPECT_TRUE(rig.tracker.frontier(by_x.at(6.0)).has_value());
+  EXPECT_EQ(rig.tracker.frontier_count(), 3u);
+  EXPECT_EQ(rig.tracker.viewpoint_count(), viewpoints);
 }
 
 TEST(FrontierTracker, OldFrontiersOutOfRangeAreNotTested) {

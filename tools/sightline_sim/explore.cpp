@@ -306,6 +306,7 @@ int run_explore(const ExploreArgs& a) {
     o.sensor_height_m = ugv_limits.sensor_height_m;
     // A second thread for an agent's ground stage only while the team
     // leaves a core idle (more agents than threads keep them all busy).
+    o.shared_viewpoints = a.shared_viewpoints;
     o.concurrent_ground = static_cast<std::size_t>(team->ugvs + team->uavs) < pipeline_threads;
     // The map knows walls to within a fine voxel, and the simulator tests the
     // footprint at its own 0.1 m cells: keep 8 cm more clearance than the
@@ -603,6 +604,8 @@ int run_explore(const ExploreArgs& a) {
                       {"goals_selected", s.goals_selected},
                       {"goals_failed", s.goals_failed},
                       {"paths_not_found", s.paths_not_found},
+                      {"teammate_viewpoints", s.teammate_viewpoints},
+                      {"frontiers_removed_by_teammates", s.frontiers_removed_by_teammates},
                       {"sync_events", m.sync_events},
                       {"track", m.track},
                       {"final_mode", agent::to_string(m.agent.mode())},

@@ -10,6 +10,7 @@
 // when it comes back, executing the commands it receives then. Teammates
 // still exchange summaries in process, as in explore.
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 
@@ -48,6 +49,10 @@ struct ExploreArgs {
   /// the main thread). 0: one per core, at most one per agent. The result
   /// is the same for every value.
   unsigned threads = 0;
+  /// Each agent's latest stored viewpoints its summary carries to
+  /// teammates (AgentOptions::shared_viewpoints); 0 (the default) shares
+  /// what the paper's agents share and no more.
+  std::size_t shared_viewpoints = 0;
 
   // sightline-sim run: every agent also has its own DDS participant and
   // publishes to the base station, gated by the comms model (AgentNode).

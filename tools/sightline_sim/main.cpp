@@ -78,6 +78,10 @@ int main(int argc, char** argv) {
                     "Threads for the agents' onboard pipelines (0: one per core, at most one per "
                     "agent); the result does not depend on it")
         ->check(CLI::Range(0u, 256u));
+    cmd->add_option("--shared-viewpoints", e.shared_viewpoints,
+                    "Latest stored viewpoints each agent shares with teammates, whose own "
+                    "frontiers they observed go (0: the paper's sharing, none)")
+        ->check(CLI::Range(std::size_t{0}, std::size_t{1000}));
     cmd->add_option("--selector", e.selector, "paper, nearest or largest")
         ->check(CLI::IsMember({"paper", "nearest", "largest"}));
     cmd->add_option("--frontiers", e.frontiers,

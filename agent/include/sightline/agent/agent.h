@@ -90,6 +90,19 @@ struct AgentOptions {
   /// update's latency by the ground stage, not its CPU time: a host that
   /// already keeps every core busy with other agents turns it off.
   bool concurrent_ground = true;
+  /// Viewpoint evidence for teammates (beyond the paper, whose agents share
+  /// frontiers, trajectories and goals only): a summary carries the visible
+  /// meshes of this many of the agent's most recently stored viewpoints
+  /// (one per d_vp), and a teammate removes from its own frontiers what
+  /// they observed, as its own viewpoints would (FrontierTracker::
+  /// observe_from). A viewpoint stored while no link was up reaches the
+  /// teammate while it is among the latest. 0 (the default) shares none,
+  /// as the paper's agents: over ten seeds of four UGVs on the mine for 10
+  /// minutes, 32 explored 45.6 % of the volume on the mean (45.0 % with the
+  /// supersede rule applied too) against 46.9 % with 0, where one seed
+  /// spreads by 8 to 10 points (docs/benchmarks.md, twenty-first session).
+  /// Range [0, 1000].
+  std::size_t shared_viewpoints = 0;
   /// A path is replanned at most this often while the goal stays, seconds:
   /// with 0.5 s (T_min), at every update (every d_min = 1 m travelled), on
   /// what the map has learnt since. With 5 s a UGV kept paths planned before
@@ -139,8 +152,20 @@ struct TrajectorySample {
   core::Vec3 position = core::Vec3::Zero();
 };
 
+/// A stored viewpoint's visible mesh as a teammate receives it: world
+/// coordinates as of when it was stored (a later loop closure does not move
+/// it). Shared, not copied, between the summaries that carry it.
+struct SharedViewpoint {
+  std::uint64_t id = 0;  ///< the owner's stored-viewpoint id (increasing)
+  double time_s = 0.0;
+  core::Vec3 origin = core::Vec3::Zero();
+  core::TriangleMesh mesh;
+};
+
 /// What an agent shares while a link is up (paper III-D: frontier summaries,
 /// trajectory points and the current goal; it never sends its point cloud).
+/// Beyond the paper: its latest stored viewpoints' meshes
+/// (AgentOptions::shared_viewpoints), oldest first.
 struct AgentSummary {
   core::AgentId id = 0;
   VehicleKind kind = VehicleKind::kUgv;
@@ -152,6 +177,7 @@ struct AgentSummary {
   std::vector<core::FrontierSummary> frontiers;
   std::vector<TrajectorySample> trajectory;
   std::vector<core::Vec3> failed_goals;
+  std::vector<std::shared_ptr<const SharedViewpoint>> viewpoints;
 };
 
 /// Counters for the harness and the dashboard.
@@ -165,6 +191,10 @@ struct AgentStats {
   std::size_t goals_failed = 0;
   std::size_t paths_planned = 0;
   std::size_t paths_not_found = 0;
+  /// Teammates' viewpoints applied to the own frontiers (shared_viewpoints).
+  std::size_t teammate_viewpoints = 0;
+  /// Own frontiers those removed outright.
+  std::size_t frontiers_removed_by_teammates = 0;
 };
 
 class Agent {

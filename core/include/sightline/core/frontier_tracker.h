@@ -241,6 +241,18 @@ class FrontierTracker {
   Result<UpdateReport> update(const ViewpointFrontiers& vf, PoseId anchor, double time_s,
                               bool store_viewpoint);
 
+  /// Evidence from a viewpoint this tracker does not own (a teammate's,
+  /// paper III-D shares frontiers only): `mesh`, the visible mesh seen from
+  /// `origin` (world coordinates), removes what it observed of the frontiers
+  /// in range, as a new viewpoint does in (b) with eta_vis and d_max (not
+  /// the supersede distance: a frontier on the teammate's mesh is one it
+  /// holds too, not one it observed), then (c) to (e) re-cluster, match and
+  /// filter what is left. Nothing is stored and no candidate is added: the owner keeps
+  /// its own copy of the frontiers it sees. Remnants are anchored at
+  /// `anchor`. Errors as update()'s, with nothing changed.
+  Result<UpdateReport> observe_from(const Vec3& origin, const TriangleMesh& mesh, PoseId anchor,
+                                    double time_s);
+
   /// Every frontier, by increasing uid.
   std::vector<TrackedFrontier> frontiers() const;
   std::optional<TrackedFrontier> frontier(std::uint64_t uid) const;
@@ -294,6 +306,8 @@ class FrontierTracker {
   };
   struct Pool;
 
+  Result<UpdateReport> update_with(const ViewpointFrontiers& vf, PoseId anchor, double time_s,
+                                   bool store_viewpoint, double supersede_m);
   void sync();
   bool cache_fresh() const;
   Eigen::Isometry3d anchor_pose(PoseId id) const;
