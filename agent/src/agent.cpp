@@ -196,9 +196,9 @@ struct Agent::Impl {
   std::map<std::uint64_t, ObserverInfo> observers;  // own frontiers by uid
   std::map<core::AgentId, AgentSummary> teammates;
   // Own stored viewpoints as shared (the latest shared_viewpoints), and per
-  // teammate the highest viewpoint id applied to the own frontiers.
+  // teammate the lowest viewpoint id not yet applied to the own frontiers.
   std::deque<std::shared_ptr<const SharedViewpoint>> shared_views;
-  std::map<core::AgentId, std::uint64_t> teammate_view_applied;
+  std::map<core::AgentId, std::uint64_t> teammate_view_next;
   std::vector<core::Vec3> failed_goals;
 
   core::PoseId next_pose = 1;
@@ -1192,13 +1192,18 @@ struct Agent::Impl {
   // (FrontierTracker::observe_from). A trimmed frontier keeps its observer,
   // its reward scaled by the area left; a remnant split off one takes the
   // observer of the nearest frontier the viewpoint changed, scaled likewise.
-  void apply_teammate_view(const SharedViewpoint& v) {
-    if (octo || !have_pose) return;
+  // False when it could not be applied yet (no pose of its own so far).
+  bool apply_teammate_view(const SharedViewpoint& v) {
+    if (octo) return true;  // (the dense baseline's frontiers are voxels)
     const auto latest = trajectory.latest();
-    if (!latest) return;
+    if (!have_pose || !latest) return false;
     auto report = tracker.observe_from(v.origin, v.mesh, latest->id, now);
-    if (!report) return;
+    if (!report) return true;  // a mesh it rejects stays rejected
     ++stats.teammate_viewpoints;
+    if (goal_frontier && goal_frontier->owner == id &&
+        std::binary_search(report->removed.begin(), report->removed.end(), goal_frontier->uid)) {
+      force_update = true;  // choose again at the next scan: the goal was seen
+    }
     std::vector<ObserverInfo> parents;
     for (const std::uint64_t uid : report->removed) {
       if (auto it = observers.find(uid); it != observers.end()) parents.push_back(it->second);
@@ -1238,7 +1243,18 @@ struct Agent::Impl {
     }
     for (const std::uint64_t uid : report->added) {
       const auto f = tracker.frontier(uid);
-      if (!f || parents.empty()) continue;
+      if (!f) continue;
+      if (parents.empty()) {
+        ObserverInfo info;  // a UAV goes to the mean; a UGV waits for its next update
+        info.area_m2 = f->area_m2;
+        info.mean = f->gaussian.mean;
+        if (options.kind == VehicleKind::kUav) {
+          info.observer = f->gaussian.mean;
+          info.reward = f->area_m2;
+        }
+        place(uid, info);
+        continue;
+      }
       const auto nearest = std::min_element(parents.begin(), parents.end(),
                                             [&](const ObserverInfo& a, const ObserverInfo& b) {
                                               return (a.mean - f->gaussian.mean).squaredNorm() <
@@ -1248,6 +1264,7 @@ struct Agent::Impl {
       rescale(info, *f);
       place(uid, info);
     }
+    return true;
   }
 
   // The frontier update (Algorithm 2 and III-C) for the current pose.
@@ -1576,12 +1593,11 @@ void Agent::receive(const AgentSummary& other) {
   }
   m.discount.set_current_goal(other.id, other.goal);
   if (m.options.shared_viewpoints > 0) {
-    auto [applied, fresh] = m.teammate_view_applied.try_emplace(other.id, 0);
-    for (const auto& v : other.viewpoints) {
-      if (!v || (!fresh && v->id <= applied->second)) continue;
-      m.apply_teammate_view(*v);
-      applied->second = v->id;
-      fresh = false;
+    std::uint64_t& next = m.teammate_view_next[other.id];
+    for (const auto& v : other.viewpoints) {  // oldest first
+      if (!v || v->id < next) continue;
+      if (!m.apply_teammate_view(*v)) break;  // again with the next summary
+      next = v->id + 1;
     }
   }
   for (const core::FrontierSummary& f : other.frontiers) {

@@ -1,5 +1,4 @@
 #include "sightline/core/traversability_map.h"
-#include "sightline/core/hash.h"
 
 #include <algorithm>
 #include <cmath>
@@ -11,6 +10,8 @@
 #include <string>
 #include <tuple>
 #include <unordered_set>
+
+#include "sightline/core/hash.h"
 
 namespace sightline::core {
 

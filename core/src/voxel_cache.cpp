@@ -55,6 +55,8 @@ static_assert(sizeof(Voxel) == 96, "Voxel grew past its padding");
 
 // Marks Voxel::shape as computed (not a voxel_flags bit).
 constexpr std::uint8_t kShapeKnown = 0x80;
+static_assert((kShapeKnown & (voxel_flags::kSeenFromAbove | voxel_flags::kVertical |
+                              voxel_flags::kSparse | voxel_flags::kThin)) == 0);
 
 struct Block {
   std::array<std::int32_t, 3> coord{};

@@ -135,12 +135,15 @@ TEST(Agent, ATeammatesViewpointRemovesTheFrontiersItSaw) {
   EXPECT_TRUE(quiet.summary(1.0).viewpoints.empty());
 
   const std::size_t before = a.frontiers().size();
+  AgentSummary early = sb;  // a summary from before the teammate stored any
+  early.viewpoints.clear();
+  a.receive(early);
+  EXPECT_EQ(towards_door(a), towards_door(c));
   a.receive(sb);
   EXPECT_EQ(towards_door(a), 0u);
   EXPECT_EQ(a.stats().teammate_viewpoints, sb.viewpoints.size());
   EXPECT_GE(a.stats().frontiers_removed_by_teammates, 1u);
   EXPECT_LT(a.frontiers().size(), before);
-  for (const auto& f : a.frontiers()) EXPECT_EQ(f.owner, 1u);
   a.receive(sb);  // nothing new
   EXPECT_EQ(a.stats().teammate_viewpoints, sb.viewpoints.size());
 

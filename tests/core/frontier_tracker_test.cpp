@@ -5,8 +5,6 @@
 
 #include <gtest/gtest.h>
 
-#include <map>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -16,6 +14,7 @@
 #include <random>
 #include <set>
 #include <stdexcept>
+#include <utility>
 #include <vector>
 
 #include "scenes.h"
@@ -311,7 +310,9 @@ TEST(FrontierTracker, ATeammatesViewpointRemovesWhatItObserved) {
   // For a teammate at the origin in the box kLo..kHi: a frontier inside the
   // box (seen); a strip in the plane y = 2 from x = 3 to 5, across the box's
   // wall at x = 4, whose first quad lies inside (partly seen); one outside
-  // the wall (behind it); one 40 m away (out of range).
+  // the wall (behind it); one on the wall itself (on the teammate's mesh:
+  // not observed, though within the supersede distance); one 40 m away (out
+  // of range).
   const Frontier seen = square(Vec3(1, 0, 0), Vec3(0, 0.5, 0), Vec3(0, 0, 0.5));
   std::vector<Vec3> strip_vertices;
   for (const double x : {3.0, 3.5, 4.5, 5.0}) {
@@ -322,40 +323,44 @@ TEST(FrontierTracker, ATeammatesViewpointRemovesWhatItObserved) {
       strip_vertices, {{0, 2, 3}, {0, 3, 1}, {2, 4, 5}, {2, 5, 3}, {4, 6, 7}, {4, 7, 5}},
       {0, 1, 2, 3, 4, 5, 6, 7});
   const Frontier behind = square(Vec3(6, 0, 0), Vec3(0, 0.5, 0), Vec3(0, 0, 0.5));
+  const Frontier on_wall = square(Vec3(4, -2, 0), Vec3(0, 0.5, 0), Vec3(0, 0, 0.5));
   const Frontier far = square(Vec3(0, 40, 0), Vec3(0.5, 0, 0), Vec3(0, 0, 0.5));
   const UpdateReport r1 =
-      rig.feed(make_view(a, box_mesh(a + kLo, a + kHi), {seen, strip, behind, far}), true);
-  ASSERT_EQ(r1.added.size(), 4u);
+      rig.feed(make_view(a, box_mesh(a + kLo, a + kHi), {seen, strip, behind, on_wall, far}), true);
+  ASSERT_EQ(r1.added.size(), 5u);
   const std::size_t viewpoints = rig.tracker.viewpoint_count();
-  std::map<double, std::uint64_t> by_x;  // the three near y = 0, by their mean's x
+  std::map<std::pair<int, int>, std::uint64_t> at;  // uid by the mean's rounded x, y
   for (const TrackedFrontier& f : rig.tracker.frontiers()) {
-    if (f.gaussian.mean.y() < 20.0) by_x[std::round(f.gaussian.mean.x())] = f.uid;
+    at[{static_cast<int>(std::lround(f.gaussian.mean.x())),
+        static_cast<int>(std::lround(f.gaussian.mean.y()))}] = f.uid;
   }
-  ASSERT_EQ(by_x.size(), 3u);
-  ASSERT_EQ(by_x.count(4.0), 1u);
-  const double strip_area = rig.tracker.frontier(by_x.at(4.0))->area_m2;
+  ASSERT_EQ(at.size(), 5u);
+  const std::uint64_t seen_uid = at.at({1, 0}), strip_uid = at.at({4, 2});
+  const std::uint64_t behind_uid = at.at({6, 0}), wall_uid = at.at({4, -2});
+  const double strip_area = rig.tracker.frontier(strip_uid)->area_m2;
 
   EXPECT_FALSE(rig.tracker.observe_from(Vec3::Zero(), box_mesh(kLo, kHi), 999, rig.time_s).ok());
   TriangleMesh nan = box_mesh(kLo, kHi);
   nan.vertices[0].x() = std::numeric_limits<double>::quiet_NaN();
   EXPECT_FALSE(rig.tracker.observe_from(Vec3::Zero(), nan, rig.last_id, rig.time_s).ok());
-  EXPECT_EQ(rig.tracker.frontier_count(), 4u);
+  EXPECT_EQ(rig.tracker.frontier_count(), 5u);
 
   auto r = rig.tracker.observe_from(Vec3::Zero(), box_mesh(kLo, kHi), rig.last_id, rig.time_s);
   ASSERT_TRUE(r.ok()) << r.error().message;
   EXPECT_EQ(r->candidates, 0u);
   EXPECT_TRUE(r->added.empty());
   EXPECT_FALSE(r->viewpoint_stored);
-  EXPECT_EQ(r->old_frontiers_in_range, 3u);  // not the far one
-  EXPECT_EQ(r->removed, std::vector<std::uint64_t>{by_x.at(1.0)});
+  EXPECT_EQ(r->old_frontiers_in_range, 4u);  // not the far one
+  EXPECT_EQ(r->removed, std::vector<std::uint64_t>{seen_uid});
   ASSERT_EQ(r->updated.size(), 1u);
-  EXPECT_EQ(r->updated[0].uid, by_x.at(4.0));
-  const auto trimmed = rig.tracker.frontier(by_x.at(4.0));
+  EXPECT_EQ(r->updated[0].uid, strip_uid);
+  const auto trimmed = rig.tracker.frontier(strip_uid);
   ASSERT_TRUE(trimmed.has_value());
   EXPECT_NEAR(trimmed->area_m2, 0.75 * strip_area, 1e-9);  // the quad inside went
   EXPECT_GT(trimmed->gaussian.mean.x(), 4.0);
-  EXPECT_TRUE(rig.tracker.frontier(by_x.at(6.0)).has_value());
-  EXPECT_EQ(rig.tracker.frontier_count(), 3u);
+  EXPECT_TRUE(rig.tracker.frontier(behind_uid).has_value());
+  EXPECT_TRUE(rig.tracker.frontier(wall_uid).has_value());
+  EXPECT_EQ(rig.tracker.frontier_count(), 4u);
   EXPECT_EQ(rig.tracker.viewpoint_count(), viewpoints);
 }
 

@@ -295,7 +295,8 @@ int run_explore(const ExploreArgs& a) {
 
   // The team.
   const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
-  const std::size_t pipeline_threads = a.threads > 0 ? a.threads : cores;
+  const std::size_t pipeline_threads =
+      std::min<std::size_t>(a.threads > 0 ? a.threads : cores, cores);
   std::vector<Member> members;
   auto add = [&](agent::VehicleKind kind, const sim::Pose& start) -> core::Status {
     agent::AgentOptions o;
@@ -304,9 +305,9 @@ int run_explore(const ExploreArgs& a) {
     o.frontier_source = a.frontiers;
     o.explore_sync_s = a.sync_s;
     o.sensor_height_m = ugv_limits.sensor_height_m;
+    o.shared_viewpoints = a.shared_viewpoints;
     // A second thread for an agent's ground stage only while the team
     // leaves a core idle (more agents than threads keep them all busy).
-    o.shared_viewpoints = a.shared_viewpoints;
     o.concurrent_ground = static_cast<std::size_t>(team->ugvs + team->uavs) < pipeline_threads;
     // The map knows walls to within a fine voxel, and the simulator tests the
     // footprint at its own 0.1 m cells: keep 8 cm more clearance than the

@@ -126,6 +126,9 @@ class VoxelCache {
   /// The same, for the voxels also within `horizontal_m` of the vertical
   /// line through `center` (a cylinder cut from the sphere: the columns near
   /// `center` with what a query of the whole sphere gives them).
+  /// The flags' shape bits are kept in each voxel until its next point: a
+  /// query writes them, so concurrent queries are safe with each other
+  /// (atomically) but not with insert(), evict_outside() or clear().
   void collect_means_near(const Vec3& center, double radius_m, double horizontal_m,
                           std::vector<Vec3>& out, std::vector<std::uint8_t>& flags) const;
 
