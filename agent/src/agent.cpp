@@ -1244,23 +1244,16 @@ struct Agent::Impl {
     for (const std::uint64_t uid : report->added) {
       const auto f = tracker.frontier(uid);
       if (!f) continue;
-      if (parents.empty()) {
-        ObserverInfo info;  // a UAV goes to the mean; a UGV waits for its next update
-        info.area_m2 = f->area_m2;
-        info.mean = f->gaussian.mean;
-        if (options.kind == VehicleKind::kUav) {
-          info.observer = f->gaussian.mean;
-          info.reward = f->area_m2;
-        }
-        place(uid, info);
-        continue;
+      // Without a parent: no observer for a UGV until its next update; a
+      // UAV goes to the mean (rescale()).
+      ObserverInfo info;
+      if (!parents.empty()) {
+        info = *std::min_element(parents.begin(), parents.end(),
+                                 [&](const ObserverInfo& a, const ObserverInfo& b) {
+                                   return (a.mean - f->gaussian.mean).squaredNorm() <
+                                          (b.mean - f->gaussian.mean).squaredNorm();
+                                 });
       }
-      const auto nearest = std::min_element(parents.begin(), parents.end(),
-                                            [&](const ObserverInfo& a, const ObserverInfo& b) {
-                                              return (a.mean - f->gaussian.mean).squaredNorm() <
-                                                     (b.mean - f->gaussian.mean).squaredNorm();
-                                            });
-      ObserverInfo info = *nearest;
       rescale(info, *f);
       place(uid, info);
     }
