@@ -9,6 +9,8 @@
 #include <string>
 #include <unordered_map>
 
+#include "sightline/core/floor.h"
+
 namespace sightline::core {
 
 Status validate(const VoxelCacheOptions& o) {
@@ -220,14 +222,9 @@ struct VoxelCache::Impl {
       ++counts.rejected_out_of_grid;
       return;
     }
-    // floor() without a libm call (the baseline x86-64 has no roundsd).
-    const auto floor_int = [](double v) {
-      const auto t = static_cast<std::int64_t>(v);
-      return static_cast<double>(t) > v ? t - 1 : t;
-    };
-    const std::int64_t ix = floor_int(sx);
-    const std::int64_t iy = floor_int(sy);
-    const std::int64_t iz = floor_int(sz);
+    const std::int64_t ix = floor_to_int(sx);
+    const std::int64_t iy = floor_to_int(sy);
+    const std::int64_t iz = floor_to_int(sz);
     const std::int64_t bx = ix >> kBlockBits;  // arithmetic shift: floor division
     const std::int64_t by = iy >> kBlockBits;
     const std::int64_t bz = iz >> kBlockBits;

@@ -7,6 +7,8 @@
 #include <string>
 #include <utility>
 
+#include "sightline/core/floor.h"
+
 namespace sightline::sim {
 
 namespace {
@@ -61,12 +63,15 @@ bool GroundTruth::mark(std::vector<std::uint8_t>& cells, std::size_t i, std::uin
   return (cell.fetch_or(bit, std::memory_order_relaxed) & bit) == 0;
 }
 
-void GroundTruth::add_scan(const Scan& scan) {
+void GroundTruth::add_scan(const Scan& scan) { add_rays(scan, 0, scan.points.size()); }
+
+void GroundTruth::add_rays(const Scan& scan, std::size_t first, std::size_t last) {
   if (scan.points.size() != scan.origins.size()) {
-    throw std::invalid_argument("GroundTruth::add_scan: " + std::to_string(scan.points.size()) +
+    throw std::invalid_argument("GroundTruth::add_rays: " + std::to_string(scan.points.size()) +
                                 " points but " + std::to_string(scan.origins.size()) + " origins");
   }
-  for (std::size_t i = 0; i < scan.points.size(); ++i) {
+  last = std::min(last, scan.points.size());
+  for (std::size_t i = first; i < last; ++i) {
     add_ray(scan.origins[i].cast<double>(), scan.points[i].cast<double>());
   }
 }
@@ -106,7 +111,15 @@ std::size_t GroundTruth::trace(const core::Vec3& origin, const core::Vec3& end,
 
   double t0 = 0.0;
   double t1 = 1.0;
-  for (int a = 0; a < 3; ++a) {
+  // A segment well inside the grid needs no clipping: the divisions below
+  // would give t0 = 0 and t1 = 1 exactly (the margin dwarfs the rounding of
+  // the differences), and most rays are such.
+  constexpr double kMargin = 1e-6;
+  const bool inside = (origin.array() >= grid_min.array() + kMargin).all() &&
+                      (origin.array() <= grid_max.array() - kMargin).all() &&
+                      (end.array() >= grid_min.array() + kMargin).all() &&
+                      (end.array() <= grid_max.array() - kMargin).all();
+  for (int a = 0; a < 3 && !inside; ++a) {
     if (d[a] == 0.0) {
       if (origin[a] < grid_min[a] || origin[a] >= grid_max[a]) return 0;
       continue;
@@ -129,8 +142,8 @@ std::size_t GroundTruth::trace(const core::Vec3& origin, const core::Vec3& end,
   std::ptrdiff_t stride[3];
   const std::ptrdiff_t strides[3] = {1, dims.x(), static_cast<std::ptrdiff_t>(dims.x()) * dims.y()};
   for (int a = 0; a < 3; ++a) {
-    c[a] =
-        std::clamp(static_cast<int>(std::floor((start[a] - grid_min[a]) / cell)), 0, dims[a] - 1);
+    c[a] = static_cast<int>(std::clamp<std::int64_t>(
+        core::floor_to_int((start[a] - grid_min[a]) / cell), 0, dims[a] - 1));
     if (d[a] > 0.0) {
       step[a] = 1;
       t_max[a] = (grid_min[a] + (c[a] + 1) * cell - origin[a]) / d[a];

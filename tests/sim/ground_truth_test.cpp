@@ -205,6 +205,15 @@ TEST(GroundTruth, BadRaysAreSkippedAndBadScansRejected) {
   Scan bad;
   bad.points.push_back(Vec3f(1, 1, 1));
   EXPECT_THROW(gt.add_scan(bad), std::invalid_argument);
+  EXPECT_THROW(gt.add_rays(bad, 0, 1), std::invalid_argument);
+  Scan one_ray;
+  one_ray.origins.push_back(Vec3f(0.5F, 0.5F, 0.5F));
+  one_ray.points.push_back(Vec3f(3.5F, 0.5F, 0.5F));
+  gt.add_rays(one_ray, 1, 5);  // past the end: nothing
+  gt.add_rays(one_ray, 0, 0);
+  EXPECT_EQ(gt.observed_cell_count(), 0u);
+  gt.add_rays(one_ray, 0, 99);  // the end clamped
+  EXPECT_GT(gt.observed_cell_count(), 0u);
   EXPECT_THROW(GroundTruth(full_mask(Vec3(0, 0, 0), Vec3(1, 1, 1)), 0.0), std::invalid_argument);
   EXPECT_THROW(GroundTruth(VoxelMask(), 10.0), std::invalid_argument);
 }
@@ -278,7 +287,23 @@ TEST(GroundTruth, ScansAddedFromSeveralThreadsCountAsAddedInTurn) {
       for (std::size_t k = t; k < scans.size(); k += 4) many.add_scan(scans[k]);
     });
   }
+  // Pieces of scans, latest scan first, split between threads as the
+  // simulator splits them: the same again.
+  GroundTruth pieces(full_mask(lo, hi), 3.0);
+  for (std::size_t t = 0; t < 3; ++t) {
+    threads.emplace_back([&, t] {
+      std::size_t piece = 0;
+      for (std::size_t k = scans.size(); k-- > 0;) {
+        for (std::size_t first = 0; first < scans[k].points.size(); first += 40, ++piece) {
+          if (piece % 3 == t) pieces.add_rays(scans[k], first, first + 40);
+        }
+      }
+    });
+  }
   for (std::thread& t : threads) t.join();
+  EXPECT_EQ(observed_cells(pieces), observed_cells(one));
+  EXPECT_EQ(pieces.observed_cell_count(), one.observed_cell_count());
+  EXPECT_EQ(pieces.cmu_cell_count(), one.cmu_cell_count());
   EXPECT_GT(one.observed_cell_count(), 1000u);
   EXPECT_LT(one.observed_cell_count(), one.reachable_cell_count());  // not all: it can fail
   EXPECT_EQ(many.observed_cell_count(), one.observed_cell_count());

@@ -403,6 +403,28 @@ int run_explore(const ExploreArgs& a) {
   Json frontier_timeline = Json::array();
   // One scan, status and timing per agent for the phases of a step.
   std::vector<sim::Scan> scans(members.size());
+  // The ground truth takes each step's turns in the next step's parallel
+  // phase, in pieces of kTruthRays rays after the agents' work, so that the
+  // threads' loads even out (an agent due an update takes tens of
+  // milliseconds, a piece about one). The counts do not depend on the order
+  // (GroundTruth), and every sample waits for the turns before it (flush).
+  constexpr std::size_t kTruthRays = 8192;
+  std::vector<sim::Scan> truth_scans(members.size());
+  bool truth_pending = false;
+  std::vector<std::pair<std::size_t, std::size_t>> truth_pieces;  // (agent, first ray)
+  auto plan_truth = [&] {
+    truth_pieces.clear();
+    if (!truth_pending) return;
+    for (std::size_t i = 0; i < truth_scans.size(); ++i) {
+      for (std::size_t first = 0; first < truth_scans[i].points.size(); first += kTruthRays) {
+        truth_pieces.emplace_back(i, first);
+      }
+    }
+  };
+  auto add_truth_piece = [&](std::size_t k) {
+    const auto [i, first] = truth_pieces[k];
+    truth.add_rays(truth_scans[i], first, first + kTruthRays);
+  };
   std::vector<sim::Pose> scan_from(members.size());  // the sensor at the turn's start
   std::vector<sim::MotionStatus> statuses(members.size(), sim::MotionStatus::kIdle);
   std::vector<char> updated(members.size(), 0);
@@ -465,7 +487,12 @@ int run_explore(const ExploreArgs& a) {
     std::stable_partition(order.begin(), order.end(), [&](std::size_t i) {
       return members[i].agent.update_due(t, members[i].sensor_pose.position);
     });
-    pool.run(members.size(), [&](std::size_t k) {
+    plan_truth();
+    pool.run(members.size() + truth_pieces.size(), [&](std::size_t k) {
+      if (k >= members.size()) {
+        add_truth_piece(k - members.size());
+        return;
+      }
       const std::size_t i = order[k];
       Member& m = members[i];
       // The LiDAR turn (the caster is read-only, the noise seeded per agent and step).
@@ -475,9 +502,9 @@ int run_explore(const ExploreArgs& a) {
       updated[i] = m.agent.on_scan(t, scans[i].points, scans[i].origins, m.sensor_pose.position,
                                    m.sensor_pose.yaw_rad);
       scan_ms[i] = std::chrono::duration<double, std::milli>(Clock::now() - c0).count();
-      // A union of observed cells, marked atomically: the order does not matter.
-      truth.add_scan(scans[i]);
     });
+    std::swap(scans, truth_scans);  // this step's turns go to the ground truth next
+    truth_pending = true;
     for (std::size_t i = 0; i < members.size(); ++i) {
       Member& m = members[i];
       const sim::MotionStatus status = statuses[i];
@@ -532,6 +559,9 @@ int run_explore(const ExploreArgs& a) {
       }
     }
     if (step % static_cast<std::size_t>(std::lround(10.0 / dt)) == 0 || step == steps) {
+      plan_truth();  // flush: the sample counts every turn up to now
+      pool.run(truth_pieces.size(), add_truth_piece);
+      truth_pending = false;
       const sim::GroundTruthSample gt = truth.sample(t);
       if (coverage_feed && !coverage_feed_failed) {
         if (auto st =

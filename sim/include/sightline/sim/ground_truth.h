@@ -52,7 +52,7 @@ struct GroundTruthSample {
 };
 
 /// Accumulates both explored-volume metrics over the scans of every agent, and
-/// each agent's distance travelled. add_scan() and add_ray() may run
+/// each agent's distance travelled. add_scan(), add_rays() and add_ray() may run
 /// concurrently on several threads (e.g. one per agent): cells are marked
 /// atomically and each is counted once, by whichever ray marks it first, so
 /// the counts do not depend on the order. Nothing else may overlap them.
@@ -75,6 +75,10 @@ class GroundTruth {
   /// non-finite end or zero length are skipped.
   /// Throws std::invalid_argument if points and origins differ in size.
   void add_scan(const Scan& scan);
+  /// Adds rays [first, last) of `scan`, `last` clamped to its size (so that
+  /// one scan's rays can be split between threads).
+  /// Throws std::invalid_argument if points and origins differ in size.
+  void add_rays(const Scan& scan, std::size_t first, std::size_t last);
   /// Adds one ray from `origin` to the return `point`.
   void add_ray(const core::Vec3& origin, const core::Vec3& point);
 

@@ -5,11 +5,14 @@
 // (0, 0, 0) has its minimum corner at bounds.min.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <stdexcept>
 #include <vector>
 
+#include "sightline/core/floor.h"
 #include "sightline/core/geometry.h"
 #include "sightline/sim/world.h"
 
@@ -42,8 +45,13 @@ class VoxelMask {
   }
   /// The cell containing p (may be out of bounds).
   Cell cell_of(const core::Vec3& p) const {
-    const core::Vec3 f = ((p - bounds_.min) / cell_).array().floor();
-    return f.cast<int>();
+    // floor() without a libm call; a coordinate beyond int's range saturates.
+    auto axis = [&](int a) {
+      return static_cast<int>(std::clamp<std::int64_t>(
+          core::floor_to_int((p[a] - bounds_.min[a]) / cell_), std::numeric_limits<int>::min(),
+          std::numeric_limits<int>::max()));
+    };
+    return Cell(axis(0), axis(1), axis(2));
   }
   core::Vec3 center_of(const Cell& c) const {
     return bounds_.min + (c.cast<double>().array() + 0.5).matrix() * cell_;
