@@ -19,6 +19,7 @@ endfunction()
 add_executable(sightline_core_tests
   core/assignment_test.cpp
   core/flight_planner_test.cpp
+  core/floor_test.cpp
   core/frontier_discount_test.cpp
   core/frontier_mesh_test.cpp
   core/frontier_scenes_test.cpp

@@ -111,14 +111,15 @@ std::size_t GroundTruth::trace(const core::Vec3& origin, const core::Vec3& end,
 
   double t0 = 0.0;
   double t1 = 1.0;
-  // A segment well inside the grid needs no clipping: the divisions below
-  // would give t0 = 0 and t1 = 1 exactly (the margin dwarfs the rounding of
-  // the differences), and most rays are such.
-  constexpr double kMargin = 1e-6;
-  const bool inside = (origin.array() >= grid_min.array() + kMargin).all() &&
-                      (origin.array() <= grid_max.array() - kMargin).all() &&
-                      (end.array() >= grid_min.array() + kMargin).all() &&
-                      (end.array() <= grid_max.array() - kMargin).all();
+  // A segment inside the grid needs no clipping, and most rays are such:
+  // rounding is monotonic, so with min <= origin, end <= max the divisions
+  // below give ta <= 0 and tb >= 1 on every axis (fl(max - o) >= fl(end - o)
+  // = d), leaving t0 = 0 and t1 = 1 exactly. (An origin on the max face
+  // takes the loop, which drops it on an axis the segment does not move
+  // along.)
+  const bool inside =
+      (origin.array() >= grid_min.array()).all() && (origin.array() < grid_max.array()).all() &&
+      (end.array() >= grid_min.array()).all() && (end.array() <= grid_max.array()).all();
   for (int a = 0; a < 3 && !inside; ++a) {
     if (d[a] == 0.0) {
       if (origin[a] < grid_min[a] || origin[a] >= grid_max[a]) return 0;

@@ -1,15 +1,10 @@
-// Gaussian fitting and the KL divergence used for frontier correspondence;
-// the libm-free floor.
+// Gaussian fitting and the KL divergence used for frontier correspondence.
 #include "sightline/core/geometry.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstdint>
-#include <limits>
 #include <random>
-
-#include "sightline/core/floor.h"
 
 namespace sightline::core {
 namespace {
@@ -84,26 +79,3 @@ TEST(FitGaussian, MeanAndPopulationCovariance) {
 
 }  // namespace
 }  // namespace sightline::core
-
-TEST(Floor, FloorToIntIsStdFloorAndSaturates) {
-  std::mt19937_64 rng(11);
-  std::uniform_real_distribution<double> wide(-1e6, 1e6);
-  std::uniform_int_distribution<int> small(-50, 50);
-  for (int i = 0; i < 20000; ++i) {
-    // Random values, and whole numbers and their neighbours (where a
-    // truncating cast and floor part).
-    const double v = i % 2 == 0 ? wide(rng) : static_cast<double>(small(rng));
-    for (const double x : {v, std::nextafter(v, -1e300), std::nextafter(v, 1e300)}) {
-      EXPECT_EQ(sightline::core::floor_to_int(x), static_cast<std::int64_t>(std::floor(x))) << x;
-    }
-  }
-  EXPECT_EQ(sightline::core::floor_to_int(-0.0), 0);
-  EXPECT_EQ(sightline::core::floor_to_int(-1e-300), -1);
-  EXPECT_EQ(sightline::core::floor_to_int(-4.5e15), -4'500'000'000'000'000);
-  constexpr std::int64_t kLimit = std::int64_t{1} << 62;
-  EXPECT_EQ(sightline::core::floor_to_int(1e300), kLimit);
-  EXPECT_EQ(sightline::core::floor_to_int(-1e300), -kLimit);
-  EXPECT_EQ(sightline::core::floor_to_int(std::numeric_limits<double>::infinity()), kLimit);
-  EXPECT_EQ(sightline::core::floor_to_int(std::numeric_limits<double>::quiet_NaN()), -kLimit);
-  static_assert(sightline::core::floor_to_int(-2.5) == -3);
-}

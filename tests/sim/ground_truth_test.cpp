@@ -312,6 +312,35 @@ TEST(GroundTruth, ScansAddedFromSeveralThreadsCountAsAddedInTurn) {
   EXPECT_GT(one.cmu_cell_count(), 100u);
 }
 
+TEST(GroundTruth, RaysOnTheGridsFacesObserveTheCellsTheirWalkCrosses) {
+  // 8 cells of 0.5 m along each axis. Rays inside the grid skip the
+  // clipping; those touching its faces must observe what the clipped walk
+  // does.
+  auto cells = [](const Vec3& from, const Vec3& to) {
+    GroundTruth gt(full_mask(Vec3(0, 0, 0), Vec3(4, 4, 4)), 100.0);
+    gt.add_ray(from, to);
+    return gt.observed_cell_count();
+  };
+  // Ending on the grid's faces: a return on a face between two cells lies
+  // in the one beyond it (the walk reaches the face first), here outside
+  // the grid, so every cell on the way counts (as with the clipping).
+  EXPECT_EQ(cells(Vec3(0.25, 0.25, 0.25), Vec3(4.0, 0.25, 0.25)), 8u);
+  EXPECT_EQ(cells(Vec3(3.75, 0.25, 0.25), Vec3(0.0, 0.25, 0.25)), 8u);
+  EXPECT_EQ(cells(Vec3(0.25, 0.25, 0.25), Vec3(0.25, 0.25, 4.0)), 8u);
+  // Ending inside: every cell but the return's.
+  EXPECT_EQ(cells(Vec3(0.25, 0.25, 0.25), Vec3(3.9, 0.25, 0.25)), 7u);
+  // Starting on the grid's min face, and on its max face going back in.
+  EXPECT_EQ(cells(Vec3(0.0, 1.25, 1.25), Vec3(2.25, 1.25, 1.25)), 4u);
+  EXPECT_EQ(cells(Vec3(4.0, 0.25, 0.25), Vec3(2.25, 0.25, 0.25)), 3u);
+  // Along the max face itself (not inside the grid): nothing.
+  EXPECT_EQ(cells(Vec3(0.25, 4.0, 0.25), Vec3(3.25, 4.0, 0.25)), 0u);
+  // A diagonal from corner to corner: the cells on the diagonal and, at
+  // each of its crossings, no more (ties take the x, then y crossing).
+  const std::size_t diagonal = cells(Vec3(0, 0, 0), Vec3(4, 4, 4));
+  EXPECT_GE(diagonal, 7u);
+  EXPECT_LE(diagonal, 22u);
+}
+
 TEST(GroundTruth, SkippingObservedBlocksObservesTheSameCells) {
   // A grid whose sides are not multiples of the 8-cell blocks, a fifth of it
   // unreachable, random rays (long and short, from inside and outside) and

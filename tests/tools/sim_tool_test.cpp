@@ -278,6 +278,12 @@ TEST_F(SimTool, TheResultDoesNotDependOnTheThreadCount) {
   ASSERT_TRUE(one.has_value() && three.has_value());
   EXPECT_EQ(one->at("timeline"), three->at("timeline"));
   EXPECT_EQ(one->at("final"), three->at("final"));
+  // The ground truth takes a step's turns in the next step's parallel
+  // phase; a sample first adds those still pending, so the one at t = 0
+  // counts the first turns.
+  EXPECT_GT(one->at("timeline").at(0).at("observed_free_m3").get<double>(), 0.0);
+  EXPECT_EQ(one->at("timeline").back().at("observed_free_m3"),
+            one->at("final").at("observed_free_m3"));
   ASSERT_EQ(one->at("agents").size(), 3u);
   for (std::size_t i = 0; i < 3; ++i) {
     const auto& x = one->at("agents").at(i);
