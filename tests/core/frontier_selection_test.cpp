@@ -631,6 +631,34 @@ TEST(FrontierSelection, AFrontierJustSeenDoesNotTakeOverThePursuedGoal) {
   EXPECT_NE(validate(bad).error().message.find("confirm_s"), std::string::npos);
 }
 
+// A frontier re-segmented under a new uid keeps its age when its place is
+// within keep_radius_m of the old one, also across the site grid's cells
+// (two axes at once here), and not beyond.
+TEST(FrontierSelection, AFrontiersAgeFollowsItsPlaceAcrossTheSiteGrid) {
+  const FrontierSummary pursued = frontier(1, 1, Vec3(6, 0, 0), 30.0, 2.0);  // u = 5
+  const Vec3 place(1.45, 2.95, 0.2);  // 1.5 m cells: by the corner of four
+  const auto taken_at_42 = [&](const Vec3& moved_to) {
+    UgvSelector paper;
+    SelectionContext c;
+    c.self = 1;
+    std::vector<FrontierSummary> f = {pursued};
+    c.frontiers = f;
+    EXPECT_EQ(paper.select(c).frontier->uid, 1u);
+    c.time_s = 41.0;
+    f = {pursued, frontier(1, 100, place, 60.0, 2.0)};
+    c.frontiers = f;
+    EXPECT_EQ(paper.select(c).frontier->uid, 1u);  // just seen
+    c.time_s = 42.0;
+    f = {pursued, frontier(1, 101, moved_to, 60.0, 2.0)};
+    c.frontiers = f;
+    return paper.select(c).frontier->uid == 101u;
+  };
+  EXPECT_TRUE(taken_at_42(place + Vec3(0.1, 0.1, 0.0)));    // 0.14 m, another cell
+  EXPECT_TRUE(taken_at_42(place + Vec3(-0.9, 1.0, -0.5)));  // 1.44 m, other cells in y and z
+  EXPECT_FALSE(taken_at_42(place + Vec3(0.0, 1.6, 0.0)));   // beyond 1.5 m: new
+  EXPECT_FALSE(taken_at_42(place + Vec3(1.1, 0.0, 1.1)));   // 1.56 m
+}
+
 // Hold (beyond the paper): a goal left because its place offered nothing,
 // chosen again when it came back, is held through its place offering
 // nothing for up to hold_s since it last did; the progress window runs on.
