@@ -306,9 +306,11 @@ int run_explore(const ExploreArgs& a) {
     o.explore_sync_s = a.sync_s;
     o.sensor_height_m = ugv_limits.sensor_height_m;
     o.shared_viewpoints = a.shared_viewpoints;
-    // A second thread for an agent's ground stage only while the team
-    // leaves a core idle (more agents than threads keep them all busy).
-    o.concurrent_ground = static_cast<std::size_t>(team->ugvs + team->uavs) < pipeline_threads;
+    // A second thread for an agent's ground stage whenever there is a
+    // second core: even with more agents than threads, the step waits for
+    // its longest update while the other threads idle (the 7-agent garage
+    // used its two cores 162 % of its 30 minutes with it off).
+    o.concurrent_ground = pipeline_threads > 1;
     // The map knows walls to within a fine voxel, and the simulator tests the
     // footprint at its own 0.1 m cells: keep 8 cm more clearance than the
     // vehicle's half width (a 0.8 m door still passes). Office seeds 1-4,
@@ -445,10 +447,10 @@ int run_explore(const ExploreArgs& a) {
     }
     // Per step, in three phases that give the results of one agent after
     // another (agents do not interact within a step; they exchange below):
-    // the world moves each vehicle (main thread), each LiDAR turn is cast,
-    // digested by its agent and added to the ground truth (in parallel; the
-    // ground truth's marks are atomic), then each agent takes its feedback,
-    // DDS and new path (main thread).
+    // the world moves each vehicle (main thread), each LiDAR turn is cast
+    // and digested by its agent while the ground truth takes the previous
+    // step's turns (in parallel; the ground truth's marks are atomic), then
+    // each agent takes its feedback, DDS and new path (main thread).
     for (std::size_t i = 0; i < members.size(); ++i) {
       Member& m = members[i];
       if (step == 0) {
