@@ -187,17 +187,11 @@ namespace {
 // frontier nearly always has one near any other's.)
 Vec3 site_of(const FrontierSummary& f) { return f.gaussian.mean; }
 
-std::int64_t site_index(double v, double size) {
-  return static_cast<std::int64_t>(std::floor(v / size));
-}
-
-std::uint64_t site_cell(std::int64_t x, std::int64_t y, std::int64_t z) {
-  const auto c = [](std::int64_t v) { return static_cast<std::uint64_t>(v & 0x1FFFFF); };
-  return (c(x) << 42) | (c(y) << 21) | c(z);
-}
-
 std::uint64_t site_cell(const Vec3& p, double size) {
-  return site_cell(site_index(p.x(), size), site_index(p.y(), size), site_index(p.z(), size));
+  const auto c = [size](double v) {
+    return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v / size)) & 0x1FFFFF);
+  };
+  return (c(p.x()) << 42) | (c(p.y()) << 21) | c(p.z());
 }
 
 }  // namespace
@@ -222,21 +216,11 @@ void FrontierSelector::refresh_sites(const SelectionContext& ctx) {
       since = std::min(since, it->second);
     }
     if (is_finite(p)) {
-      // Only the cells the ball of radius r round p reaches: with cells at
-      // least r wide, one or two per axis, not the 27 round p's cell (the
-      // selection's share of a 7-agent run). The margin covers the
-      // rounding of p +- r; a site in no visited cell is farther than r.
-      const double reach = r + 1e-9 * (1.0 + p.cwiseAbs().maxCoeff());
-      std::int64_t lo[3];
-      std::int64_t hi[3];
-      for (int a = 0; a < 3; ++a) {
-        lo[a] = site_index(p[a] - reach, cell);
-        hi[a] = site_index(p[a] + reach, cell);
-      }
-      for (std::int64_t x = lo[0]; x <= hi[0]; ++x) {
-        for (std::int64_t y = lo[1]; y <= hi[1]; ++y) {
-          for (std::int64_t z = lo[2]; z <= hi[2]; ++z) {
-            const auto it = grid.find(site_cell(x, y, z));
+      for (int dx = -1; dx <= 1; ++dx) {
+        for (int dy = -1; dy <= 1; ++dy) {
+          for (int dz = -1; dz <= 1; ++dz) {
+            const Vec3 q = p + cell * Vec3(dx, dy, dz);
+            const auto it = grid.find(site_cell(q, cell));
             if (it == grid.end()) continue;
             for (const std::size_t i : it->second) {
               if ((sites_[i].position - p).norm() <= r) since = std::min(since, sites_[i].since_s);

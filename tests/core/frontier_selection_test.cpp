@@ -631,12 +631,13 @@ TEST(FrontierSelection, AFrontierJustSeenDoesNotTakeOverThePursuedGoal) {
   EXPECT_NE(validate(bad).error().message.find("confirm_s"), std::string::npos);
 }
 
-// A frontier re-segmented under a new uid keeps its age when its place is
-// within keep_radius_m of the old one, also across the site grid's cells
-// (two axes at once here), and not beyond.
+// A frontier re-segmented under a new uid keeps its age when its place (its
+// mean, 1 m over its observer) is within keep_radius_m of the old one, also
+// in another cell of the site grid (up on two axes; up on one and down into
+// negative indices on another), and not beyond.
 TEST(FrontierSelection, AFrontiersAgeFollowsItsPlaceAcrossTheSiteGrid) {
   const FrontierSummary pursued = frontier(1, 1, Vec3(6, 0, 0), 30.0, 2.0);  // u = 5
-  const Vec3 place(1.45, 2.95, 0.2);  // 1.5 m cells: by the corner of four
+  const Vec3 place(1.45, 2.95, -0.9);  // its mean at (1.45, 2.95, 0.1): 1.5 m cells
   const auto taken_at_42 = [&](const Vec3& moved_to) {
     UgvSelector paper;
     SelectionContext c;
@@ -653,8 +654,8 @@ TEST(FrontierSelection, AFrontiersAgeFollowsItsPlaceAcrossTheSiteGrid) {
     c.frontiers = f;
     return paper.select(c).frontier->uid == 101u;
   };
-  EXPECT_TRUE(taken_at_42(place + Vec3(0.1, 0.1, 0.0)));    // 0.14 m, another cell
-  EXPECT_TRUE(taken_at_42(place + Vec3(-0.9, 1.0, -0.5)));  // 1.44 m, other cells in y and z
+  EXPECT_TRUE(taken_at_42(place + Vec3(0.1, 0.1, 0.0)));    // 0.14 m, x and y up a cell
+  EXPECT_TRUE(taken_at_42(place + Vec3(-0.9, 1.0, -0.5)));  // 1.44 m, y up, z to cell -1
   EXPECT_FALSE(taken_at_42(place + Vec3(0.0, 1.6, 0.0)));   // beyond 1.5 m: new
   EXPECT_FALSE(taken_at_42(place + Vec3(1.1, 0.0, 1.1)));   // 1.56 m
 }

@@ -306,10 +306,11 @@ int run_explore(const ExploreArgs& a) {
     o.explore_sync_s = a.sync_s;
     o.sensor_height_m = ugv_limits.sensor_height_m;
     o.shared_viewpoints = a.shared_viewpoints;
-    // A second thread for an agent's ground stage whenever there is a
-    // second core: even with more agents than threads, the step waits for
-    // its longest update while the other threads idle (the 7-agent garage
-    // used its two cores 162 % of its 30 minutes with it off).
+    // A second thread for an agent's ground stage whenever the pipeline
+    // has two threads (--threads 1 turns it off): even with more agents
+    // than threads, a step waits for its longest update while the other
+    // threads idle (the 7-agent garage used its two cores 162 % of its 30
+    // minutes with it off).
     o.concurrent_ground = pipeline_threads > 1;
     // The map knows walls to within a fine voxel, and the simulator tests the
     // footprint at its own 0.1 m cells: keep 8 cm more clearance than the

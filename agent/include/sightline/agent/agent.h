@@ -87,10 +87,12 @@ struct AgentOptions {
   /// UGV: a frontier update rebuilds the traversability map on a second
   /// thread while the viewpoint pipeline and the tracker run on the
   /// caller's (they share nothing; the observers wait for both). It cuts an
-  /// update's latency by the ground stage, not its CPU time: a host that
-  /// already keeps every core busy with other agents turns it off. Either
-  /// way the ground stage runs at every update, also one whose viewpoint
-  /// pipeline finds too few points (before, it waited for the tracker).
+  /// update's latency by the ground stage, not its CPU time, and a host
+  /// with one core gains nothing from it; sightline-sim keeps it on with
+  /// more agents than cores too, as its steps wait for their longest update.
+  /// Either way the ground stage runs at every update, also one whose
+  /// viewpoint pipeline finds too few points (before, it waited for the
+  /// tracker).
   bool concurrent_ground = true;
   /// Viewpoint evidence for teammates (beyond the paper, whose agents share
   /// frontiers, trajectories and goals only): a summary carries the visible
